@@ -1,0 +1,248 @@
+//! The atmosphere of model.md section 6: its constants, the two reference levels of K and the
+//! scattering phase functions. Every physical constant of the model is defined once, here.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Molecular (Rayleigh) scattering coefficient at sea level in the V band, N_m σ_R, in km⁻¹.
+/// N_m = 2.55e19 cm⁻³ and σ_R = 4.6e-27 cm² (model.md 6.1); the factor 1e5 converts cm⁻¹ to km⁻¹,
+/// the factor a public implementation forgot (model.md 12.8).
+pub const MOLECULAR_SCATTERING_SEA_LEVEL_PER_KM: f64 = 2.55e19 * 4.6e-27 * 1.0e5;
+
+/// Inverse scale height of the molecular atmosphere, c, in km⁻¹ (scale height 9.6 km).
+pub const MOLECULAR_INVERSE_SCALE_HEIGHT_PER_KM: f64 = 0.104;
+
+/// Aerosol scattering coefficient at the reference level, in units of the molecular one, per unit K.
+pub const AEROSOL_SCATTERING_RATIO: f64 = 11.11;
+
+/// Aerosol extinction coefficient at the reference level, in units of the molecular one, per unit K.
+/// The ratio to [`AEROSOL_SCATTERING_RATIO`] (1.0601) is an aerosol single-scattering albedo of 0.943.
+pub const AEROSOL_EXTINCTION_RATIO: f64 = 11.778;
+
+/// Weight γ of molecular scattering in the double-scattering factor DS (model.md 7.1).
+pub const DOUBLE_SCATTERING_MOLECULAR_WEIGHT: f64 = 1.0 / 3.0;
+
+/// Default radius of the Earth, km (model.md 4: "other codes use 6371 km").
+pub const DEFAULT_EARTH_RADIUS_KM: f64 = 6371.0;
+
+/// Inverse scale height of the aerosols, a = 0.657 + 0.059 K, in km⁻¹ (model.md 6.1).
+pub fn aerosol_inverse_scale_height_per_km(k: f64) -> f64 {
+    0.657 + 0.059 * k
+}
+
+/// The aerosol angular scattering function f(ω), per steradian (model.md 6.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum AerosolPhase {
+    /// Garstang 1986, a fit to McClatchey et al. 1972; kinks at 10° and 90°.
+    #[default]
+    #[serde(rename = "garstang1986")]
+    Garstang1986,
+    /// Garstang 1991 (Cinzano 2000 eq. 14); small jumps at 10° and 124°.
+    #[serde(rename = "garstang1991")]
+    Garstang1991,
+}
+
+impl AerosolPhase {
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            AerosolPhase::Garstang1986 => "garstang1986",
+            AerosolPhase::Garstang1991 => "garstang1991",
+        }
+    }
+
+    /// f(ω) in sr⁻¹ for a scattering angle ω in radians (0 = forward).
+    pub fn value(self, omega_rad: f64) -> f64 {
+        let w = omega_rad.to_degrees();
+        match self {
+            AerosolPhase::Garstang1986 => {
+                if w <= 10.0 {
+                    7.0 * (-0.2462 * w).exp()
+                } else if w <= 90.0 {
+                    0.9124 * (-0.04245 * w).exp()
+                } else {
+                    0.02
+                }
+            }
+            AerosolPhase::Garstang1991 => {
+                if w <= 10.0 {
+                    7.5 * (-0.1249 * w * w / (1.0 + 0.04996 * w * w)).exp()
+                } else if w <= 124.0 {
+                    1.88 * (-0.07226 * w + 0.0002406 * w * w).exp()
+                } else {
+                    0.025 + 0.015 * (2.25 * w - 369.0).to_radians().sin()
+                }
+            }
+        }
+    }
+
+    /// Scattering angles (radians) where f changes regime: integrators put breakpoints there.
+    pub fn kinks_rad(self) -> [f64; 2] {
+        match self {
+            AerosolPhase::Garstang1986 => [10f64.to_radians(), 90f64.to_radians()],
+            AerosolPhase::Garstang1991 => [10f64.to_radians(), 124f64.to_radians()],
+        }
+    }
+
+    /// An upper bound of f(ω') over all ω' ≥ ω (used by the tail bounds of the integrators).
+    pub fn sup_beyond(self, omega_rad: f64) -> f64 {
+        let w = omega_rad.to_degrees().clamp(0.0, 180.0);
+        match self {
+            // Non-increasing everywhere.
+            AerosolPhase::Garstang1986 => self.value(omega_rad.clamp(0.0, PI)),
+            AerosolPhase::Garstang1991 => {
+                // Decreasing on [0, 124] apart from the +0.0008 jump at 10°; at most 0.04 beyond.
+                let mut sup: f64 = 0.04;
+                if w <= 124.0 {
+                    sup = sup.max(self.value(w.to_radians()));
+                }
+                if w <= 10.0 {
+                    sup = sup.max(self.value(10.000_001f64.to_radians()));
+                }
+                sup
+            }
+        }
+    }
+}
+
+/// Rayleigh phase function P_R(ω) = 3 (1 + cos²ω) / (16π), per steradian; integrates to 1 over 4π.
+pub fn rayleigh_phase(cos_omega: f64) -> f64 {
+    3.0 * (1.0 + cos_omega * cos_omega) / (16.0 * PI)
+}
+
+/// The largest value of [`rayleigh_phase`], at ω = 0 and π.
+pub const RAYLEIGH_PHASE_MAX: f64 = 3.0 / (8.0 * PI);
+
+/// The level from which the aerosol density of K is measured (model.md 6.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum KReference {
+    /// Cinzano / atlas convention: aerosols are 11.11 K times the molecules at sea level, and fall
+    /// off with height above sea level. Reproduces Cinzano's K = 1 extinction figures.
+    #[default]
+    #[serde(rename = "sea-level")]
+    SeaLevel,
+    /// Garstang 1986 convention: aerosols are 11.11 K times the molecules at each city's altitude.
+    #[serde(rename = "city")]
+    City,
+}
+
+impl KReference {
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            KReference::SeaLevel => "sea-level",
+            KReference::City => "city",
+        }
+    }
+}
+
+/// The scene's atmosphere.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Atmosphere {
+    /// Garstang's clarity parameter K (0 = no aerosols), ≥ 0.
+    pub k: f64,
+    /// The aerosol phase function.
+    #[serde(default)]
+    pub aerosol_phase: AerosolPhase,
+    /// The level K refers to.
+    #[serde(default)]
+    pub k_reference: KReference,
+    /// Radius of the Earth in km (the city's sphere has radius earth_radius_km + city altitude).
+    #[serde(default = "default_earth_radius")]
+    pub earth_radius_km: f64,
+    /// Height above the city's ground where a flat Earth's atmosphere ends, km: model.md 11.2's
+    /// reference stops its flat-Earth integrals at u_max = 60 km / cos z. (A curved Earth's line of
+    /// sight is followed until the bounded tail is negligible, as 11.2's curved reference does.)
+    #[serde(default = "default_flat_top")]
+    pub flat_earth_top_km: f64,
+}
+
+fn default_flat_top() -> f64 {
+    DEFAULT_FLAT_EARTH_TOP_KM
+}
+
+/// Default top of the flat Earth's atmosphere, km (model.md 11.2 and 12.2).
+pub const DEFAULT_FLAT_EARTH_TOP_KM: f64 = 60.0;
+
+fn default_earth_radius() -> f64 {
+    DEFAULT_EARTH_RADIUS_KM
+}
+
+impl Default for Atmosphere {
+    /// model.md's standard atmosphere: K = 1, Garstang 1986 aerosols, sea-level reference.
+    fn default() -> Self {
+        Atmosphere {
+            k: 1.0,
+            aerosol_phase: AerosolPhase::Garstang1986,
+            k_reference: KReference::SeaLevel,
+            earth_radius_km: DEFAULT_EARTH_RADIUS_KM,
+            flat_earth_top_km: DEFAULT_FLAT_EARTH_TOP_KM,
+        }
+    }
+}
+
+/// Scattering and extinction coefficients at a city's ground level, with their inverse scale
+/// heights: every density the integrand needs is `coefficient · exp(−scale · h)`, with h the height
+/// above the city's ground (flat Earth) or the city's sphere (curved Earth).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficients {
+    /// Molecular scattering (= extinction) coefficient at the city's ground, km⁻¹.
+    pub molecular_per_km: f64,
+    /// Aerosol scattering coefficient at the city's ground, km⁻¹ (0 when aerosols are off).
+    pub aerosol_scattering_per_km: f64,
+    /// Aerosol extinction coefficient at the city's ground, km⁻¹ (0 when aerosols are off).
+    pub aerosol_extinction_per_km: f64,
+    /// Molecular inverse scale height c, km⁻¹.
+    pub molecular_scale_per_km: f64,
+    /// Aerosol inverse scale height a, km⁻¹.
+    pub aerosol_scale_per_km: f64,
+}
+
+impl Atmosphere {
+    /// Inverse aerosol scale height a for this atmosphere, km⁻¹.
+    pub fn aerosol_scale_per_km(&self) -> f64 {
+        aerosol_inverse_scale_height_per_km(self.k)
+    }
+
+    /// The coefficients at the ground of a city at `city_altitude_km` above sea level.
+    /// `aerosols` false drops the aerosol terms altogether (the same as K = 0 for scattering).
+    pub fn coefficients_at(&self, city_altitude_km: f64, aerosols: bool) -> Coefficients {
+        let c = MOLECULAR_INVERSE_SCALE_HEIGHT_PER_KM;
+        let a = self.aerosol_scale_per_km();
+        let molecular = MOLECULAR_SCATTERING_SEA_LEVEL_PER_KM * (-c * city_altitude_km).exp();
+        let aerosol_base = match self.k_reference {
+            KReference::SeaLevel => {
+                MOLECULAR_SCATTERING_SEA_LEVEL_PER_KM * (-a * city_altitude_km).exp()
+            }
+            KReference::City => molecular,
+        };
+        let k = if aerosols { self.k } else { 0.0 };
+        Coefficients {
+            molecular_per_km: molecular,
+            aerosol_scattering_per_km: AEROSOL_SCATTERING_RATIO * k * aerosol_base,
+            aerosol_extinction_per_km: AEROSOL_EXTINCTION_RATIO * k * aerosol_base,
+            molecular_scale_per_km: c,
+            aerosol_scale_per_km: a,
+        }
+    }
+
+    /// Vertical optical depth (extinction) from `altitude_km` above sea level to space, in the
+    /// sea-level convention (model.md 6.1's table).
+    pub fn vertical_optical_depth(&self, altitude_km: f64) -> f64 {
+        let c = self.coefficients_at(altitude_km, true);
+        c.molecular_per_km / c.molecular_scale_per_km
+            + c.aerosol_extinction_per_km / c.aerosol_scale_per_km
+    }
+
+    /// Vertical extinction in magnitudes from `altitude_km` to space: 2.5 log10(e) τ.
+    pub fn vertical_extinction_mag(&self, altitude_km: f64) -> f64 {
+        2.5 * std::f64::consts::LOG10_E * self.vertical_optical_depth(altitude_km)
+    }
+
+    /// Horizontal meteorological visibility at sea level, 3.912 / β_ext, km (Koschmieder, 2 %).
+    pub fn sea_level_visibility_km(&self) -> f64 {
+        let c = self.coefficients_at(0.0, true);
+        3.912 / (c.molecular_per_km + c.aerosol_extinction_per_km)
+    }
+}

@@ -1,0 +1,216 @@
+//! Extended cities (model.md section 9): a uniform disk of radius R_c carrying the whole output,
+//! b = ∫∫ b_point(ρ, β − α) ρ dρ dα / (π R_c²), in polar coordinates centred on the observer.
+//!
+//! Outside the disk the azimuth is substituted by sin α = (R_c/D) sin τ, which removes the square-root
+//! ends of the chord (a plain rule in α converges slowly there, or misses the city). Inside, α runs all
+//! round and ρ from the observer to the edge, so the 1/ρ of the nearby elements is cancelled by the
+//! area element ρ dρ. Both are split where the line of sight's ground track crosses the disk.
+
+use crate::methods::DiskRule;
+use crate::quadrature::{GaussLegendre, Integral, integrate_adaptive};
+use std::cell::Cell;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// A disk city as the observer sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disk {
+    /// Ground distance from the observer to the centre, km.
+    pub centre_distance_km: f64,
+    /// Radius, km (> 0).
+    pub radius_km: f64,
+}
+
+/// One piece of the outer (azimuthal) variable.
+struct Outer {
+    /// The observer is outside the disk (or on its edge): the variable is τ; inside, it is α.
+    outside: bool,
+    /// Breakpoints of the outer variable, increasing.
+    breakpoints: Vec<f64>,
+}
+
+impl Disk {
+    fn outer(&self, beta: f64) -> Outer {
+        let (d, r) = (self.centre_distance_km, self.radius_km);
+        if d >= r {
+            let mut points = vec![-FRAC_PI_2, 0.0, FRAC_PI_2];
+            let s = d * beta.sin() / r;
+            if beta.cos() > 0.0 && s.abs() < 1.0 {
+                points.push(s.asin());
+            }
+            points.sort_by(f64::total_cmp);
+            points.dedup();
+            Outer {
+                outside: true,
+                breakpoints: points,
+            }
+        } else {
+            let mut points = vec![-PI, -FRAC_PI_2, 0.0, FRAC_PI_2, PI];
+            let b = (beta + PI).rem_euclid(2.0 * PI) - PI;
+            points.push(b);
+            points.sort_by(f64::total_cmp);
+            points.dedup();
+            Outer {
+                outside: false,
+                breakpoints: points,
+            }
+        }
+    }
+
+    /// For outer variable t: the element azimuth α, dα/dt and the radial range [ρ1, ρ2].
+    fn chord(&self, outside: bool, t: f64) -> (f64, f64, f64, f64) {
+        let (d, r) = (self.centre_distance_km, self.radius_km);
+        if outside {
+            let sin_alpha = (r / d) * t.sin();
+            let alpha = sin_alpha.clamp(-1.0, 1.0).asin();
+            let cos_alpha = alpha.cos();
+            let half_chord = r * t.cos();
+            let dalpha = if cos_alpha > 0.0 {
+                (r / d) * t.cos() / cos_alpha
+            } else {
+                0.0
+            };
+            let mid = d * cos_alpha;
+            (alpha, dalpha, (mid - half_chord).max(0.0), mid + half_chord)
+        } else {
+            let (s, c) = t.sin_cos();
+            let edge = d * c + (r * r - d * d * s * s).max(0.0).sqrt();
+            (t, 1.0, 0.0, edge)
+        }
+    }
+
+    /// The disk integral of `point(ρ, α)` (an element's line integral at ground distance ρ and
+    /// azimuth offset α from the centre) by nested adaptive Gauss–Kronrod, to `rel_tol`.
+    pub fn integrate_adaptive(
+        &self,
+        beta: f64,
+        rel_tol: f64,
+        point: &dyn Fn(f64, f64) -> Integral,
+    ) -> Integral {
+        let outer = self.outer(beta);
+        let evaluations = Cell::new(0u64);
+        let worst_inner = Cell::new(0.0f64);
+        let inner_tol = 0.25 * rel_tol;
+        let line_tol_share = 0.25;
+        let _ = line_tol_share;
+        let result = integrate_adaptive(&outer.breakpoints, 0.5 * rel_tol, 0.0, 2000, |t| {
+            let (alpha, dalpha, rho1, rho2) = self.chord(outer.outside, t);
+            if dalpha == 0.0 || rho2 <= rho1 {
+                return 0.0;
+            }
+            let inner = integrate_adaptive(&[rho1, rho2], inner_tol, 0.0, 2000, |rho| {
+                let p = point(rho, alpha);
+                evaluations.set(evaluations.get() + p.evaluations);
+                if p.value != 0.0 && p.error.is_finite() {
+                    worst_inner.set(worst_inner.get().max(p.error / p.value.abs()));
+                }
+                p.value * rho
+            });
+            if inner.value != 0.0 {
+                worst_inner.set(worst_inner.get().max(inner.error / inner.value.abs()));
+            }
+            inner.value * dalpha
+        });
+        let norm = 1.0 / (PI * self.radius_km * self.radius_km);
+        let value = result.value * norm;
+        Integral {
+            value,
+            error: result.error * norm + 2.0 * worst_inner.get() * value.abs(),
+            evaluations: evaluations.get(),
+        }
+    }
+
+    /// The disk integral with a fixed Gauss–Legendre rule (used by the sampling methods).
+    pub fn integrate_fixed(
+        &self,
+        beta: f64,
+        rule: DiskRule,
+        point: &dyn Fn(f64, f64) -> Integral,
+    ) -> Integral {
+        let outer = self.outer(beta);
+        let gl_outer = GaussLegendre::of_order(rule.azimuth_nodes);
+        let gl_inner = GaussLegendre::of_order(rule.radial_nodes);
+        let mut evaluations = 0u64;
+        let mut total = 0.0;
+        for w in outer.breakpoints.windows(2) {
+            total += gl_outer.integrate(w[0], w[1], |t| {
+                let (alpha, dalpha, rho1, rho2) = self.chord(outer.outside, t);
+                if dalpha == 0.0 || rho2 <= rho1 {
+                    return 0.0;
+                }
+                let inner = gl_inner.integrate(rho1, rho2, |rho| {
+                    let p = point(rho, alpha);
+                    evaluations += p.evaluations;
+                    p.value * rho
+                });
+                inner * dalpha
+            });
+        }
+        Integral {
+            value: total / (PI * self.radius_km * self.radius_km),
+            error: f64::NAN,
+            evaluations,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(_rho: f64, _alpha: f64) -> Integral {
+        Integral {
+            value: 1.0,
+            error: 0.0,
+            evaluations: 1,
+        }
+    }
+
+    #[test]
+    fn the_disk_weights_integrate_to_one_inside_outside_and_on_the_edge() {
+        for &(d, beta) in &[
+            (10.0, 0.3),
+            (5.0, 1.0),
+            (2.0, -2.0),
+            (0.0, 0.0),
+            (5.0 + 1e-9, 0.1),
+        ] {
+            let disk = Disk {
+                centre_distance_km: d,
+                radius_km: 5.0,
+            };
+            let a = disk.integrate_adaptive(beta, 1e-10, &unit);
+            assert!((a.value - 1.0).abs() < 1e-8, "adaptive d={d}: {}", a.value);
+            let f = disk.integrate_fixed(
+                beta,
+                DiskRule {
+                    azimuth_nodes: 8,
+                    radial_nodes: 4,
+                },
+                &unit,
+            );
+            assert!((f.value - 1.0).abs() < 1e-6, "fixed d={d}: {}", f.value);
+        }
+    }
+
+    #[test]
+    fn the_disk_mean_of_the_distance_squared_is_d2_plus_r2_over_2() {
+        // ⟨ρ²⟩ over a disk of radius r at distance d from the origin = d² + r²/2.
+        let sq = |rho: f64, _alpha: f64| Integral {
+            value: rho * rho,
+            error: 0.0,
+            evaluations: 1,
+        };
+        for &d in &[0.0, 3.0, 5.0, 12.0] {
+            let disk = Disk {
+                centre_distance_km: d,
+                radius_km: 5.0,
+            };
+            let a = disk.integrate_adaptive(0.4, 1e-10, &sq);
+            assert!(
+                (a.value - (d * d + 12.5)).abs() < 1e-7 * (d * d + 12.5),
+                "d={d}: {}",
+                a.value
+            );
+        }
+    }
+}

@@ -1,0 +1,245 @@
+//! The integrand of the master integral (model.md section 8) for one city element and one line of
+//! sight, and the bound on its tail that lets every integrator stop at a known error.
+
+use crate::atmosphere::{
+    AerosolPhase, Coefficients, DOUBLE_SCATTERING_MOLECULAR_WEIGHT, RAYLEIGH_PHASE_MAX,
+    rayleigh_phase,
+};
+use crate::emission::Emission;
+use crate::extinction::{ColumnRule, curved_column_km, flat_column_km};
+use crate::geometry::{Earth, ElementPosition, SightLine};
+
+/// A point source has no size. So that a line of sight straight through one (an observer below a
+/// city looking at it, or the exact horizon of a flat Earth) stays finite, the miss distance is
+/// never taken below 1 mm. Any real city is far larger; see docs/hard-cases.md.
+pub const MIN_MISS_DISTANCE_KM: f64 = 1.0e-6;
+
+/// Which terms of the model are computed: effects as data. A term that is off costs nothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Optics {
+    /// The city element's emission (for a disk city, the whole city's output: model.md 9).
+    pub emission: Emission,
+    /// Scattering and extinction at the city's ground; aerosols off means zero aerosol terms.
+    pub coefficients: Coefficients,
+    /// The aerosol phase function.
+    pub aerosol_phase: AerosolPhase,
+    /// Whether the double-scattering factor DS is applied.
+    pub double_scattering: bool,
+    /// Flat or curved Earth.
+    pub earth: Earth,
+    /// How curved-Earth optical depths are integrated.
+    pub column_rule: ColumnRule,
+    /// On a flat Earth, the height (km above the city's ground) where the atmosphere ends.
+    pub flat_top_km: f64,
+}
+
+impl Optics {
+    /// Whether the aerosol terms are present at all.
+    #[inline]
+    pub fn has_aerosols(&self) -> bool {
+        self.coefficients.aerosol_extinction_per_km > 0.0
+            || self.coefficients.aerosol_scattering_per_km > 0.0
+    }
+
+    /// Molecular and aerosol columns (km) of a straight path from height h0 at zenith angle ζ.
+    #[inline]
+    fn columns(&self, start_height_km: f64, length_km: f64, cos_zenith: f64) -> (f64, f64) {
+        let c = &self.coefficients;
+        let aerosols = self.has_aerosols();
+        match self.earth {
+            Earth::Flat => (
+                flat_column_km(
+                    c.molecular_scale_per_km,
+                    start_height_km,
+                    length_km,
+                    cos_zenith,
+                ),
+                if aerosols {
+                    flat_column_km(
+                        c.aerosol_scale_per_km,
+                        start_height_km,
+                        length_km,
+                        cos_zenith,
+                    )
+                } else {
+                    0.0
+                },
+            ),
+            Earth::Curved { sphere_radius_km } => (
+                curved_column_km(
+                    c.molecular_scale_per_km,
+                    sphere_radius_km,
+                    start_height_km,
+                    length_km,
+                    cos_zenith,
+                    self.column_rule,
+                ),
+                if aerosols {
+                    curved_column_km(
+                        c.aerosol_scale_per_km,
+                        sphere_radius_km,
+                        start_height_km,
+                        length_km,
+                        cos_zenith,
+                        self.column_rule,
+                    )
+                } else {
+                    0.0
+                },
+            ),
+        }
+    }
+
+    /// Optical depth (extinction) of a path with the given molecular and aerosol columns.
+    #[inline]
+    fn optical_depth(&self, molecular_km: f64, aerosol_km: f64) -> f64 {
+        self.coefficients.molecular_per_km * molecular_km
+            + self.coefficients.aerosol_extinction_per_km * aerosol_km
+    }
+
+    /// Garstang's double-scattering factor DS = 1 + γ τ_m,XQ + τ_a,sca,XQ (model.md 7.1), or 1 when off.
+    #[inline]
+    fn double_scattering_factor(&self, molecular_km: f64, aerosol_km: f64) -> f64 {
+        if !self.double_scattering {
+            return 1.0;
+        }
+        1.0 + DOUBLE_SCATTERING_MOLECULAR_WEIGHT * self.coefficients.molecular_per_km * molecular_km
+            + self.coefficients.aerosol_scattering_per_km * aerosol_km
+    }
+
+    /// Volume scattering function β_m(h) P_R(ω) + β_a(h) f(ω) at height h, km⁻¹ sr⁻¹.
+    #[inline]
+    fn scattering(&self, height_km: f64, omega: f64, cos_omega: f64) -> f64 {
+        let c = &self.coefficients;
+        let mut value = c.molecular_per_km
+            * (-c.molecular_scale_per_km * height_km).exp()
+            * rayleigh_phase(cos_omega);
+        if c.aerosol_scattering_per_km > 0.0 {
+            value += c.aerosol_scattering_per_km
+                * (-c.aerosol_scale_per_km * height_km).exp()
+                * self.aerosol_phase.value(omega);
+        }
+        value
+    }
+}
+
+/// The integrand along one line of sight against one city element.
+#[derive(Debug, Clone, Copy)]
+pub struct LineIntegrand<'a> {
+    /// The terms and the emission.
+    pub optics: &'a Optics,
+    /// The geometry of the line of sight against the element.
+    pub line: SightLine,
+    /// Where the line of sight leaves the atmosphere, km (infinite on a curved Earth).
+    pub end_km: f64,
+}
+
+impl<'a> LineIntegrand<'a> {
+    /// The integrand for the line of sight (zenith `zenith`, relative azimuth `beta`, radians) against
+    /// an element at `position`.
+    pub fn new(optics: &'a Optics, zenith: f64, beta: f64, position: ElementPosition) -> Self {
+        let mut line = SightLine::new(zenith, beta, position, optics.earth);
+        line.miss_distance_km = line.miss_distance_km.max(MIN_MISS_DISTANCE_KM);
+        let end_km = match optics.earth {
+            Earth::Flat if line.cos_zenith > 0.0 => {
+                ((optics.flat_top_km - line.observer_height_km) / line.cos_zenith)
+                    .max(line.start_km)
+            }
+            _ => f64::INFINITY,
+        };
+        LineIntegrand {
+            optics,
+            line,
+            end_km,
+        }
+    }
+
+    /// F(u) = I(ψ)/s² · EF_XQ · EF_QO · DS · [β_m(h) P_R(ω) + β_a(h) f(ω)], in cd km⁻³, so that
+    /// ∫ F du is a luminance in cd km⁻² (×1e-6 for cd/m²).
+    #[inline]
+    pub fn value(&self, u: f64) -> f64 {
+        let line = &self.line;
+        if !line.visible || u < line.start_km || u > self.end_km {
+            return 0.0;
+        }
+        let p = line.at(u);
+        let intensity = self.optics.emission.intensity_cd(p.psi, p.cos_psi);
+        if intensity <= 0.0 {
+            return 0.0;
+        }
+        let (m_xq, a_xq) = self.optics.columns(0.0, p.s_km, p.cos_psi);
+        let (m_qo, a_qo) = self
+            .optics
+            .columns(line.observer_height_km, u, line.cos_zenith);
+        let tau = self.optics.optical_depth(m_xq + m_qo, a_xq + a_qo);
+        let ds = self.optics.double_scattering_factor(m_xq, a_xq);
+        let scatter = self.optics.scattering(p.height_km, p.omega, p.cos_omega);
+        intensity / (p.s_km * p.s_km) * (-tau).exp() * ds * scatter
+    }
+
+    /// An upper bound of ∫_U^∞ F(u) du, from s ≥ u − l, EF_XQ·DS ≤ 1, I ≤ I_max, heights and
+    /// the Q→O optical depth non-decreasing in u, and f non-increasing in bound beyond ω(U).
+    /// Infinite when U ≤ l (no bound from the triangle inequality yet).
+    pub fn tail_bound(&self, upper_km: f64) -> f64 {
+        let line = &self.line;
+        if !line.visible {
+            return 0.0;
+        }
+        if upper_km >= self.end_km {
+            return 0.0;
+        }
+        let gap = upper_km - line.element_distance_km;
+        if gap <= 0.0 {
+            return f64::INFINITY;
+        }
+        let o = self.optics;
+        let c = &o.coefficients;
+        let h = line.height_km(upper_km);
+        let (m_qo, a_qo) = o.columns(line.observer_height_km, upper_km, line.cos_zenith);
+        let transmission = (-o.optical_depth(m_qo, a_qo)).exp();
+        let omega = line
+            .miss_distance_km
+            .atan2(line.closest_approach_km - upper_km);
+        let scatter_max =
+            c.molecular_per_km * (-c.molecular_scale_per_km * h).exp() * RAYLEIGH_PHASE_MAX
+                + c.aerosol_scattering_per_km
+                    * (-c.aerosol_scale_per_km * h).exp()
+                    * o.aerosol_phase.sup_beyond(omega);
+        o.emission.max_intensity_cd() * transmission * scatter_max / gap
+    }
+
+    /// Where the integrand is not smooth or changes scale, in increasing order from u0: the start,
+    /// the phase-function kinks, the closest approach u* (which is also where ω = 90°), the points
+    /// where the line of sight reaches the aerosol and molecular scale heights, and the end of the
+    /// atmosphere when it is finite (a flat Earth).
+    pub fn breakpoints(&self) -> Vec<f64> {
+        let line = &self.line;
+        let start = line.start_km;
+        let mut points = vec![start];
+        let end = self.end_km;
+        let mut push = |u: f64| {
+            if u.is_finite() && u > start && u < end {
+                points.push(u);
+            }
+        };
+        push(line.closest_approach_km);
+        for kink in self.optics.aerosol_phase.kinks_rad() {
+            push(line.distance_at_scattering_angle(kink));
+        }
+        let c = &self.optics.coefficients;
+        if line.cos_zenith > 1e-3 {
+            for scale in [1.0 / c.aerosol_scale_per_km, 1.0 / c.molecular_scale_per_km] {
+                let rise = scale - line.observer_height_km;
+                if rise > 0.0 {
+                    push(rise / line.cos_zenith);
+                }
+            }
+        }
+        if end.is_finite() {
+            points.push(end);
+        }
+        points.sort_by(f64::total_cmp);
+        points.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-9));
+        points
+    }
+}

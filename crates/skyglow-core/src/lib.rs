@@ -1,0 +1,43 @@
+//! # skyglow-core
+//!
+//! Garstang's model of the night sky lit by city lights (artificial skyglow), as specified in the
+//! project's model specification: flat and curved Earth, extinction, double scattering, point and
+//! disk cities, in physical units. It is the ground truth of the project: pure Rust, f64.
+//!
+//! ```
+//! use skyglow_core::{Direction, Method, Scene, Sky};
+//!
+//! // The built-in default scene: the paper's three point cities, standard atmosphere.
+//! let scene = Scene::default();
+//! let sky = Sky::new(&scene);
+//! let zenith = sky.eval(Direction::from_degrees(0.0, 0.0), &Method::from_name("reference").unwrap());
+//! assert!(zenith.luminance_cd_m2 > 0.0);
+//! println!("zenith: {:.3e} cd/m2 from {} integrand evaluations", zenith.luminance_cd_m2, zenith.evaluations);
+//! ```
+
+pub mod atmosphere;
+pub mod camera;
+pub mod disk;
+pub mod emission;
+pub mod error;
+pub mod extinction;
+pub mod geometry;
+pub mod integrand;
+pub mod methods;
+pub mod output;
+pub mod plan;
+pub mod quadrature;
+pub mod render;
+pub mod scene;
+pub mod sky;
+pub mod tables;
+pub mod units;
+
+pub use atmosphere::{AerosolPhase, Atmosphere, KReference};
+pub use camera::Camera;
+pub use error::{OutputError, Problem, SceneError};
+pub use methods::Method;
+pub use plan::RenderPlan;
+pub use render::{Image, Rendered, render};
+pub use scene::{City, EffectSetting, Scene};
+pub use sky::{Direction, Evaluation, Sky};

@@ -1,0 +1,138 @@
+//! The `fast` method. Its line integral substitutes u = u* + s_min sinh w, which turns the 1/s²
+//! peak at the closest approach into the gentle 1/cosh w and spreads every distance scale from
+//! s_min to the far tail evenly over w; fixed Gauss–Legendre panels in w then need a few dozen
+//! evaluations where adaptive sampling in u needs hundreds. Images are built from per-city tables
+//! of this integral (see `crate::tables`).
+
+use super::DiskRule;
+use crate::integrand::LineIntegrand;
+use crate::quadrature::{GaussLegendre, Integral};
+
+/// Settings of the fast method: one knob, the target relative error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FastParams {
+    /// Target relative error of each pixel against the reference (e.g. 0.01 for 1 %).
+    pub tolerance: f64,
+}
+
+impl Default for FastParams {
+    fn default() -> Self {
+        FastParams { tolerance: 0.01 }
+    }
+}
+
+/// The fixed rule of the direct line integral.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DirectRule {
+    /// Gauss–Legendre points per panel in w.
+    pub nodes: usize,
+    /// Widest panel in w.
+    pub max_panel_width: f64,
+    /// The tail is dropped once its bound is below this fraction of the integral so far.
+    pub tail_fraction: f64,
+}
+
+impl FastParams {
+    /// The direct rule for this tolerance: tighter tolerances get more points per panel.
+    pub fn rule(&self) -> DirectRule {
+        let t = self.tolerance.clamp(1e-9, 0.5);
+        let nodes = if t >= 0.03 {
+            4
+        } else if t >= 3e-3 {
+            6
+        } else if t >= 3e-4 {
+            8
+        } else if t >= 3e-5 {
+            12
+        } else {
+            16
+        };
+        DirectRule {
+            nodes,
+            max_panel_width: 1.0,
+            tail_fraction: 0.05 * t,
+        }
+    }
+
+    /// The rule over extended cities for this tolerance.
+    pub fn disk_rule(&self) -> DiskRule {
+        let t = self.tolerance.clamp(1e-9, 0.5);
+        let (azimuth_nodes, radial_nodes) = if t >= 0.03 {
+            (6, 4)
+        } else if t >= 3e-3 {
+            (10, 6)
+        } else if t >= 3e-4 {
+            (16, 10)
+        } else {
+            (24, 16)
+        };
+        DiskRule {
+            azimuth_nodes,
+            radial_nodes,
+        }
+    }
+}
+
+/// Most doublings of the far range before giving up on the tail bound.
+const MAX_DOUBLINGS: usize = 40;
+
+/// ∫ F du with the sinh substitution and fixed Gauss–Legendre panels in w.
+pub fn direct_line_integral(integrand: &LineIntegrand, rule: DirectRule) -> Integral {
+    let line = &integrand.line;
+    if !line.visible {
+        return Integral::default();
+    }
+    let centre = line.closest_approach_km;
+    let scale = line.miss_distance_km;
+    let to_w = |u: f64| ((u - centre) / scale).asinh();
+    let gl = GaussLegendre::of_order(rule.nodes);
+    let mut evaluations = 0u64;
+    let panel = |wa: f64, wb: f64, evaluations: &mut u64| -> f64 {
+        let pieces = ((wb - wa) / rule.max_panel_width).ceil().max(1.0) as usize;
+        let width = (wb - wa) / pieces as f64;
+        let mut sum = 0.0;
+        for k in 0..pieces {
+            let a = wa + k as f64 * width;
+            sum += gl.integrate(a, a + width, |w| {
+                let u = centre + scale * w.sinh();
+                integrand.value(u) * scale * w.cosh()
+            });
+        }
+        *evaluations += (pieces * rule.nodes) as u64;
+        sum
+    };
+    let points = integrand.breakpoints();
+    let mut total = 0.0;
+    for pair in points.windows(2) {
+        total += panel(to_w(pair[0]), to_w(pair[1]), &mut evaluations);
+    }
+    if integrand.end_km.is_finite() {
+        return Integral {
+            value: total,
+            error: f64::NAN,
+            evaluations,
+        };
+    }
+    // Beyond the last breakpoint: grow the range geometrically until the tail is negligible.
+    let mut upper = points.last().copied().unwrap_or(line.start_km);
+    let first = upper
+        .max(line.start_km + 1.0)
+        .max(2.0 * line.element_distance_km + 1.0);
+    if first > upper {
+        total += panel(to_w(upper), to_w(first), &mut evaluations);
+        upper = first;
+    }
+    for _ in 0..MAX_DOUBLINGS {
+        if integrand.tail_bound(upper) <= rule.tail_fraction * total.abs() {
+            break;
+        }
+        let next = 2.0 * upper;
+        total += panel(to_w(upper), to_w(next), &mut evaluations);
+        upper = next;
+    }
+    Integral {
+        value: total,
+        error: f64::NAN,
+        evaluations,
+    }
+}

@@ -1,0 +1,228 @@
+//! A scene prepared for evaluation: each city's bearing, emission, coefficients and optics, as the
+//! render plan decided them. Evaluating a direction sums the cities' line (or disk) integrals.
+
+use crate::disk::Disk;
+use crate::emission::Emission;
+use crate::extinction::ColumnRule;
+use crate::geometry::{Earth, ElementPosition};
+use crate::integrand::{LineIntegrand, Optics};
+use crate::methods::{LineContext, Method, line_integral};
+use crate::plan::{CityModel, RenderPlan};
+use crate::quadrature::Integral;
+use crate::scene::{CityOutput, Scene};
+use crate::units::CD_M2_PER_CD_KM2;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// A view direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Direction {
+    /// Zenith angle, radians (0 = zenith, π/2 = horizon).
+    pub zenith_rad: f64,
+    /// Azimuth clockwise from north, radians (π/2 = east).
+    pub azimuth_rad: f64,
+}
+
+impl Direction {
+    /// A direction from degrees.
+    pub fn from_degrees(zenith_deg: f64, azimuth_deg: f64) -> Self {
+        Direction {
+            zenith_rad: zenith_deg.to_radians(),
+            azimuth_rad: azimuth_deg.to_radians(),
+        }
+    }
+
+    /// Whether the direction is in the sky (zenith angle at most 90°).
+    pub fn is_above_horizon(&self) -> bool {
+        self.zenith_rad <= FRAC_PI_2 + 1e-12
+    }
+}
+
+/// Wrap an angle to [−π, π].
+pub fn wrap_angle(angle: f64) -> f64 {
+    let a = (angle + PI).rem_euclid(TAU) - PI;
+    if a < -PI { a + TAU } else { a }
+}
+
+/// One city, ready to be evaluated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreparedCity {
+    /// Its name.
+    pub name: String,
+    /// Azimuth from the observer, radians clockwise from north.
+    pub azimuth_rad: f64,
+    /// Ground distance of its centre, km.
+    pub distance_km: f64,
+    /// Height of the observer above the city's ground, km.
+    pub observer_height_km: f64,
+    /// Disk radius when it is integrated as a disk.
+    pub disk_radius_km: Option<f64>,
+    /// Its optics: emission, coefficients and the effects in use.
+    pub optics: Optics,
+}
+
+impl PreparedCity {
+    /// The element at the city's centre.
+    pub fn centre(&self) -> ElementPosition {
+        ElementPosition {
+            distance_km: self.distance_km,
+            observer_height_km: self.observer_height_km,
+        }
+    }
+
+    /// This city's line (or disk) integral in direction `dir`, cd km⁻².
+    pub fn integral(&self, dir: Direction, method: &Method) -> Integral {
+        if !dir.is_above_horizon() {
+            return Integral::default();
+        }
+        let zenith = dir.zenith_rad;
+        let beta = wrap_angle(dir.azimuth_rad - self.azimuth_rad);
+        let optics = &self.optics;
+        let element = |rho: f64, alpha: f64| {
+            let beta_el = wrap_angle(beta - alpha);
+            let position = ElementPosition {
+                distance_km: rho,
+                observer_height_km: self.observer_height_km,
+            };
+            let integrand = LineIntegrand::new(optics, zenith, beta_el, position);
+            let context = LineContext {
+                zenith,
+                beta: beta_el,
+                position,
+            };
+            line_integral(method, &integrand, &context)
+        };
+        match self.disk_radius_km {
+            None => element(self.distance_km, 0.0),
+            Some(radius_km) => {
+                let disk = Disk {
+                    centre_distance_km: self.distance_km,
+                    radius_km,
+                };
+                match method {
+                    Method::Reference(p) => disk.integrate_adaptive(beta, p.rel_tol, &element),
+                    other => disk.integrate_fixed(beta, other.disk_rule(), &element),
+                }
+            }
+        }
+    }
+}
+
+/// The luminance of one direction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    /// Total artificial luminance, cd/m².
+    pub luminance_cd_m2: f64,
+    /// Each city's share, cd/m², in the scene's order (0 for culled cities).
+    pub per_city_cd_m2: Vec<f64>,
+    /// Integrand evaluations used.
+    pub evaluations: u64,
+    /// Estimated absolute error, cd/m² (NaN for methods that give no estimate).
+    pub error_estimate_cd_m2: f64,
+}
+
+/// A scene prepared for evaluation under a render plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sky {
+    /// The cities, in the scene's order, culled ones included (with `None` optics use).
+    pub cities: Vec<PreparedCity>,
+    /// Which cities are simulated (index-aligned with `cities`).
+    pub simulated: Vec<bool>,
+    /// The plan the sky was prepared with.
+    pub plan: RenderPlan,
+}
+
+impl Sky {
+    /// The scene prepared with its own render plan.
+    pub fn new(scene: &Scene) -> Sky {
+        Sky::with_plan(scene, RenderPlan::for_scene(scene))
+    }
+
+    /// The scene prepared with a given plan.
+    pub fn with_plan(scene: &Scene, plan: RenderPlan) -> Sky {
+        let fx = &plan.effects;
+        let atmosphere = &scene.atmosphere;
+        let mut cities = Vec::with_capacity(scene.cities.len());
+        let mut simulated = Vec::with_capacity(scene.cities.len());
+        for (i, city) in scene.cities.iter().enumerate() {
+            let bearing = scene.bearing(city);
+            let f = city.f.unwrap_or(scene.emission.f);
+            let g = city.g.unwrap_or(scene.emission.g);
+            let emission = match city.output {
+                CityOutput::Population { population } => {
+                    let lumens = city
+                        .lumens_per_person
+                        .unwrap_or(scene.emission.lumens_per_person);
+                    Emission::from_total_output(lumens * population, f, g)
+                }
+                CityOutput::UpwardFlux { upward_flux_lm } => {
+                    Emission::from_upward_flux(upward_flux_lm, f, g).unwrap_or(Emission {
+                        lambertian_cd: 0.0,
+                        psi4_cd: 0.0,
+                    })
+                }
+            };
+            let earth = if fx.earth_curvature.enabled {
+                Earth::Curved {
+                    sphere_radius_km: atmosphere.earth_radius_km + city.altitude_km,
+                }
+            } else {
+                Earth::Flat
+            };
+            let optics = Optics {
+                emission,
+                coefficients: atmosphere
+                    .coefficients_at(city.altitude_km, fx.aerosol_scattering.enabled),
+                aerosol_phase: atmosphere.aerosol_phase,
+                double_scattering: fx.double_scattering.enabled,
+                earth,
+                column_rule: ColumnRule::REFERENCE,
+                flat_top_km: atmosphere.flat_earth_top_km,
+            };
+            let decision = plan
+                .cities
+                .get(i)
+                .map(|d| d.model)
+                .unwrap_or(CityModel::Point);
+            cities.push(PreparedCity {
+                name: city.name.clone(),
+                azimuth_rad: bearing.azimuth_rad,
+                distance_km: bearing.distance_km,
+                observer_height_km: scene.observer.altitude_km - city.altitude_km,
+                disk_radius_km: (decision == CityModel::Disk).then_some(city.radius_km),
+                optics,
+            });
+            simulated.push(decision != CityModel::Culled);
+        }
+        Sky {
+            cities,
+            simulated,
+            plan,
+        }
+    }
+
+    /// The luminance in direction `dir` with `method`.
+    pub fn eval(&self, dir: Direction, method: &Method) -> Evaluation {
+        let mut total = 0.0;
+        let mut error = 0.0;
+        let mut evaluations = 0;
+        let mut per_city = Vec::with_capacity(self.cities.len());
+        for (city, &on) in self.cities.iter().zip(&self.simulated) {
+            if !on {
+                per_city.push(0.0);
+                continue;
+            }
+            let r = city.integral(dir, method);
+            let luminance = r.value * CD_M2_PER_CD_KM2;
+            per_city.push(luminance);
+            total += luminance;
+            error += r.error * CD_M2_PER_CD_KM2;
+            evaluations += r.evaluations;
+        }
+        Evaluation {
+            luminance_cd_m2: total,
+            per_city_cd_m2: per_city,
+            evaluations,
+            error_estimate_cd_m2: error,
+        }
+    }
+}
