@@ -1,0 +1,2 @@
+//! skyglow-viewer: an egui desktop app to edit cities and look around the sky.
+fn main() {}
