@@ -1,3 +1,24 @@
-fn main() {
-    println!("Hello, world!");
+//! `skyglow`: the command line of the skyglow renderer. It parses arguments into a validated job,
+//! runs it through skyglow-core's public API, and presents the result.
+
+mod args;
+mod eval;
+mod render;
+mod scene_arg;
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    let cli = args::Cli::parse();
+    let result = match cli.command {
+        args::Command::Eval(a) => eval::run(a),
+        args::Command::Render(a) => render::run(a),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
 }

@@ -243,3 +243,37 @@ impl<'a> LineIntegrand<'a> {
         points
     }
 }
+
+/// What the line integrators need of an integrand along a line of sight. The model's integrand is
+/// [`LineIntegrand`]; tests implement it for closed-form integrands to check the integrators.
+pub trait LineFunction {
+    /// The line of sight (its start, closest approach and miss distance).
+    fn line(&self) -> &SightLine;
+    /// Where the integrand ends (infinite when the tail must be bounded instead).
+    fn end_km(&self) -> f64;
+    /// The integrand at distance u.
+    fn value(&self, u: f64) -> f64;
+    /// Increasing breakpoints from the start (and the end when finite).
+    fn breakpoints(&self) -> Vec<f64>;
+    /// An upper bound of the integral from `upper_km` to the end.
+    fn tail_bound(&self, upper_km: f64) -> f64;
+}
+
+impl LineFunction for LineIntegrand<'_> {
+    fn line(&self) -> &SightLine {
+        &self.line
+    }
+    fn end_km(&self) -> f64 {
+        self.end_km
+    }
+    #[inline]
+    fn value(&self, u: f64) -> f64 {
+        LineIntegrand::value(self, u)
+    }
+    fn breakpoints(&self) -> Vec<f64> {
+        LineIntegrand::breakpoints(self)
+    }
+    fn tail_bound(&self, upper_km: f64) -> f64 {
+        LineIntegrand::tail_bound(self, upper_km)
+    }
+}

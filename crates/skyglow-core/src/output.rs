@@ -147,8 +147,8 @@ pub struct MagnitudeRange {
 }
 
 impl MagnitudeRange {
-    /// A range that covers the image from its brightest 0.1 % to its faintest sky pixels, in whole
-    /// magnitudes, at least 4 mag wide.
+    /// A range that covers the image from its brightest 0.1 % to its faintest 0.5 % of sky pixels,
+    /// in whole magnitudes, from 4 to 10 mag wide.
     pub fn covering(image: &Image) -> Self {
         let mut mags: Vec<f64> = image
             .luminance_cd_m2
@@ -165,7 +165,9 @@ impl MagnitudeRange {
         }
         mags.sort_by(f64::total_cmp);
         let bright = mags[(mags.len() as f64 * 0.001) as usize].floor();
-        let faint = mags[mags.len() - 1].ceil().max(bright + 4.0);
+        let faint = mags[((mags.len() as f64 * 0.995) as usize).min(mags.len() - 1)]
+            .ceil()
+            .clamp(bright + 4.0, bright + 10.0);
         MagnitudeRange { bright, faint }
     }
 }

@@ -276,7 +276,12 @@ impl Scene {
         match scene {
             Some(scene) if reader.problems.is_empty() => {
                 let mut problems = Vec::new();
-                scene.check_consistency(&mut problems, source_name);
+                let lines: Vec<usize> = reader
+                    .city_spans
+                    .iter()
+                    .map(|s| reader.line_of(s))
+                    .collect();
+                scene.check_consistency(&mut problems, source_name, &lines);
                 if problems.is_empty() {
                     Ok(scene)
                 } else {
@@ -415,9 +420,10 @@ impl Scene {
     }
 
     /// Rules that involve several keys (checked once every value is valid on its own).
-    fn check_consistency(&self, problems: &mut Vec<Problem>, file: &str) {
+    fn check_consistency(&self, problems: &mut Vec<Problem>, file: &str, city_lines: &[usize]) {
         for (i, city) in self.cities.iter().enumerate() {
             let key = format!("city[{i}] ({})", city.name);
+            let line = city_lines.get(i).copied();
             if let CityPosition::Geographic { .. } = city.position
                 && (self.observer.latitude_deg.is_none() || self.observer.longitude_deg.is_none())
             {
@@ -432,14 +438,16 @@ impl Scene {
             let b = self.bearing(city);
             let a = self.observer.altitude_km - city.altitude_km;
             let l = b.distance_km.hypot(a);
-            if city.radius_km == 0.0 && l < MIN_POINT_CITY_DISTANCE_KM {
+            let point = city.radius_km == 0.0 || self.effects.extended_cities == EffectSetting::Off;
+            if point && l < MIN_POINT_CITY_DISTANCE_KM {
                 problems.push(Problem::new(
                     file,
-                    None,
+                    line,
                     &key,
                     &format!(
-                        "a point city (radius_km = 0) {l:.4} km from the observer is below the point model's validity \
-                         (at least {MIN_POINT_CITY_DISTANCE_KM} km): give it a radius_km so it is integrated as a disk"
+                        "a point city {l:.4} km from the observer is below the point model's validity \
+                         (at least {MIN_POINT_CITY_DISTANCE_KM} km): give it a radius_km (and leave effects.extended_cities \
+                         on) so that it is integrated as a disk"
                     ),
                 ));
             }
@@ -494,6 +502,8 @@ struct Reader<'s> {
     text: &'s str,
     file: String,
     problems: Vec<Problem>,
+    /// Where each [[city]] table is, for the problems found after reading.
+    city_spans: Vec<Span>,
 }
 
 /// The allowed range of a number, with the reason given when it is outside.
@@ -528,6 +538,7 @@ impl<'s> Reader<'s> {
             text,
             file: file.to_string(),
             problems: Vec::new(),
+            city_spans: Vec::new(),
         }
     }
 
@@ -546,7 +557,8 @@ impl<'s> Reader<'s> {
             .push(Problem::new(&self.file, Some(line), key, message));
     }
 
-    fn finish(self) -> SceneError {
+    fn finish(mut self) -> SceneError {
+        self.problems.sort_by_key(|p| p.line);
         SceneError::Invalid {
             file: self.file,
             problems: self.problems,
@@ -889,6 +901,7 @@ impl<'s> Reader<'s> {
                 ok = false;
                 continue;
             };
+            self.city_spans.push(item.span());
             match self.city(t, &path, &item.span()) {
                 Some(c) => cities.push(c),
                 None => ok = false,

@@ -5,7 +5,7 @@
 //! of this integral (see `crate::tables`).
 
 use super::DiskRule;
-use crate::integrand::LineIntegrand;
+use crate::integrand::LineFunction;
 use crate::quadrature::{GaussLegendre, Integral};
 
 /// Settings of the fast method: one knob, the target relative error.
@@ -77,8 +77,8 @@ impl FastParams {
 const MAX_DOUBLINGS: usize = 40;
 
 /// ∫ F du with the sinh substitution and fixed Gauss–Legendre panels in w.
-pub fn direct_line_integral(integrand: &LineIntegrand, rule: DirectRule) -> Integral {
-    let line = &integrand.line;
+pub fn direct_line_integral(integrand: &impl LineFunction, rule: DirectRule) -> Integral {
+    let line = integrand.line();
     if !line.visible {
         return Integral::default();
     }
@@ -106,7 +106,7 @@ pub fn direct_line_integral(integrand: &LineIntegrand, rule: DirectRule) -> Inte
     for pair in points.windows(2) {
         total += panel(to_w(pair[0]), to_w(pair[1]), &mut evaluations);
     }
-    if integrand.end_km.is_finite() {
+    if integrand.end_km().is_finite() {
         return Integral {
             value: total,
             error: f64::NAN,

@@ -13,7 +13,7 @@ pub use reference::ReferenceParams;
 pub use uniform::UniformParams;
 
 use crate::geometry::ElementPosition;
-use crate::integrand::LineIntegrand;
+use crate::integrand::LineFunction;
 use crate::quadrature::Integral;
 
 /// How extended (disk) cities are integrated by the sampling methods (`paper`, `uniform`, `fast`):
@@ -113,7 +113,7 @@ pub struct LineContext {
 /// One line integral with a per-direction method (`reference`, `paper` or `uniform`).
 pub fn line_integral(
     method: &Method,
-    integrand: &LineIntegrand,
+    integrand: &impl LineFunction,
     context: &LineContext,
 ) -> Integral {
     match method {

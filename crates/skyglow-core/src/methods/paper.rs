@@ -13,7 +13,7 @@
 //! intervals (for elements very close to the observer, where D/4 would give millions).
 
 use super::{DiskRule, LineContext};
-use crate::integrand::LineIntegrand;
+use crate::integrand::LineFunction;
 use crate::quadrature::Integral;
 
 /// Where the paper's range ends (the paper does not say).
@@ -86,8 +86,8 @@ impl PaperParams {
 }
 
 /// The end of the range for this line.
-fn range_end(integrand: &LineIntegrand, context: &LineContext, params: &PaperParams) -> f64 {
-    let line = &integrand.line;
+fn range_end(integrand: &impl LineFunction, context: &LineContext, params: &PaperParams) -> f64 {
+    let line = integrand.line();
     let end = match params.upper_end {
         UpperEnd::DistanceMultiple(m) => m * context.position.distance_km,
         UpperEnd::HeightKm(h) => {
@@ -112,8 +112,8 @@ fn range_end(integrand: &LineIntegrand, context: &LineContext, params: &PaperPar
     end.min(params.max_path_km)
 }
 
-struct Sampler<'a, 'b> {
-    integrand: &'a LineIntegrand<'b>,
+struct Sampler<'a, F: LineFunction> {
+    integrand: &'a F,
     params: &'a PaperParams,
     /// The horizon rule is active for this line, forcing splits down to this length near u*.
     forced_min_length: Option<f64>,
@@ -121,7 +121,7 @@ struct Sampler<'a, 'b> {
     evaluations: u64,
 }
 
-impl Sampler<'_, '_> {
+impl<F: LineFunction> Sampler<'_, F> {
     fn eval(&mut self, u: f64) -> f64 {
         self.evaluations += 1;
         self.integrand.value(u)
@@ -155,11 +155,11 @@ impl Sampler<'_, '_> {
 
 /// The paper's adaptive sampler on one line of sight.
 pub fn line_integral(
-    integrand: &LineIntegrand,
+    integrand: &impl LineFunction,
     context: &LineContext,
     params: &PaperParams,
 ) -> Integral {
-    let line = &integrand.line;
+    let line = integrand.line();
     if !line.visible {
         return Integral::default();
     }

@@ -2,7 +2,7 @@
 //! integrand is not smooth, extended panel by panel until a proven bound on the remaining tail is
 //! negligible. Its error estimate is the sum of the panel estimates and the tail bound.
 
-use crate::integrand::LineIntegrand;
+use crate::integrand::LineFunction;
 use crate::quadrature::{AdaptiveIntegrator, Integral, integrate_adaptive};
 
 /// Settings of the reference method.
@@ -26,14 +26,14 @@ const TAIL_SHARE: f64 = 0.01;
 const MAX_DISTANCE_KM: f64 = 1.0e6;
 
 /// ∫_{u0}^∞ F(u) du to a relative accuracy `rel_tol`, in cd km⁻².
-pub fn line_integral(integrand: &LineIntegrand, rel_tol: f64) -> Integral {
-    let line = &integrand.line;
+pub fn line_integral(integrand: &impl LineFunction, rel_tol: f64) -> Integral {
+    let line = integrand.line();
     if !line.visible {
         return Integral::default();
     }
     let mut f = |u: f64| integrand.value(u);
     let mut points = integrand.breakpoints();
-    if integrand.end_km.is_finite() {
+    if integrand.end_km().is_finite() {
         // A finite atmosphere: its end is the last breakpoint and there is no tail.
         return integrate_adaptive(&points, rel_tol, 0.0, MAX_PANELS, |u| integrand.value(u));
     }

@@ -2,7 +2,7 @@
 //! sight, summed by the trapezoid rule.
 
 use super::{DiskRule, LineContext};
-use crate::integrand::LineIntegrand;
+use crate::integrand::LineFunction;
 use crate::quadrature::Integral;
 
 /// Settings of the uniform sampler.
@@ -28,11 +28,11 @@ impl Default for UniformParams {
 
 /// Trapezoid sum of `samples` values at spacing D·fraction from u0.
 pub fn line_integral(
-    integrand: &LineIntegrand,
+    integrand: &impl LineFunction,
     context: &LineContext,
     params: &UniformParams,
 ) -> Integral {
-    let line = &integrand.line;
+    let line = integrand.line();
     if !line.visible || params.samples < 2 {
         return Integral::default();
     }

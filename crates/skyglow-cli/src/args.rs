@@ -1,0 +1,115 @@
+//! Command-line arguments.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Render the night sky lit by city lights (Garstang's skyglow model).
+#[derive(Debug, Parser)]
+#[command(name = "skyglow", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Evaluate the sky luminance in one direction.
+    Eval(EvalArgs),
+    /// Render an image of the sky to OpenEXR (and optionally a false-colour PNG).
+    Render(RenderArgs),
+}
+
+/// How the line-of-sight integral is computed.
+#[derive(Debug, Clone, Args)]
+pub struct MethodArgs {
+    /// Method: reference (ground truth), paper (the paper's adaptive sampler), uniform (the paper's
+    /// baseline) or fast (tabulated).
+    #[arg(long, default_value = "fast")]
+    pub method: String,
+    /// Target relative error: of each integral for `reference` (default 1e-8), of each pixel for
+    /// `fast` (default 0.01).
+    #[arg(long)]
+    pub tolerance: Option<f64>,
+    /// `uniform`: number of samples along the line of sight (default 30).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// `paper`: the midpoint test's threshold as a fraction (default 0.30).
+    #[arg(long)]
+    pub threshold: Option<f64>,
+    /// `paper`: switch off the forced refinement near the horizon.
+    #[arg(long)]
+    pub no_horizon_rule: bool,
+}
+
+/// `skyglow eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// Scene file (TOML) or built-in scene name; the default scene when omitted.
+    pub scene: Option<String>,
+    /// Zenith angle of the view, degrees (0 = zenith, 90 = horizon).
+    #[arg(long, allow_negative_numbers = true)]
+    pub zenith: f64,
+    /// Azimuth of the view, degrees clockwise from north.
+    #[arg(long, allow_negative_numbers = true)]
+    pub azimuth: f64,
+    /// The method.
+    #[command(flatten)]
+    pub method: MethodArgs,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Cameras.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum CameraName {
+    /// Equidistant fisheye of the whole sky, zenith at the centre, north up, east left.
+    Allsky,
+    /// Equirectangular: azimuth across, zenith angle down.
+    Panorama,
+    /// Pinhole camera (see --yaw, --pitch, --fov).
+    Perspective,
+}
+
+/// Where the render runs.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Backend {
+    /// On the CPU (all cores).
+    Cpu,
+}
+
+/// `skyglow render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Scene file (TOML) or built-in scene name; the default scene when omitted.
+    pub scene: Option<String>,
+    /// Output OpenEXR file (luminance in cd/m2).
+    #[arg(short, long, default_value = "sky.exr")]
+    pub output: PathBuf,
+    /// Also write a false-colour PNG (mag/arcsec2, with a legend).
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// The camera.
+    #[arg(long, value_enum, default_value = "allsky")]
+    pub camera: CameraName,
+    /// Perspective camera: azimuth of the view centre, degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub yaw: f64,
+    /// Perspective camera: elevation of the view centre, degrees.
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+    pub pitch: f64,
+    /// Perspective camera: vertical field of view, degrees.
+    #[arg(long, default_value_t = 60.0)]
+    pub fov: f64,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "512x512")]
+    pub size: String,
+    /// The method.
+    #[command(flatten)]
+    pub method: MethodArgs,
+    /// Where to render.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+}

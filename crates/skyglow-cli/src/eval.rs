@@ -1,0 +1,81 @@
+//! `skyglow eval`: the luminance in one direction.
+
+use crate::args::EvalArgs;
+use crate::scene_arg;
+use anyhow::{Result, bail};
+use serde_json::json;
+use skyglow_core::units::{cd_m2_to_mag_arcsec2, cd_m2_to_nanolamberts};
+use skyglow_core::{Direction, Sky};
+
+pub fn run(args: EvalArgs) -> Result<()> {
+    if !(args.zenith.is_finite() && (0.0..=90.0).contains(&args.zenith)) {
+        bail!(
+            "--zenith must be between 0 and 90 degrees (the sky), got {}",
+            args.zenith
+        );
+    }
+    if !args.azimuth.is_finite() {
+        bail!(
+            "--azimuth must be a finite number of degrees, got {}",
+            args.azimuth
+        );
+    }
+    let named = scene_arg::resolve(args.scene.as_deref())?;
+    let method = scene_arg::method(&args.method)?;
+    let sky = Sky::new(&named.scene);
+    let dir = Direction::from_degrees(args.zenith, args.azimuth);
+    let e = sky.eval(dir, &method);
+    let nl = cd_m2_to_nanolamberts(e.luminance_cd_m2);
+    let mag = cd_m2_to_mag_arcsec2(e.luminance_cd_m2);
+    let error = e
+        .error_estimate_cd_m2
+        .is_finite()
+        .then_some(e.error_estimate_cd_m2);
+    if args.json {
+        let per_city: Vec<_> = sky
+            .cities
+            .iter()
+            .zip(&e.per_city_cd_m2)
+            .map(|(c, l)| json!({ "name": c.name, "luminance_cd_m2": l }))
+            .collect();
+        let out = json!({
+            "luminance_cd_m2": e.luminance_cd_m2,
+            "nanolamberts": nl,
+            "mag_arcsec2": mag,
+            "method": method.name(),
+            "method_settings": method.describe(),
+            "evaluations": e.evaluations,
+            "error_estimate_cd_m2": error,
+            "per_city": per_city,
+            "zenith_deg": args.zenith,
+            "azimuth_deg": args.azimuth,
+            "scene": named.name,
+            "natural_sky_added": false,
+            "plan": sky.plan,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("scene      {}", named.name);
+        println!(
+            "direction  zenith {}°, azimuth {}°",
+            args.zenith, args.azimuth
+        );
+        println!("method     {}", method.describe());
+        println!(
+            "luminance  {:.6e} cd/m2 = {:.6e} nL (artificial light only)",
+            e.luminance_cd_m2, nl
+        );
+        match mag {
+            Some(m) => println!("           {m:.3} mag/arcsec2 (V)"),
+            None => println!("           no light: no magnitude"),
+        }
+        if let Some(err) = error {
+            println!("error      ±{err:.2e} cd/m2 (estimate)");
+        }
+        println!("evaluations {}", e.evaluations);
+        for (c, l) in sky.cities.iter().zip(&e.per_city_cd_m2) {
+            println!("  {:20} {:.6e} cd/m2", c.name, l);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,114 @@
+//! `skyglow render`: an image of the sky to OpenEXR and, optionally, a false-colour PNG.
+
+use crate::args::{Backend, CameraName, RenderArgs};
+use crate::scene_arg;
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use skyglow_core::output::{MagnitudeRange, write_exr, write_false_colour_png};
+use skyglow_core::{Camera, Sky, render};
+use std::time::Instant;
+
+/// The largest image side accepted, pixels.
+const MAX_SIDE: usize = 16384;
+
+/// Parse "WIDTHxHEIGHT".
+pub fn parse_size(text: &str) -> Result<(usize, usize)> {
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|&v| v > 0 && v <= MAX_SIDE)
+    };
+    let parts: Vec<&str> = text.split(['x', 'X']).collect();
+    match parts.as_slice() {
+        [w, h] => match (parse(w), parse(h)) {
+            (Some(w), Some(h)) => Ok((w, h)),
+            _ => bail!(
+                "--size must be WIDTHxHEIGHT with each side from 1 to {MAX_SIDE}, got `{text}`"
+            ),
+        },
+        _ => bail!("--size must be WIDTHxHEIGHT (for example 512x512), got `{text}`"),
+    }
+}
+
+pub fn run(args: RenderArgs) -> Result<()> {
+    let (width, height) = parse_size(&args.size)?;
+    let camera = match args.camera {
+        CameraName::Allsky => Camera::AllSky,
+        CameraName::Panorama => Camera::Panorama {
+            top_zenith_deg: 0.0,
+        },
+        CameraName::Perspective => {
+            if !(args.fov > 0.0 && args.fov < 179.0) {
+                bail!("--fov must be between 0 and 179 degrees, got {}", args.fov);
+            }
+            if !(args.yaw.is_finite()
+                && args.pitch.is_finite()
+                && (-90.0..=90.0).contains(&args.pitch))
+            {
+                bail!("--yaw must be finite and --pitch between -90 and 90 degrees");
+            }
+            Camera::Perspective {
+                yaw_deg: args.yaw,
+                pitch_deg: args.pitch,
+                fov_deg: args.fov,
+            }
+        }
+    };
+    let named = scene_arg::resolve(args.scene.as_deref())?;
+    let method = scene_arg::method(&args.method)?;
+    match args.backend {
+        Backend::Cpu => {}
+    }
+    let sky = Sky::new(&named.scene);
+    let bar = ProgressBar::new(height as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} rendering [{bar:40}] {pos}/{len} rows, {elapsed} ({eta} left)",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let progress = |done: usize, _total: usize| bar.set_position(done as u64);
+    let rendered = render(&sky, &camera, width, height, &method, &progress);
+    bar.finish_and_clear();
+    let seconds = start.elapsed().as_secs_f64();
+    let image = &rendered.image;
+    if let Some(bad) = image
+        .luminance_cd_m2
+        .iter()
+        .find(|v| !v.is_finite() || **v < 0.0)
+    {
+        bail!("the render produced an invalid pixel value ({bad}); no file written");
+    }
+    let plan = serde_json::to_string(&sky.plan)?;
+    let attributes = [
+        ("method", method.describe()),
+        ("scene", named.name.clone()),
+        ("units", "Y: luminance in cd/m2 (artificial light only, natural sky not added); A: 1 = sky, 0 = below the horizon".to_string()),
+        ("camera", camera.name().to_string()),
+        ("backend", "cpu".to_string()),
+        ("evaluations", rendered.evaluations.to_string()),
+        ("plan", plan),
+    ];
+    write_exr(&args.output, image, &attributes).context("writing the EXR")?;
+    if let Some(png) = &args.png {
+        let title = format!("{} · {}", method.name(), camera.name());
+        write_false_colour_png(png, image, MagnitudeRange::covering(image), &title)
+            .context("writing the PNG")?;
+    }
+    let sky_pixels = image.in_sky.iter().filter(|&&s| s).count().max(1);
+    eprintln!(
+        "rendered {width}x{height} ({}) with {} in {seconds:.3} s on the CPU: {:.1} evaluations per sky pixel; wrote {}{}",
+        camera.name(),
+        method.describe(),
+        rendered.evaluations as f64 / sky_pixels as f64,
+        args.output.display(),
+        args.png
+            .as_ref()
+            .map(|p| format!(" and {}", p.display()))
+            .unwrap_or_default()
+    );
+    Ok(())
+}

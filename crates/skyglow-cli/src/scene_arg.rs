@@ -1,0 +1,91 @@
+//! Resolving the SCENE argument and the method options into validated values.
+
+use crate::args::MethodArgs;
+use anyhow::{Context, Result, bail};
+use skyglow_core::Scene;
+use skyglow_core::methods::Method;
+use skyglow_core::scene::builtin_scenes;
+use std::path::Path;
+
+/// A scene and the name it is reported under.
+pub struct NamedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// A file path or a built-in name.
+    pub name: String,
+}
+
+/// The scene named by the argument: a TOML file, or a built-in scene, or the default scene.
+pub fn resolve(arg: Option<&str>) -> Result<NamedScene> {
+    let Some(arg) = arg else {
+        return Ok(NamedScene {
+            scene: Scene::default(),
+            name: Scene::DEFAULT_NAME.to_string(),
+        });
+    };
+    let path = Path::new(arg);
+    if path.exists() {
+        let scene = Scene::load(path).map_err(anyhow::Error::new)?;
+        return Ok(NamedScene {
+            scene,
+            name: arg.to_string(),
+        });
+    }
+    let builtins = builtin_scenes();
+    if let Some(scene) = builtins.get(arg) {
+        return Ok(NamedScene {
+            scene: scene.clone(),
+            name: format!("built-in scene `{arg}`"),
+        });
+    }
+    let names: Vec<&str> = builtins.keys().copied().collect();
+    bail!(
+        "no scene file `{arg}`, and no built-in scene of that name (built-in scenes: {})",
+        names.join(", ")
+    )
+}
+
+/// The method and its settings from the command line; rejects options that the method has not.
+pub fn method(args: &MethodArgs) -> Result<Method> {
+    let mut method = Method::from_name(&args.method).with_context(|| {
+        format!(
+            "unknown method `{}` (methods: {})",
+            args.method,
+            skyglow_core::methods::METHOD_NAMES.join(", ")
+        )
+    })?;
+    let name = method.name();
+    let refuse =
+        |option: &str| -> Result<()> { bail!("--{option} does not apply to the `{name}` method") };
+    if let Some(t) = args.tolerance {
+        if !(t > 0.0 && t < 1.0) {
+            bail!("--tolerance must be above 0 and below 1, got {t}");
+        }
+        match &mut method {
+            Method::Reference(p) => p.rel_tol = t,
+            Method::Fast(p) => p.tolerance = t,
+            _ => refuse("tolerance")?,
+        }
+    }
+    if let Some(n) = args.samples {
+        match &mut method {
+            Method::Uniform(p) if (2..=1_000_000).contains(&n) => p.samples = n,
+            Method::Uniform(_) => bail!("--samples must be between 2 and 1000000, got {n}"),
+            _ => refuse("samples")?,
+        }
+    }
+    if let Some(t) = args.threshold {
+        match &mut method {
+            Method::Paper(p) if t > 0.0 && t.is_finite() => p.threshold = t,
+            Method::Paper(_) => bail!("--threshold must be a positive fraction, got {t}"),
+            _ => refuse("threshold")?,
+        }
+    }
+    if args.no_horizon_rule {
+        match &mut method {
+            Method::Paper(p) => p.horizon_rule = false,
+            _ => refuse("no-horizon-rule")?,
+        }
+    }
+    Ok(method)
+}

@@ -1,0 +1,258 @@
+//! The `skyglow` binary end to end: eval's JSON contract, render's files, and bad input.
+
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn skyglow(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skyglow"))
+        .args(args)
+        .output()
+        .expect("the skyglow binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn eval_json_has_the_documented_fields() {
+    let o = skyglow(&[
+        "eval",
+        "--zenith",
+        "60",
+        "--azimuth",
+        "45",
+        "--method",
+        "reference",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    for key in [
+        "luminance_cd_m2",
+        "nanolamberts",
+        "mag_arcsec2",
+        "method",
+        "evaluations",
+        "per_city",
+        "plan",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    let l = v["luminance_cd_m2"].as_f64().expect("number");
+    let nl = v["nanolamberts"].as_f64().expect("number");
+    assert!(l > 0.0 && (nl / l - std::f64::consts::PI * 1e5).abs() < 1e-6 * nl / l);
+    assert_eq!(v["method"], "reference");
+    assert!(v["evaluations"].as_u64().expect("count") > 0);
+    let per_city = v["per_city"].as_array().expect("array");
+    assert_eq!(per_city.len(), 3);
+    let sum: f64 = per_city
+        .iter()
+        .map(|c| c["luminance_cd_m2"].as_f64().expect("number"))
+        .sum();
+    assert!((sum - l).abs() < 1e-12 * l);
+    assert_eq!(per_city[0]["name"], "A");
+}
+
+#[test]
+fn eval_rejects_a_direction_below_the_horizon() {
+    let o = skyglow(&["eval", "--zenith", "95", "--azimuth", "0"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--zenith"), "{}", stderr(&o));
+}
+
+#[test]
+fn render_writes_an_exr_with_luminance_alpha_and_attributes_and_a_png() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let exr_path = dir.path().join("sky.exr");
+    let png_path = dir.path().join("sky.png");
+    let o = skyglow(&[
+        "render",
+        "-o",
+        exr_path.to_str().expect("utf8"),
+        "--png",
+        png_path.to_str().expect("utf8"),
+        "--size",
+        "48x40",
+        "--method",
+        "uniform",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let image = exr::prelude::read_all_flat_layers_from_file(&exr_path).expect("a readable EXR");
+    let layer = &image.layer_data[0];
+    assert_eq!(layer.size.width(), 48);
+    assert_eq!(layer.size.height(), 40);
+    let names: Vec<String> = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| c.name.to_string())
+        .collect();
+    assert_eq!(names, ["A", "Y"]);
+    let attrs: Vec<String> = layer
+        .attributes
+        .other
+        .keys()
+        .map(|k| k.to_string())
+        .collect();
+    for key in [
+        "skyglow.method",
+        "skyglow.scene",
+        "skyglow.units",
+        "skyglow.plan",
+    ] {
+        assert!(attrs.iter().any(|a| a == key), "missing {key} in {attrs:?}");
+    }
+    let (alpha, y) = (
+        &layer.channel_data.list[0].sample_data,
+        &layer.channel_data.list[1].sample_data,
+    );
+    let (alpha, y): (Vec<f32>, Vec<f32>) =
+        (alpha.values_as_f32().collect(), y.values_as_f32().collect());
+    // The centre looks at the zenith; the corners are outside the all-sky disk.
+    let centre = 20 * 48 + 24;
+    assert_eq!(alpha[centre], 1.0);
+    assert!(y[centre] > 0.0);
+    assert_eq!(alpha[0], 0.0);
+    assert_eq!(y[0], 0.0);
+    assert!(y.iter().all(|v| v.is_finite() && *v >= 0.0));
+    assert!(std::fs::metadata(&png_path).expect("png").len() > 100);
+}
+
+/// A bad scene: non-zero exit, a message naming the key and line, no panic, no output file.
+fn rejects(scene_text: &str, expect: &[&str]) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = dir.path().join("bad.toml");
+    std::fs::write(&scene, scene_text).expect("write scene");
+    let out = dir.path().join("out.exr");
+    let o = skyglow(&[
+        "render",
+        scene.to_str().expect("utf8"),
+        "-o",
+        out.to_str().expect("utf8"),
+        "--size",
+        "8x8",
+    ]);
+    let err = stderr(&o);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "exit code (101 would be a panic): {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    for word in expect {
+        assert!(err.contains(word), "`{word}` not in: {err}");
+    }
+    assert!(!out.exists(), "no output file may be written");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(
+        leftovers.len(),
+        1,
+        "only the scene file remains: {leftovers:?}"
+    );
+    // eval fails the same way.
+    let o = skyglow(&[
+        "eval",
+        scene.to_str().expect("utf8"),
+        "--zenith",
+        "10",
+        "--azimuth",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+}
+
+#[test]
+fn each_kind_of_invalid_scene_fails_cleanly() {
+    rejects(
+        "[atmosphere]\nk = 1\nhaze = 2\n",
+        &["bad.toml:3", "atmosphere.haze", "unknown key"],
+    );
+    rejects(
+        "[atmosphere]\nk = \"x\"\n",
+        &["bad.toml:2", "atmosphere.k", "number"],
+    );
+    rejects(
+        "[atmosphere]\nk = nan\n",
+        &["bad.toml:2", "atmosphere.k", "finite"],
+    );
+    rejects(
+        "[[city]]\nname = \"A\"\neast_km = 1\nnorth_km = 1\npopulation = -1\n",
+        &["bad.toml:5", "city[0].population"],
+    );
+    rejects(
+        "[[city]]\nname = \"A\"\neast_km = 1\nnorth_km = 1\npopulation = 1\nradius_km = -2\n",
+        &["bad.toml:6", "city[0].radius_km"],
+    );
+    rejects(
+        "[atmosphere]\nk = -0.5\n",
+        &["bad.toml:2", "atmosphere.k", "out of range"],
+    );
+    rejects(
+        "[emission]\nf = 1.2\ng = -1\n",
+        &["bad.toml:2", "emission.f", "bad.toml:3", "emission.g"],
+    );
+    rejects("[observer\naltitude_km = 0\n", &["bad.toml:1", "syntax"]);
+}
+
+#[test]
+fn an_unwritable_destination_fails_without_leaving_files() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("no/such/dir/sky.exr");
+    let o = skyglow(&[
+        "render",
+        "-o",
+        out.to_str().expect("utf8"),
+        "--size",
+        "8x8",
+        "--method",
+        "uniform",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cannot"));
+    assert!(!Path::new(&out).exists());
+}
+
+#[test]
+fn bad_options_are_refused_with_a_message() {
+    for args in [
+        vec!["render", "--size", "0x10"],
+        vec!["render", "--size", "banana"],
+        vec![
+            "eval",
+            "--zenith",
+            "10",
+            "--azimuth",
+            "0",
+            "--method",
+            "magic",
+        ],
+        vec![
+            "eval",
+            "--zenith",
+            "10",
+            "--azimuth",
+            "0",
+            "--method",
+            "paper",
+            "--samples",
+            "10",
+        ],
+        vec![
+            "eval",
+            "no-such-scene.toml",
+            "--zenith",
+            "10",
+            "--azimuth",
+            "0",
+        ],
+    ] {
+        let o = skyglow(&args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(!stderr(&o).contains("panicked"), "{args:?}: {}", stderr(&o));
+    }
+}

@@ -1,0 +1,291 @@
+//! Scene files: the design's TOML reads back exactly, and each kind of invalid input is reported
+//! with the file, the line and the key, every problem at once, never clamped.
+
+use skyglow_core::scene::{City, CityOutput, CityPosition, EffectSetting, Scene};
+use skyglow_core::{AerosolPhase, KReference, SceneError};
+
+const DESIGN_EXAMPLE: &str = r#"
+[observer]
+altitude_km = 0.0          # above sea level
+
+[atmosphere]
+k = 1.0                    # Garstang's clarity parameter K (0 = no aerosols)
+
+[emission]                 # defaults for every city; a city may override each
+lumens_per_person = 1000.0
+f = 0.10                   # fraction of the light emitted above the horizontal
+g = 0.15                   # ground reflectance
+
+[effects]                  # each "auto" (the default), true or false
+double_scattering = "auto"
+earth_curvature   = "auto"
+extended_cities   = "auto"
+
+[render]
+tolerance = 0.01           # target relative error that the render plan keeps to
+
+[[city]]
+name = "A"
+east_km = 10.0             # or latitude_deg / longitude_deg
+north_km = 10.0
+altitude_km = 0.0
+population = 5000
+radius_km = 0.0            # 0 = point source
+"#;
+
+fn problems(text: &str) -> Vec<skyglow_core::Problem> {
+    match Scene::from_toml_str(text, "scene.toml") {
+        Ok(s) => panic!("expected an error, got {s:?}"),
+        Err(e) => {
+            println!("{e}");
+            e.problems()
+        }
+    }
+}
+
+fn one_problem(text: &str, key: &str, line: usize, word: &str) {
+    let p = problems(text);
+    assert!(
+        p.iter().any(|p| p.key.contains(key)
+            && p.line == Some(line)
+            && p.message.contains(word)
+            && p.file == "scene.toml"),
+        "no problem about `{key}` on line {line} mentioning `{word}`: {p:?}"
+    );
+}
+
+#[test]
+fn the_design_example_reads_as_documented() {
+    let s =
+        Scene::from_toml_str(DESIGN_EXAMPLE, "design.md").expect("the design's example is valid");
+    assert_eq!(s.cities.len(), 1);
+    let c = &s.cities[0];
+    assert_eq!(c.name, "A");
+    assert_eq!(
+        c.position,
+        CityPosition::Local {
+            east_km: 10.0,
+            north_km: 10.0
+        }
+    );
+    assert_eq!(c.output, CityOutput::Population { population: 5000.0 });
+    assert_eq!(s.effects.double_scattering, EffectSetting::Auto);
+    assert_eq!(s.atmosphere.k, 1.0);
+    assert_eq!(s.render.tolerance, 0.01);
+}
+
+#[test]
+fn a_scene_written_out_reads_back_equal() {
+    let mut s = Scene::default();
+    s.observer.latitude_deg = Some(45.5);
+    s.observer.longitude_deg = Some(-73.25);
+    s.atmosphere.aerosol_phase = AerosolPhase::Garstang1991;
+    s.atmosphere.k_reference = KReference::City;
+    s.atmosphere.k = 0.35;
+    s.effects.earth_curvature = EffectSetting::Off;
+    s.effects.double_scattering = EffectSetting::On;
+    s.cities.push(City {
+        name: "Geo \"quoted\" ville".into(),
+        position: CityPosition::Geographic {
+            latitude_deg: 45.9,
+            longitude_deg: -73.0,
+        },
+        altitude_km: 0.3,
+        output: CityOutput::UpwardFlux {
+            upward_flux_lm: 2.5e8,
+        },
+        radius_km: 4.0,
+        lumens_per_person: None,
+        f: Some(0.2),
+        g: None,
+    });
+    s.cities[0].lumens_per_person = Some(750.0);
+    let text = s.to_toml();
+    let back = Scene::from_toml_str(&text, "roundtrip").expect("valid");
+    assert_eq!(back, s, "{text}");
+    assert!(s.validate().is_ok());
+}
+
+#[test]
+fn a_syntax_error_names_its_line() {
+    one_problem(
+        "[observer]\naltitude_km = 0.0\n\n[atmosphere\nk = 1\n",
+        "",
+        4,
+        "syntax",
+    );
+}
+
+#[test]
+fn an_unknown_key_is_rejected_with_its_line() {
+    one_problem(
+        "[atmosphere]\nk = 1.0\nclarity = 2\n",
+        "atmosphere.clarity",
+        3,
+        "unknown key",
+    );
+    one_problem(
+        "[observer]\naltitude_km = 0\n[weather]\nrain = true\n",
+        "weather",
+        3,
+        "unknown key",
+    );
+    one_problem(
+        "[[city]]\nname = \"A\"\neast_km = 1\nnorth_km = 2\npopulation = 10\npopulaton = 5\n",
+        "city[0].populaton",
+        6,
+        "unknown key",
+    );
+}
+
+#[test]
+fn a_value_of_the_wrong_type_is_rejected() {
+    one_problem("[atmosphere]\nk = \"clear\"\n", "atmosphere.k", 2, "number");
+    one_problem(
+        "[effects]\ndouble_scattering = \"yes\"\n",
+        "effects.double_scattering",
+        2,
+        "auto",
+    );
+    one_problem(
+        "[[city]]\nname = 3\neast_km = 1\nnorth_km = 2\npopulation = 10\n",
+        "city[0].name",
+        2,
+        "string",
+    );
+    one_problem("observer = 3\n", "observer", 1, "table");
+}
+
+#[test]
+fn nan_and_infinity_are_rejected() {
+    one_problem("[atmosphere]\nk = nan\n", "atmosphere.k", 2, "finite");
+    one_problem(
+        "[[city]]\nname = \"A\"\neast_km = inf\nnorth_km = 2\npopulation = 10\n",
+        "city[0].east_km",
+        3,
+        "finite",
+    );
+}
+
+#[test]
+fn negative_population_or_radius_is_rejected_not_clamped() {
+    one_problem(
+        "[[city]]\nname = \"A\"\neast_km = 1\nnorth_km = 2\npopulation = -10\n",
+        "city[0].population",
+        5,
+        "out of range",
+    );
+    one_problem(
+        "[[city]]\nname = \"A\"\neast_km = 1\nnorth_km = 2\npopulation = 10\nradius_km = -1\n",
+        "city[0].radius_km",
+        6,
+        "out of range",
+    );
+}
+
+#[test]
+fn k_below_zero_and_f_or_g_outside_0_1_are_rejected() {
+    one_problem(
+        "[atmosphere]\nk = -0.1\n",
+        "atmosphere.k",
+        2,
+        "out of range",
+    );
+    one_problem("[emission]\nf = 1.5\n", "emission.f", 2, "out of range");
+    one_problem("[emission]\ng = -0.01\n", "emission.g", 2, "out of range");
+    one_problem(
+        "[[city]]\nname = \"A\"\neast_km = 1\nnorth_km = 2\npopulation = 10\ng = 2\n",
+        "city[0].g",
+        6,
+        "out of range",
+    );
+}
+
+#[test]
+fn missing_keys_and_incomplete_positions_are_named() {
+    let p = problems("[[city]]\neast_km = 1\nnorth_km = 2\npopulation = 10\n");
+    assert!(
+        p.iter()
+            .any(|p| p.key == "city[0].name" && p.message.contains("missing"))
+    );
+    let p = problems("[[city]]\nname = \"A\"\neast_km = 1\npopulation = 10\n");
+    assert!(p.iter().any(|p| p.message.contains("north_km")));
+    let p = problems("[[city]]\nname = \"A\"\neast_km = 1\nnorth_km = 1\n");
+    assert!(
+        p.iter()
+            .any(|p| p.key.contains("population") && p.message.contains("missing"))
+    );
+}
+
+#[test]
+fn every_problem_is_reported_at_once() {
+    let text = "[atmosphere]\nk = -1\naerosol_phase = \"mie\"\n[emission]\nf = 2\ncolour = 1\n[[city]]\nname = \"A\"\neast_km = 1\nnorth_km = 2\npopulation = -5\n";
+    let p = problems(text);
+    let keys: Vec<&str> = p.iter().map(|p| p.key.as_str()).collect();
+    for want in [
+        "atmosphere.k",
+        "atmosphere.aerosol_phase",
+        "emission.f",
+        "emission.colour",
+        "city[0].population",
+    ] {
+        assert!(keys.contains(&want), "{want} missing from {keys:?}");
+    }
+    let rendered = SceneError::Invalid {
+        file: "scene.toml".into(),
+        problems: p,
+    }
+    .to_string();
+    assert!(
+        rendered.contains("scene.toml:2:") && rendered.contains("scene.toml:11:"),
+        "{rendered}"
+    );
+}
+
+#[test]
+fn a_point_city_on_top_of_the_observer_is_refused_with_a_way_out() {
+    let p =
+        problems("[[city]]\nname = \"Here\"\neast_km = 0.001\nnorth_km = 0\npopulation = 1000\n");
+    assert!(p.iter().any(|p| p.message.contains("radius_km")), "{p:?}");
+    // As a disk it is fine: the observer is inside the city.
+    Scene::from_toml_str("[[city]]\nname = \"Here\"\neast_km = 0.001\nnorth_km = 0\npopulation = 1000\nradius_km = 2\n", "ok")
+        .expect("an observer inside a disk city is valid");
+}
+
+#[test]
+fn geographic_cities_need_the_observer_position() {
+    let p = problems(
+        "[[city]]\nname = \"G\"\nlatitude_deg = 45\nlongitude_deg = 7\npopulation = 1000\n",
+    );
+    assert!(
+        p.iter()
+            .any(|p| p.message.contains("observer.latitude_deg")),
+        "{p:?}"
+    );
+    let s = Scene::from_toml_str(
+        "[observer]\nlatitude_deg = 45\nlongitude_deg = 7\n[[city]]\nname = \"G\"\nlatitude_deg = 45.1\nlongitude_deg = 7\npopulation = 1000\n",
+        "geo",
+    )
+    .expect("valid");
+    let b = s.bearing(&s.cities[0]);
+    // 0.1° of latitude due north on a 6371 km sphere.
+    assert!((b.distance_km - 11.119).abs() < 0.01, "{}", b.distance_km);
+    assert!(b.azimuth_rad.abs() < 1e-9 || (b.azimuth_rad - std::f64::consts::TAU).abs() < 1e-9);
+}
+
+#[test]
+fn arbitrary_text_never_panics() {
+    for text in [
+        "",
+        "\u{0}",
+        "[[city]]",
+        "[[city]]\n[[city]]",
+        "city = []",
+        "city = [1, 2]",
+        "[render]\ntolerance = 0",
+        "x=1\ny=",
+        "[effects]\nearth_curvature = 1",
+    ] {
+        let _ = Scene::from_toml_str(text, "fuzz");
+    }
+}
