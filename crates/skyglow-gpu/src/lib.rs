@@ -1,1 +1,41 @@
-//! skyglow-gpu: the samplers of skyglow-core as WGSL compute shaders, run through wgpu.
+//! # skyglow-gpu
+//!
+//! The samplers of `skyglow-core` (`uniform`, `paper` and `fast`'s direct rule) and the cameras as
+//! WGSL compute shaders, run through wgpu, in f32. Every WGSL function is named after its Rust
+//! twin: the core's f64 function it ports, and the f32 twin in [`twin`] that has the shader's own
+//! formulation and is tested against both.
+//!
+//! * [`GpuContext`]: instance, adapter and device, built once ([`GpuContext::global`]) or around a
+//!   device that already exists ([`GpuContext::from_parts`], for the viewer).
+//! * [`GpuRenderer`]: the pipelines and buffers; [`GpuRenderer::render`] gives the same
+//!   [`skyglow_core::Image`] as `skyglow_core::render::render`, tiled to the adapter's limits.
+//! * [`render_with_backend`]: `--backend cpu|gpu|auto` as one call.
+//! * [`layout`]: every struct shared with the shaders; [`shader`]: the WGSL sources;
+//!   [`harness`]: evaluating single shader functions over tables of inputs, for tests.
+//!
+//! ```no_run
+//! use skyglow_core::{Camera, Method, Scene, Sky};
+//! use skyglow_gpu::{GpuContext, GpuRenderer};
+//!
+//! let sky = Sky::new(&Scene::default());
+//! let method = Method::from_name("paper").expect("a method");
+//! let mut renderer = GpuRenderer::new(GpuContext::global()?)?;
+//! let (rendered, timing) = renderer.render_timed(&sky, &Camera::AllSky, 128, 128, &method)?;
+//! println!("{} evaluations, {}", rendered.evaluations, timing.describe());
+//! # Ok::<(), skyglow_gpu::GpuError>(())
+//! ```
+
+pub mod backend;
+pub mod context;
+pub mod error;
+pub mod harness;
+pub mod layout;
+mod plumbing;
+pub mod renderer;
+pub mod shader;
+pub mod twin;
+
+pub use backend::{BACKEND_NAMES, Backend, BackendRender, UsedBackend, render_with_backend};
+pub use context::{AdapterSummary, GpuContext};
+pub use error::GpuError;
+pub use renderer::{Frame, GpuRenderer, GpuTiming, RendererOptions, TimingSource};

@@ -1,0 +1,80 @@
+//! The GPU crate's errors: one enum, every variant documented, none of them a panic.
+
+use crate::layout::UnsupportedMethod;
+
+/// Why the GPU could not do what was asked.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GpuError {
+    /// No adapter could be found (no driver, or none that wgpu can use).
+    #[error(
+        "no GPU adapter found ({reason}); on Linux install Mesa's software Vulkan driver \
+         (apt-get install mesa-vulkan-drivers libvulkan1) or use --backend cpu"
+    )]
+    NoAdapter {
+        /// What wgpu said.
+        reason: String,
+    },
+    /// `WGPU_ADAPTER_NAME` is set but names none of the adapters.
+    #[error("WGPU_ADAPTER_NAME={wanted:?} matches none of the adapters: {available}")]
+    AdapterNameNotFound {
+        /// The requested name (matched as a case-insensitive substring, as wgpu does).
+        wanted: String,
+        /// The adapters there are.
+        available: String,
+    },
+    /// The adapter refused to create a device.
+    #[error("cannot create a device on {adapter}: {message}")]
+    RequestDevice {
+        /// The adapter.
+        adapter: String,
+        /// What wgpu said.
+        message: String,
+    },
+    /// A device was handed in that cannot run the compute shaders (e.g. one created with WebGL2
+    /// limits, as egui-wgpu's default on GL: request `adapter.limits()` instead).
+    #[error("the device cannot run skyglow's compute shaders: {0}")]
+    UnsuitableDevice(String),
+    /// The device was lost (a driver reset, a removed GPU, or `destroy`).
+    #[error("the GPU device was lost ({reason}): {message}")]
+    DeviceLost {
+        /// Why, as wgpu says it.
+        reason: String,
+        /// The driver's message.
+        message: String,
+    },
+    /// A buffer would be larger than the adapter allows for one binding.
+    #[error(
+        "{what} needs {bytes} bytes, more than the adapter allows in one binding ({limit} bytes)"
+    )]
+    BufferTooLarge {
+        /// What the buffer holds.
+        what: String,
+        /// Its size.
+        bytes: u64,
+        /// The adapter's limit.
+        limit: u64,
+    },
+    /// The method (or one of its settings) has no GPU version.
+    #[error(transparent)]
+    UnsupportedMethod(#[from] UnsupportedMethod),
+    /// The requested image or frame is not a valid size.
+    #[error("invalid frame: {0}")]
+    InvalidFrame(String),
+    /// `render_frame` was called before `prepare`.
+    #[error("no sky has been prepared on this renderer (call prepare first)")]
+    NotPrepared,
+    /// wgpu reported a validation, out-of-memory or internal error.
+    #[error("the GPU reported an error during {during}: {message}")]
+    Wgpu {
+        /// What was being done.
+        during: String,
+        /// What wgpu said.
+        message: String,
+    },
+    /// Waiting for the GPU failed.
+    #[error("waiting for the GPU failed: {0}")]
+    Poll(String),
+    /// Reading results back failed.
+    #[error("reading results back from the GPU failed: {0}")]
+    Readback(String),
+}

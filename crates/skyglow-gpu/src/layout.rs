@@ -1,0 +1,537 @@
+//! Every layout shared by the host and the shaders: `#[repr(C)]` + `bytemuck::Pod` structs with
+//! scalar members only (no `vec3`, no `bool`: WGSL aligns them differently), their WGSL twins
+//! (checked member by member by `tests/layout.rs`), and the constants both sides need, which are
+//! written here once and emitted into the WGSL prelude by [`crate::shader`].
+//!
+//! The conversion of each core type from f64 to f32 happens here, in exactly one place per type.
+
+use bytemuck::{Pod, Zeroable};
+use skyglow_core::atmosphere::AerosolPhase;
+use skyglow_core::geometry::Earth;
+use skyglow_core::integrand::Optics;
+use skyglow_core::methods::{DiskRule, FastParams, PaperParams, UniformParams, UpperEnd};
+use skyglow_core::sky::PreparedCity;
+use skyglow_core::{Camera, Method};
+
+/// Invocations per workgroup of every compute entry point (one invocation per pixel or case).
+pub const WORKGROUP_SIZE: u32 = 64;
+/// The largest Gauss–Legendre order in the uploaded table (orders 1..=this).
+pub const GAUSS_LEGENDRE_MAX_ORDER: u32 = 32;
+/// Entries of the Gauss–Legendre table: order n starts at n(n−1)/2.
+pub const GAUSS_LEGENDRE_TABLE_LEN: u32 =
+    GAUSS_LEGENDRE_MAX_ORDER * (GAUSS_LEGENDRE_MAX_ORDER + 1) / 2;
+/// Depth of the explicit stack that replaces the paper sampler's recursion; the paper's
+/// `max_depth` may be at most this minus one.
+pub const PAPER_STACK_SIZE: u32 = 16;
+/// Most breakpoints of one line integrand: the start, u*, two phase kinks, two scale heights and
+/// the end of a flat atmosphere.
+pub const MAX_BREAKPOINTS: u32 = 8;
+/// Most doublings of the far range in the fast method's tail (core: `fast::MAX_DOUBLINGS`).
+pub const FAST_MAX_DOUBLINGS: u32 = 40;
+/// Stand-in for "no end" (an infinite upper limit): WGSL has no infinity and implementations may
+/// assume finite math, so the shaders never make an inf or a NaN.
+pub const UNBOUNDED_KM: f32 = 1.0e30;
+/// Stand-in for an infinite tail bound.
+pub const HUGE_BOUND: f32 = 1.0e30;
+
+/// Enum tags, shared by host and shader.
+pub mod tag {
+    /// `Earth::Flat`.
+    pub const EARTH_FLAT: u32 = 0;
+    /// `Earth::Curved`.
+    pub const EARTH_CURVED: u32 = 1;
+    /// `AerosolPhase::Garstang1986`.
+    pub const PHASE_GARSTANG1986: u32 = 0;
+    /// `AerosolPhase::Garstang1991`.
+    pub const PHASE_GARSTANG1991: u32 = 1;
+    /// `Method::Uniform`.
+    pub const METHOD_UNIFORM: u32 = 0;
+    /// `Method::Paper`.
+    pub const METHOD_PAPER: u32 = 1;
+    /// `Method::Fast` (for now core's direct rule: sinh-substituted Gauss–Legendre panels).
+    pub const METHOD_FAST: u32 = 2;
+    /// `Camera::AllSky`.
+    pub const CAMERA_ALLSKY: u32 = 0;
+    /// `Camera::Panorama`.
+    pub const CAMERA_PANORAMA: u32 = 1;
+    /// `Camera::Perspective`.
+    pub const CAMERA_PERSPECTIVE: u32 = 2;
+    /// `UpperEnd::HeightKm`.
+    pub const UPPER_END_HEIGHT: u32 = 0;
+    /// `UpperEnd::DistanceMultiple`.
+    pub const UPPER_END_DISTANCE: u32 = 1;
+}
+
+/// Every constant the WGSL needs from the host, as `(name, WGSL type, value)`, in the order they
+/// are emitted.
+pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
+    let u = |v: u32| format!("{v}u");
+    let f = |v: f64| wgsl_f32(v as f32);
+    let k86 = kink_cotangents_f64(AerosolPhase::Garstang1986);
+    let k91 = kink_cotangents_f64(AerosolPhase::Garstang1991);
+    vec![
+        ("WORKGROUP_SIZE", "u32", u(WORKGROUP_SIZE)),
+        (
+            "GAUSS_LEGENDRE_MAX_ORDER",
+            "u32",
+            u(GAUSS_LEGENDRE_MAX_ORDER),
+        ),
+        ("PAPER_STACK_SIZE", "u32", u(PAPER_STACK_SIZE)),
+        ("MAX_BREAKPOINTS", "u32", u(MAX_BREAKPOINTS)),
+        ("FAST_MAX_DOUBLINGS", "u32", u(FAST_MAX_DOUBLINGS)),
+        ("UNBOUNDED_KM", "f32", wgsl_f32(UNBOUNDED_KM)),
+        ("HUGE_BOUND", "f32", wgsl_f32(HUGE_BOUND)),
+        ("EARTH_FLAT", "u32", u(tag::EARTH_FLAT)),
+        ("EARTH_CURVED", "u32", u(tag::EARTH_CURVED)),
+        ("PHASE_GARSTANG1986", "u32", u(tag::PHASE_GARSTANG1986)),
+        ("PHASE_GARSTANG1991", "u32", u(tag::PHASE_GARSTANG1991)),
+        ("METHOD_UNIFORM", "u32", u(tag::METHOD_UNIFORM)),
+        ("METHOD_PAPER", "u32", u(tag::METHOD_PAPER)),
+        ("METHOD_FAST", "u32", u(tag::METHOD_FAST)),
+        ("CAMERA_ALLSKY", "u32", u(tag::CAMERA_ALLSKY)),
+        ("CAMERA_PANORAMA", "u32", u(tag::CAMERA_PANORAMA)),
+        ("CAMERA_PERSPECTIVE", "u32", u(tag::CAMERA_PERSPECTIVE)),
+        ("UPPER_END_HEIGHT", "u32", u(tag::UPPER_END_HEIGHT)),
+        ("UPPER_END_DISTANCE", "u32", u(tag::UPPER_END_DISTANCE)),
+        ("PI", "f32", f(std::f64::consts::PI)),
+        ("TAU", "f32", f(std::f64::consts::TAU)),
+        ("FRAC_PI_2", "f32", f(std::f64::consts::FRAC_PI_2)),
+        ("DEGREES_PER_RADIAN", "f32", f(180.0 / std::f64::consts::PI)),
+        (
+            "MIN_MISS_DISTANCE_KM",
+            "f32",
+            f(skyglow_core::integrand::MIN_MISS_DISTANCE_KM),
+        ),
+        (
+            "RAYLEIGH_PHASE_MAX",
+            "f32",
+            f(skyglow_core::atmosphere::RAYLEIGH_PHASE_MAX),
+        ),
+        (
+            "RAYLEIGH_PHASE_SCALE",
+            "f32",
+            f(3.0 / (16.0 * std::f64::consts::PI)),
+        ),
+        (
+            "DOUBLE_SCATTERING_MOLECULAR_WEIGHT",
+            "f32",
+            f(skyglow_core::atmosphere::DOUBLE_SCATTERING_MOLECULAR_WEIGHT),
+        ),
+        (
+            "CD_M2_PER_CD_KM2",
+            "f32",
+            f(skyglow_core::units::CD_M2_PER_CD_KM2),
+        ),
+        ("KINK1_COT_1986", "f32", f(k86[0])),
+        ("KINK2_COT_1986", "f32", f(k86[1])),
+        ("KINK1_COT_1991", "f32", f(k91[0])),
+        ("KINK2_COT_1991", "f32", f(k91[1])),
+    ]
+}
+
+/// The constants in the twin: the same values the WGSL gets (see [`shader_constants`]).
+pub mod consts {
+    /// π as f32.
+    pub const PI: f32 = std::f32::consts::PI;
+    /// 2π as f32.
+    pub const TAU: f32 = std::f32::consts::TAU;
+    /// π/2 as f32.
+    pub const FRAC_PI_2: f32 = std::f32::consts::FRAC_PI_2;
+    /// 180/π as f32.
+    pub const DEGREES_PER_RADIAN: f32 = (180.0 / std::f64::consts::PI) as f32;
+    /// core `MIN_MISS_DISTANCE_KM` as f32.
+    pub const MIN_MISS_DISTANCE_KM: f32 = skyglow_core::integrand::MIN_MISS_DISTANCE_KM as f32;
+    /// core `RAYLEIGH_PHASE_MAX` as f32.
+    pub const RAYLEIGH_PHASE_MAX: f32 = skyglow_core::atmosphere::RAYLEIGH_PHASE_MAX as f32;
+    /// 3/(16π) as f32.
+    pub const RAYLEIGH_PHASE_SCALE: f32 = (3.0 / (16.0 * std::f64::consts::PI)) as f32;
+    /// core `DOUBLE_SCATTERING_MOLECULAR_WEIGHT` as f32.
+    pub const DOUBLE_SCATTERING_MOLECULAR_WEIGHT: f32 =
+        skyglow_core::atmosphere::DOUBLE_SCATTERING_MOLECULAR_WEIGHT as f32;
+    /// core `CD_M2_PER_CD_KM2` as f32.
+    pub const CD_M2_PER_CD_KM2: f32 = skyglow_core::units::CD_M2_PER_CD_KM2 as f32;
+}
+
+/// cot of the two phase-function kinks of `phase` in f64 (so that cot 90° is ~0, as in the core),
+/// for the shader constants and the twin's `kink_cotangents`.
+pub fn kink_cotangents_f64(phase: AerosolPhase) -> [f64; 2] {
+    let k = phase.kinks_rad();
+    [k[0].cos() / k[0].sin(), k[1].cos() / k[1].sin()]
+}
+
+/// An f32 as a WGSL literal that parses back to the same bits.
+pub fn wgsl_f32(v: f32) -> String {
+    // `{:e}` prints the shortest representation that round-trips.
+    format!("{v:e}f")
+}
+
+/// The optics of one city element (core: [`Optics`]), as the shaders read them.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct GpuOptics {
+    /// `Emission::lambertian_cd`, cd.
+    pub lambertian_cd: f32,
+    /// `Emission::psi4_cd`, cd.
+    pub psi4_cd: f32,
+    /// `Coefficients::molecular_per_km`, km⁻¹.
+    pub molecular_per_km: f32,
+    /// `Coefficients::aerosol_scattering_per_km`, km⁻¹.
+    pub aerosol_scattering_per_km: f32,
+    /// `Coefficients::aerosol_extinction_per_km`, km⁻¹.
+    pub aerosol_extinction_per_km: f32,
+    /// `Coefficients::molecular_scale_per_km`, km⁻¹.
+    pub molecular_scale_per_km: f32,
+    /// `Coefficients::aerosol_scale_per_km`, km⁻¹.
+    pub aerosol_scale_per_km: f32,
+    /// `Earth::Curved::sphere_radius_km`, km (0 on a flat Earth).
+    pub sphere_radius_km: f32,
+    /// `Optics::flat_top_km`, km.
+    pub flat_top_km: f32,
+    /// `ColumnRule::max_efolds`.
+    pub column_max_efolds: f32,
+    /// `ColumnRule::nodes` (1..=[`GAUSS_LEGENDRE_MAX_ORDER`]).
+    pub column_nodes: u32,
+    /// `Optics::aerosol_phase` as a [`tag`].
+    pub aerosol_phase: u32,
+    /// `Optics::double_scattering`: 1 on, 0 off.
+    pub double_scattering: u32,
+    /// `Optics::earth` as a [`tag`].
+    pub earth: u32,
+    /// Padding to 16 bytes.
+    pub pad0: u32,
+    /// Padding to 16 bytes.
+    pub pad1: u32,
+}
+
+impl From<&Optics> for GpuOptics {
+    fn from(o: &Optics) -> Self {
+        let c = &o.coefficients;
+        let (earth, sphere_radius_km) = match o.earth {
+            Earth::Flat => (tag::EARTH_FLAT, 0.0),
+            Earth::Curved { sphere_radius_km } => (tag::EARTH_CURVED, sphere_radius_km as f32),
+        };
+        GpuOptics {
+            lambertian_cd: o.emission.lambertian_cd as f32,
+            psi4_cd: o.emission.psi4_cd as f32,
+            molecular_per_km: c.molecular_per_km as f32,
+            aerosol_scattering_per_km: c.aerosol_scattering_per_km as f32,
+            aerosol_extinction_per_km: c.aerosol_extinction_per_km as f32,
+            molecular_scale_per_km: c.molecular_scale_per_km as f32,
+            aerosol_scale_per_km: c.aerosol_scale_per_km as f32,
+            sphere_radius_km,
+            flat_top_km: o.flat_top_km as f32,
+            column_max_efolds: o.column_rule.max_efolds as f32,
+            column_nodes: o.column_rule.nodes as u32,
+            aerosol_phase: match o.aerosol_phase {
+                AerosolPhase::Garstang1986 => tag::PHASE_GARSTANG1986,
+                AerosolPhase::Garstang1991 => tag::PHASE_GARSTANG1991,
+            },
+            double_scattering: u32::from(o.double_scattering),
+            earth,
+            pad0: 0,
+            pad1: 0,
+        }
+    }
+}
+
+/// One prepared city (core: [`PreparedCity`]), as the shaders read it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct GpuCity {
+    /// Azimuth from the observer, radians clockwise from north.
+    pub azimuth_rad: f32,
+    /// Ground distance of the centre, km.
+    pub distance_km: f32,
+    /// Height of the observer above the city's ground, km.
+    pub observer_height_km: f32,
+    /// Disk radius, km; 0 for a point city.
+    pub disk_radius_km: f32,
+    /// The optics.
+    pub optics: GpuOptics,
+}
+
+impl From<&PreparedCity> for GpuCity {
+    fn from(c: &PreparedCity) -> Self {
+        GpuCity {
+            azimuth_rad: c.azimuth_rad as f32,
+            distance_km: c.distance_km as f32,
+            observer_height_km: c.observer_height_km as f32,
+            disk_radius_km: c.disk_radius_km.unwrap_or(0.0) as f32,
+            optics: GpuOptics::from(&c.optics),
+        }
+    }
+}
+
+/// A camera (core: [`Camera`]) with its angles in radians.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct GpuCamera {
+    /// [`tag`] `CAMERA_*`.
+    pub kind: u32,
+    /// Panorama: zenith angle of the top edge; perspective: yaw. Radians.
+    pub a_rad: f32,
+    /// Perspective: pitch, radians.
+    pub b_rad: f32,
+    /// Perspective: vertical field of view, radians.
+    pub c_rad: f32,
+}
+
+impl From<&Camera> for GpuCamera {
+    fn from(c: &Camera) -> Self {
+        match *c {
+            Camera::AllSky => GpuCamera {
+                kind: tag::CAMERA_ALLSKY,
+                a_rad: 0.0,
+                b_rad: 0.0,
+                c_rad: 0.0,
+            },
+            Camera::Panorama { top_zenith_deg } => GpuCamera {
+                kind: tag::CAMERA_PANORAMA,
+                a_rad: top_zenith_deg.to_radians() as f32,
+                b_rad: 0.0,
+                c_rad: 0.0,
+            },
+            Camera::Perspective {
+                yaw_deg,
+                pitch_deg,
+                fov_deg,
+            } => GpuCamera {
+                kind: tag::CAMERA_PERSPECTIVE,
+                a_rad: yaw_deg.to_radians() as f32,
+                b_rad: pitch_deg.to_radians() as f32,
+                c_rad: fov_deg.to_radians() as f32,
+            },
+        }
+    }
+}
+
+/// The settings of a sampling method (core: [`Method`] minus `Reference`), flattened.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct GpuMethod {
+    /// [`tag`] `METHOD_*`.
+    pub kind: u32,
+    /// `DiskRule::azimuth_nodes`.
+    pub disk_azimuth_nodes: u32,
+    /// `DiskRule::radial_nodes`.
+    pub disk_radial_nodes: u32,
+    /// `UniformParams::samples`.
+    pub uniform_samples: u32,
+    /// `UniformParams::spacing_fraction_of_distance`.
+    pub uniform_spacing_fraction: f32,
+    /// `PaperParams::threshold`.
+    pub paper_threshold: f32,
+    /// `PaperParams::horizon_rule`: 1 on, 0 off.
+    pub paper_horizon_rule: u32,
+    /// `PaperParams::horizon_zenith_deg`, in radians.
+    pub paper_horizon_zenith_rad: f32,
+    /// `PaperParams::horizon_beta_deg`, in radians.
+    pub paper_horizon_beta_rad: f32,
+    /// `PaperParams::interval_fraction_of_distance`.
+    pub paper_interval_fraction: f32,
+    /// `PaperParams::max_depth` (< [`PAPER_STACK_SIZE`]).
+    pub paper_max_depth: u32,
+    /// `PaperParams::upper_end` kind, [`tag`] `UPPER_END_*`.
+    pub paper_upper_end: u32,
+    /// `PaperParams::upper_end` value (km, or a multiple of D).
+    pub paper_upper_end_value: f32,
+    /// `PaperParams::max_path_km`.
+    pub paper_max_path_km: f32,
+    /// `PaperParams::max_initial_intervals`.
+    pub paper_max_initial_intervals: u32,
+    /// `DirectRule::nodes`.
+    pub fast_nodes: u32,
+    /// `DirectRule::max_panel_width`.
+    pub fast_max_panel_width: f32,
+    /// `DirectRule::tail_fraction`.
+    pub fast_tail_fraction: f32,
+    /// Padding to 16 bytes.
+    pub pad0: u32,
+    /// Padding to 16 bytes.
+    pub pad1: u32,
+}
+
+/// Why a method cannot run on the GPU.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum UnsupportedMethod {
+    /// The reference method is adaptive with a heap of panels: it stays on the CPU.
+    #[error("the `reference` method runs on the CPU only (use --backend cpu or auto)")]
+    Reference,
+    /// A setting is outside what the shaders were built for.
+    #[error("{0}")]
+    Setting(String),
+}
+
+impl GpuMethod {
+    fn base(kind: u32, disk: DiskRule) -> GpuMethod {
+        GpuMethod {
+            kind,
+            disk_azimuth_nodes: disk.azimuth_nodes as u32,
+            disk_radial_nodes: disk.radial_nodes as u32,
+            ..GpuMethod::zeroed()
+        }
+    }
+
+    fn uniform(p: &UniformParams) -> GpuMethod {
+        GpuMethod {
+            uniform_samples: p.samples.min(u32::MAX as usize) as u32,
+            uniform_spacing_fraction: p.spacing_fraction_of_distance as f32,
+            ..GpuMethod::base(tag::METHOD_UNIFORM, p.disk)
+        }
+    }
+
+    fn paper(p: &PaperParams) -> GpuMethod {
+        let (upper_end, value) = match p.upper_end {
+            UpperEnd::HeightKm(h) => (tag::UPPER_END_HEIGHT, h),
+            UpperEnd::DistanceMultiple(m) => (tag::UPPER_END_DISTANCE, m),
+        };
+        GpuMethod {
+            paper_threshold: p.threshold as f32,
+            paper_horizon_rule: u32::from(p.horizon_rule),
+            paper_horizon_zenith_rad: p.horizon_zenith_deg.to_radians() as f32,
+            paper_horizon_beta_rad: p.horizon_beta_deg.to_radians() as f32,
+            paper_interval_fraction: p.interval_fraction_of_distance as f32,
+            paper_max_depth: p.max_depth,
+            paper_upper_end: upper_end,
+            paper_upper_end_value: value as f32,
+            paper_max_path_km: p.max_path_km.min(f64::from(UNBOUNDED_KM)) as f32,
+            paper_max_initial_intervals: p.max_initial_intervals.min(u32::MAX as usize) as u32,
+            ..GpuMethod::base(tag::METHOD_PAPER, p.disk)
+        }
+    }
+
+    fn fast(p: &FastParams) -> GpuMethod {
+        let rule = p.rule();
+        GpuMethod {
+            fast_nodes: rule.nodes as u32,
+            fast_max_panel_width: rule.max_panel_width as f32,
+            fast_tail_fraction: rule.tail_fraction as f32,
+            ..GpuMethod::base(tag::METHOD_FAST, p.disk_rule())
+        }
+    }
+
+    /// The GPU form of `method`, or why it has none.
+    pub fn new(method: &Method) -> Result<GpuMethod, UnsupportedMethod> {
+        let m = match method {
+            Method::Reference(_) => return Err(UnsupportedMethod::Reference),
+            Method::Uniform(p) => GpuMethod::uniform(p),
+            Method::Paper(p) => GpuMethod::paper(p),
+            Method::Fast(p) => GpuMethod::fast(p),
+        };
+        m.check()?;
+        Ok(m)
+    }
+
+    fn check(&self) -> Result<(), UnsupportedMethod> {
+        let order = |name: &str, n: u32| {
+            if (1..=GAUSS_LEGENDRE_MAX_ORDER).contains(&n) {
+                Ok(())
+            } else {
+                Err(UnsupportedMethod::Setting(format!(
+                    "{name} = {n} is outside the GPU's Gauss–Legendre table (1..={GAUSS_LEGENDRE_MAX_ORDER})"
+                )))
+            }
+        };
+        order("disk azimuth_nodes", self.disk_azimuth_nodes)?;
+        order("disk radial_nodes", self.disk_radial_nodes)?;
+        if self.kind == tag::METHOD_FAST {
+            order("fast nodes", self.fast_nodes)?;
+        }
+        if self.kind == tag::METHOD_PAPER && self.paper_max_depth >= PAPER_STACK_SIZE {
+            return Err(UnsupportedMethod::Setting(format!(
+                "paper max_depth = {} is deeper than the GPU's stack allows (at most {})",
+                self.paper_max_depth,
+                PAPER_STACK_SIZE - 1
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Where the frame's pixels are: a window of a larger (virtual) image, so that a zoomed view
+/// renders only what it shows; and which rows of the window this dispatch covers (a tile).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct GpuFrame {
+    /// Width of the whole (virtual) image, pixels.
+    pub virtual_width: u32,
+    /// Height of the whole (virtual) image, pixels.
+    pub virtual_height: u32,
+    /// Left edge of the window in the virtual image.
+    pub x0: u32,
+    /// Top edge of the window in the virtual image.
+    pub y0: u32,
+    /// Width of the window, pixels.
+    pub width: u32,
+    /// Height of the window, pixels.
+    pub height: u32,
+    /// First row of the window in this tile.
+    pub tile_row: u32,
+    /// Rows in this tile.
+    pub tile_rows: u32,
+}
+
+/// Everything one dispatch of the render kernel reads from its uniform buffer.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct RenderParams {
+    /// The window and the tile.
+    pub frame: GpuFrame,
+    /// The camera.
+    pub camera: GpuCamera,
+    /// The method.
+    pub method: GpuMethod,
+    /// Number of cities in the cities buffer.
+    pub city_count: u32,
+    /// Padding to 16 bytes.
+    pub pad0: u32,
+    /// Padding to 16 bytes.
+    pub pad1: u32,
+    /// Padding to 16 bytes.
+    pub pad2: u32,
+}
+
+/// One pixel of output.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct GpuPixel {
+    /// Luminance, cd/m² (0 off the sky).
+    pub luminance_cd_m2: f32,
+    /// Integrand evaluations spent on this pixel (saturating).
+    pub evaluations: u32,
+    /// 1 when the pixel looks at the sky.
+    pub in_sky: u32,
+    /// Padding to 16 bytes.
+    pub pad0: u32,
+}
+
+/// The uniform of the leaf-function harness: which function, over how many cases.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct LeafParams {
+    /// Which leaf function, a [`crate::harness::Leaf`] tag.
+    pub function: u32,
+    /// Number of cases.
+    pub count: u32,
+    /// Number of cities in the cities buffer.
+    pub city_count: u32,
+    /// Padding to 16 bytes.
+    pub pad0: u32,
+    /// The camera (for `camera_direction`).
+    pub camera: GpuCamera,
+    /// The method (for the samplers).
+    pub method: GpuMethod,
+}
+
+/// The Gauss–Legendre rules of orders 1..=[`GAUSS_LEGENDRE_MAX_ORDER`] as (node, weight) pairs,
+/// order n at offset n(n−1)/2, taken from core's rules and rounded once.
+pub fn gauss_legendre_table() -> Vec<[f32; 2]> {
+    let mut table = Vec::with_capacity(GAUSS_LEGENDRE_TABLE_LEN as usize);
+    for n in 1..=GAUSS_LEGENDRE_MAX_ORDER as usize {
+        let rule = skyglow_core::quadrature::GaussLegendre::of_order(n);
+        for (x, w) in rule.nodes.iter().zip(&rule.weights) {
+            table.push([*x as f32, *w as f32]);
+        }
+    }
+    table
+}

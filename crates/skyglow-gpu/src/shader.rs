@@ -1,0 +1,109 @@
+//! The WGSL sources: a prelude of constants emitted from Rust (so that host and shader share one
+//! definition of each), the library files (one per core module, each function named after its
+//! Rust twin) and the entry points. Sources are assembled by concatenation; WGSL needs no
+//! declaration order.
+
+use crate::harness::Leaf;
+use crate::layout::shader_constants;
+
+/// The library, in dependency order (for people; WGSL does not care).
+const LIBRARY: [(&str, &str); 8] = [
+    ("layout.wgsl", include_str!("../shaders/layout.wgsl")),
+    ("common.wgsl", include_str!("../shaders/common.wgsl")),
+    ("geometry.wgsl", include_str!("../shaders/geometry.wgsl")),
+    (
+        "extinction.wgsl",
+        include_str!("../shaders/extinction.wgsl"),
+    ),
+    (
+        "atmosphere.wgsl",
+        include_str!("../shaders/atmosphere.wgsl"),
+    ),
+    ("integrand.wgsl", include_str!("../shaders/integrand.wgsl")),
+    ("methods.wgsl", include_str!("../shaders/methods.wgsl")),
+    ("sky.wgsl", include_str!("../shaders/sky.wgsl")),
+];
+
+/// The render kernel's entry file.
+const RENDER: &str = include_str!("../shaders/render.wgsl");
+/// The leaf-function harness's entry file.
+const LEAF: &str = include_str!("../shaders/leaf.wgsl");
+
+/// Name of the render kernel's entry point.
+pub const RENDER_ENTRY: &str = "render_main";
+/// Name of the leaf harness's entry point.
+pub const LEAF_ENTRY: &str = "leaf_main";
+/// The override constant that specialises the render pipeline to one method.
+pub const METHOD_KIND_OVERRIDE: &str = "METHOD_KIND";
+
+/// One complete shader module.
+#[derive(Debug, Clone)]
+pub struct ShaderModuleSource {
+    /// A name for messages.
+    pub name: &'static str,
+    /// The WGSL.
+    pub source: String,
+    /// Its compute entry point.
+    pub entry_point: &'static str,
+    /// The override constants it declares, with a value that tests may give them.
+    pub overrides: Vec<(&'static str, f64)>,
+}
+
+/// The generated prelude: every shared constant, and the harness's function tags.
+pub fn prelude() -> String {
+    let mut s = String::from("// Generated from src/layout.rs and src/harness.rs: do not edit.\n");
+    for (name, ty, value) in shader_constants() {
+        s.push_str(&format!("const {name}: {ty} = {value};\n"));
+    }
+    for leaf in Leaf::ALL {
+        s.push_str(&format!(
+            "const {}: u32 = {}u;\n",
+            leaf.wgsl_name(),
+            leaf as u32
+        ));
+    }
+    s
+}
+
+fn assemble(entry_name: &str, entry: &str) -> String {
+    let mut s = prelude();
+    for (name, text) in LIBRARY {
+        s.push_str(&format!("\n// ---- {name}\n"));
+        s.push_str(text);
+    }
+    s.push_str(&format!("\n// ---- {entry_name}\n"));
+    s.push_str(entry);
+    s
+}
+
+/// The render kernel: one invocation per pixel of a tile.
+pub fn render_module() -> ShaderModuleSource {
+    ShaderModuleSource {
+        name: "render",
+        source: assemble("render.wgsl", RENDER),
+        entry_point: RENDER_ENTRY,
+        overrides: vec![(METHOD_KIND_OVERRIDE, 0.0)],
+    }
+}
+
+/// The leaf-function harness: one invocation per case of an input table.
+pub fn leaf_module() -> ShaderModuleSource {
+    ShaderModuleSource {
+        name: "leaf",
+        source: assemble("leaf.wgsl", LEAF),
+        entry_point: LEAF_ENTRY,
+        overrides: Vec::new(),
+    }
+}
+
+/// Every shader module this crate builds.
+pub fn all_modules() -> Vec<ShaderModuleSource> {
+    vec![render_module(), leaf_module()]
+}
+
+/// The library files by name (for tests that check every WGSL function has a Rust twin).
+pub fn library_files() -> impl Iterator<Item = (&'static str, &'static str)> {
+    LIBRARY
+        .into_iter()
+        .chain([("render.wgsl", RENDER), ("leaf.wgsl", LEAF)])
+}

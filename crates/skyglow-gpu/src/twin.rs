@@ -1,0 +1,1297 @@
+//! The CPU f32 twin of the WGSL: every shader function, under the same name, with the same f32
+//! formulation, so that the shaders can be tested against it stage by stage and it can be tested
+//! against the core's f64 (the ground truth) on the CPU, without a GPU.
+//!
+//! Each function names its core twin. Where the WGSL cannot do what the core does (no `expm1`, no
+//! infinity, no recursion), the formulation here is the WGSL's, not the core's:
+//! * [`one_minus_exp_ratio`] is a Taylor series near 0 instead of `expm1`;
+//! * infinite ends are [`UNBOUNDED_KM`] plus a flag, infinite bounds [`HUGE_BOUND`];
+//! * the paper sampler's recursion is an explicit stack with the same samples in the same order;
+//! * sums are compensated (Kahan), so that thousands of f32 terms stay accurate;
+//! * `sinh`, `cosh`, `asinh` are written out so that they never overflow and stay accurate near 0.
+
+use crate::layout::consts::*;
+use crate::layout::{
+    FAST_MAX_DOUBLINGS, GpuCamera, GpuCity, GpuMethod, GpuOptics, GpuPixel, HUGE_BOUND,
+    MAX_BREAKPOINTS, PAPER_STACK_SIZE, UNBOUNDED_KM, kink_cotangents_f64, tag,
+};
+use skyglow_core::atmosphere::AerosolPhase;
+
+/// The Gauss–Legendre rules the shaders read (see [`crate::layout::gauss_legendre_table`]).
+fn gl_table() -> &'static [[f32; 2]] {
+    static TABLE: std::sync::OnceLock<Vec<[f32; 2]>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(crate::layout::gauss_legendre_table)
+}
+
+/// Node i (in [−1, 1]) and weight of the n-point Gauss–Legendre rule.
+#[inline]
+pub fn gauss_legendre_node(n: u32, i: u32) -> [f32; 2] {
+    gl_table()[(n * (n - 1) / 2 + i) as usize]
+}
+
+/// A compensated (Kahan) running sum.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct KahanSum {
+    /// The sum so far.
+    pub sum: f32,
+    /// The running compensation.
+    pub compensation: f32,
+}
+
+/// Add `x` to a compensated sum.
+#[inline]
+pub fn kahan_add(k: &mut KahanSum, x: f32) {
+    let y = x - k.compensation;
+    let t = k.sum + y;
+    k.compensation = (t - k.sum) - y;
+    k.sum = t;
+}
+
+/// sinh, accurate near 0 and without overflow for |w| ≤ 88.
+#[inline]
+pub fn sinh_f32(w: f32) -> f32 {
+    if w.abs() < 0.5 {
+        let w2 = w * w;
+        w * (1.0 + w2 * (1.0 / 6.0 + w2 * (1.0 / 120.0 + w2 * (1.0 / 5040.0 + w2 / 362880.0))))
+    } else {
+        let e = w.abs().min(88.0).exp();
+        (0.5 * (e - 1.0 / e)).copysign(w)
+    }
+}
+
+/// cosh without overflow for |w| ≤ 88.
+#[inline]
+pub fn cosh_f32(w: f32) -> f32 {
+    let e = w.abs().min(88.0).exp();
+    0.5 * (e + 1.0 / e)
+}
+
+/// asinh, accurate near 0 and without overflow for any finite x.
+#[inline]
+pub fn asinh_f32(x: f32) -> f32 {
+    let a = x.abs();
+    let r = if a > 1.0e4 {
+        (2.0 * a).ln()
+    } else if a < 0.5 {
+        // asinh a = 2 asinh(y) with y = sinh(w/2) = a / sqrt(2 + 2 sqrt(1 + a²)) ≤ 0.243, then the
+        // series y − y³/6 + 3y⁵/40 − 15y⁷/336 + 105y⁹/3456 − 945y¹¹/42240 (next term < 1e-9 y).
+        let y = a / (2.0 + 2.0 * (1.0 + a * a).sqrt()).sqrt();
+        let y2 = y * y;
+        2.0 * y
+            * (1.0
+                + y2 * (-1.0 / 6.0
+                    + y2 * (3.0 / 40.0
+                        + y2 * (-15.0 / 336.0 + y2 * (105.0 / 3456.0 + y2 * (-945.0 / 42240.0))))))
+    } else {
+        (a + (a * a + 1.0).sqrt()).ln()
+    };
+    r.copysign(x)
+}
+
+/// Wrap an angle to [−π, π] (core: `sky::wrap_angle`).
+#[inline]
+pub fn wrap_angle(angle: f32) -> f32 {
+    let shifted = angle + PI;
+    let a = shifted - TAU * (shifted / TAU).floor() - PI;
+    if a < -PI {
+        a + TAU
+    } else if a > PI {
+        a - TAU
+    } else {
+        a
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// geometry.rs
+
+/// One line of sight against one element (core: `geometry::SightLine`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SightLine {
+    /// cos z.
+    pub cos_zenith: f32,
+    /// A, km.
+    pub observer_height_km: f32,
+    /// R, km; 0 on a flat Earth.
+    pub sphere_radius_km: f32,
+    /// l, km.
+    pub element_distance_km: f32,
+    /// u*, km.
+    pub closest_approach_km: f32,
+    /// s_min, km.
+    pub miss_distance_km: f32,
+    /// d(s cos ψ)/du.
+    pub rise_per_km: f32,
+    /// s cos ψ at u = 0, km.
+    pub plane_height_km: f32,
+    /// u0, km.
+    pub start_km: f32,
+    /// Whether the line ever rises above the element's horizon plane.
+    pub visible: bool,
+}
+
+/// The geometry at one point (core: `geometry::PointGeometry`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointGeometry {
+    /// s, km.
+    pub s_km: f32,
+    /// h, km.
+    pub height_km: f32,
+    /// ψ, radians.
+    pub psi: f32,
+    /// cos ψ.
+    pub cos_psi: f32,
+    /// ω, radians.
+    pub omega: f32,
+    /// cos ω.
+    pub cos_omega: f32,
+}
+
+/// Twin of `SightLine::new`. `earth` is a [`tag`], `sphere_radius_km` ignored on a flat Earth.
+pub fn sight_line_new(
+    zenith: f32,
+    beta: f32,
+    distance_km: f32,
+    observer_height_km: f32,
+    earth: u32,
+    sphere_radius_km: f32,
+) -> SightLine {
+    let (sin_z, cos_z) = zenith.sin_cos();
+    let (sin_b, cos_b) = beta.sin_cos();
+    let v = [sin_z * cos_b, sin_z * sin_b, cos_z];
+    let d = distance_km;
+    let a = observer_height_km;
+    // O − X and the vertical n at X, with X towards +x from O; the y component of O − X is 0.
+    let mut ox0 = -d;
+    let mut ox2 = a;
+    let mut n0 = 0.0;
+    let mut n2 = 1.0;
+    let mut plane_height_km = a;
+    let mut r = 0.0;
+    if earth == tag::EARTH_CURVED {
+        r = sphere_radius_km;
+        let chi = d / r;
+        let (sin_chi, cos_chi) = chi.sin_cos();
+        let half = (0.5 * chi).sin();
+        let sag = 2.0 * r * half * half;
+        ox0 = -r * sin_chi;
+        ox2 = a + sag;
+        n0 = sin_chi;
+        n2 = cos_chi;
+        plane_height_km = a * cos_chi - sag;
+    }
+    let closest_approach_km = -(ox0 * v[0] + ox2 * v[2]);
+    // (O − X) × v with (O − X)_y = 0: every component is a product or, for A ≥ 0 and cos z ≥ 0,
+    // a sum of non-negative terms when looking towards the element, so s_min keeps its relative
+    // accuracy even when the line passes close to the element.
+    let c0 = -ox2 * v[1];
+    let c1 = ox2 * v[0] - ox0 * v[2];
+    let c2 = ox0 * v[1];
+    let miss_distance_km = (c0 * c0 + c1 * c1 + c2 * c2).sqrt();
+    let element_distance_km = (ox0 * ox0 + ox2 * ox2).sqrt();
+    let rise_per_km = v[0] * n0 + v[2] * n2;
+    let mut start_km = 0.0;
+    let mut visible = true;
+    if plane_height_km < 0.0 {
+        if rise_per_km > 0.0 {
+            start_km = -plane_height_km / rise_per_km;
+        } else {
+            visible = false;
+        }
+    }
+    SightLine {
+        cos_zenith: cos_z,
+        observer_height_km: a,
+        sphere_radius_km: r,
+        element_distance_km,
+        closest_approach_km,
+        miss_distance_km,
+        rise_per_km,
+        plane_height_km,
+        start_km,
+        visible,
+    }
+}
+
+/// Twin of `SightLine::height_km`.
+#[inline]
+pub fn sight_line_height_km(line: &SightLine, u: f32) -> f32 {
+    let a = line.observer_height_km;
+    if line.sphere_radius_km <= 0.0 {
+        return a + u * line.cos_zenith;
+    }
+    let r = line.sphere_radius_km;
+    let ra = r + a;
+    let rise = u * u + 2.0 * u * ra * line.cos_zenith;
+    let q2 = ra * ra + rise;
+    (a * (2.0 * r + a) + rise) / (q2.sqrt() + r)
+}
+
+/// Twin of `SightLine::distance_at_scattering_angle`, given cot ω (computed once in f64).
+#[inline]
+pub fn sight_line_distance_at_scattering_angle(line: &SightLine, cot_omega: f32) -> f32 {
+    line.closest_approach_km - line.miss_distance_km * cot_omega
+}
+
+/// Twin of `SightLine::at`, with the offset u − u* given exactly (the fast method knows it as
+/// s_min sinh w; recomputing it from u would lose its relative accuracy next to u*).
+#[inline]
+pub fn sight_line_at_offset(line: &SightLine, u: f32, dx: f32) -> PointGeometry {
+    let s = (line.miss_distance_km * line.miss_distance_km + dx * dx).sqrt();
+    let s_cos_psi = line.plane_height_km + u * line.rise_per_km;
+    let s_sin_psi = ((s - s_cos_psi) * (s + s_cos_psi)).max(0.0).sqrt();
+    let psi = s_sin_psi.atan2(s_cos_psi);
+    let cos_psi = if s > 0.0 { s_cos_psi / s } else { 1.0 };
+    let omega = line.miss_distance_km.atan2(-dx);
+    let cos_omega = if s > 0.0 { -dx / s } else { 0.0 };
+    let height_km = if line.sphere_radius_km <= 0.0 {
+        s_cos_psi
+    } else {
+        sight_line_height_km(line, u)
+    };
+    PointGeometry {
+        s_km: s,
+        height_km,
+        psi,
+        cos_psi,
+        omega,
+        cos_omega,
+    }
+}
+
+/// Twin of `SightLine::at`.
+#[inline]
+pub fn sight_line_at(line: &SightLine, u: f32) -> PointGeometry {
+    sight_line_at_offset(line, u, u - line.closest_approach_km)
+}
+
+// ---------------------------------------------------------------------------------------------
+// extinction.rs
+
+/// Twin of `extinction::one_minus_exp_ratio`: g(x) = (1 − e^{−x})/x, by its Taylor series where
+/// 1 − e^{−x} would cancel (|x| < 0.5; the first dropped term is below 6e-10) and directly beyond.
+#[inline]
+pub fn one_minus_exp_ratio(x: f32) -> f32 {
+    if x.abs() < 0.5 {
+        // Σ (−x)^n / (n+1)!, n = 0..8, by Horner.
+        1.0 - x
+            * (1.0 / 2.0
+                - x * (1.0 / 6.0
+                    - x * (1.0 / 24.0
+                        - x * (1.0 / 120.0
+                            - x * (1.0 / 720.0
+                                - x * (1.0 / 5040.0 - x * (1.0 / 40320.0 - x / 362880.0)))))))
+    } else {
+        (1.0 - (-x).exp()) / x
+    }
+}
+
+/// Twin of `extinction::flat_column_km`.
+#[inline]
+pub fn flat_column_km(k: f32, start_height_km: f32, length_km: f32, cos_zenith: f32) -> f32 {
+    (-k * start_height_km).exp() * length_km * one_minus_exp_ratio(k * length_km * cos_zenith)
+}
+
+/// Height along a straight path from height h0 (radius r0 = R + h0) at cos ζ = mu (core: the
+/// `height_at` closure of `curved_column_km`).
+#[inline]
+pub fn curved_path_height_km(h0: f32, r0: f32, mu: f32, t: f32) -> f32 {
+    let rise = t * t + 2.0 * t * r0 * mu;
+    h0 + rise / ((r0 * r0 + rise).sqrt() + r0)
+}
+
+/// Twin of `extinction::curved_column_km`, panels at e¹, e³, e⁷, … and `nodes`-point rules.
+pub fn curved_column_km(
+    k: f32,
+    sphere_radius_km: f32,
+    start_height_km: f32,
+    length_km: f32,
+    cos_zenith: f32,
+    nodes: u32,
+    max_efolds: f32,
+) -> f32 {
+    if length_km <= 0.0 {
+        return 0.0;
+    }
+    let r = sphere_radius_km;
+    let h0 = start_height_km;
+    let r0 = r + h0;
+    let mu = cos_zenith.clamp(0.0, 1.0);
+    let h_end = curved_path_height_km(h0, r0, mu, length_km);
+    let mut total = KahanSum::default();
+    let mut t_lo = 0.0f32;
+    let mut efolds = 1.0f32;
+    loop {
+        let dh = efolds / k.max(1.0e-30);
+        let last = h0 + dh >= h_end || efolds > max_efolds;
+        let t_hi = if last {
+            length_km
+        } else {
+            // Distance at which the height is h0 + dh (core: `distance_at_rise`).
+            let r2_minus_r02 = dh * (2.0 * r + 2.0 * h0 + dh);
+            (r2_minus_r02 / (r0 * mu + (r0 * r0 * mu * mu + r2_minus_r02).sqrt())).min(length_km)
+        };
+        if t_hi > t_lo {
+            let half = 0.5 * (t_hi - t_lo);
+            let mid = 0.5 * (t_hi + t_lo);
+            let mut panel = 0.0f32;
+            for i in 0..nodes {
+                let [x, w] = gauss_legendre_node(nodes, i);
+                let t = mid + half * x;
+                panel += w * (-k * curved_path_height_km(h0, r0, mu, t)).exp();
+            }
+            kahan_add(&mut total, panel * half);
+        }
+        if last || t_hi >= length_km {
+            break;
+        }
+        t_lo = t_hi;
+        efolds = 2.0 * efolds + 1.0;
+    }
+    total.sum
+}
+
+// ---------------------------------------------------------------------------------------------
+// emission.rs and atmosphere.rs
+
+/// Twin of `Emission::intensity_cd`.
+#[inline]
+pub fn emission_intensity_cd(optics: &GpuOptics, psi: f32, cos_psi: f32) -> f32 {
+    if psi > FRAC_PI_2 || cos_psi < 0.0 {
+        return 0.0;
+    }
+    let p2 = psi * psi;
+    optics.lambertian_cd * cos_psi + optics.psi4_cd * p2 * p2
+}
+
+/// Twin of `Emission::max_intensity_cd`.
+#[inline]
+pub fn emission_max_intensity_cd(optics: &GpuOptics) -> f32 {
+    let p2 = FRAC_PI_2 * FRAC_PI_2;
+    optics.lambertian_cd + optics.psi4_cd * p2 * p2
+}
+
+/// Twin of `atmosphere::rayleigh_phase`.
+#[inline]
+pub fn rayleigh_phase(cos_omega: f32) -> f32 {
+    RAYLEIGH_PHASE_SCALE * (1.0 + cos_omega * cos_omega)
+}
+
+/// `AerosolPhase::value` with ω in degrees.
+#[inline]
+pub fn aerosol_phase_value_deg(phase: u32, w: f32) -> f32 {
+    if phase == tag::PHASE_GARSTANG1991 {
+        if w <= 10.0 {
+            7.5 * (-0.1249 * w * w / (1.0 + 0.04996 * w * w)).exp()
+        } else if w <= 124.0 {
+            1.88 * (-0.07226 * w + 0.0002406 * w * w).exp()
+        } else {
+            0.025 + 0.015 * ((2.25 * w - 369.0) / DEGREES_PER_RADIAN).sin()
+        }
+    } else if w <= 10.0 {
+        7.0 * (-0.2462 * w).exp()
+    } else if w <= 90.0 {
+        0.9124 * (-0.04245 * w).exp()
+    } else {
+        0.02
+    }
+}
+
+/// Twin of `AerosolPhase::value` (ω in radians).
+#[inline]
+pub fn aerosol_phase_value(phase: u32, omega_rad: f32) -> f32 {
+    aerosol_phase_value_deg(phase, omega_rad * DEGREES_PER_RADIAN)
+}
+
+/// Twin of `AerosolPhase::sup_beyond`.
+pub fn aerosol_phase_sup_beyond(phase: u32, omega_rad: f32) -> f32 {
+    let w = (omega_rad * DEGREES_PER_RADIAN).clamp(0.0, 180.0);
+    if phase == tag::PHASE_GARSTANG1991 {
+        let mut sup = 0.04f32;
+        if w <= 124.0 {
+            sup = sup.max(aerosol_phase_value_deg(phase, w));
+        }
+        if w <= 10.0 {
+            sup = sup.max(aerosol_phase_value_deg(phase, 10.000_001));
+        }
+        sup
+    } else {
+        aerosol_phase_value_deg(phase, w)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// integrand.rs
+
+/// Whether the aerosol terms are present (core: `Optics::has_aerosols`).
+#[inline]
+pub fn optics_has_aerosols(o: &GpuOptics) -> bool {
+    o.aerosol_extinction_per_km > 0.0 || o.aerosol_scattering_per_km > 0.0
+}
+
+/// Twin of `Optics::columns`: molecular and aerosol columns (km) of a straight path.
+pub fn optics_columns(
+    o: &GpuOptics,
+    start_height_km: f32,
+    length_km: f32,
+    cos_zenith: f32,
+) -> [f32; 2] {
+    let aerosols = optics_has_aerosols(o);
+    if o.earth == tag::EARTH_FLAT {
+        let m = flat_column_km(
+            o.molecular_scale_per_km,
+            start_height_km,
+            length_km,
+            cos_zenith,
+        );
+        let a = if aerosols {
+            flat_column_km(
+                o.aerosol_scale_per_km,
+                start_height_km,
+                length_km,
+                cos_zenith,
+            )
+        } else {
+            0.0
+        };
+        [m, a]
+    } else {
+        let column = |k: f32| {
+            curved_column_km(
+                k,
+                o.sphere_radius_km,
+                start_height_km,
+                length_km,
+                cos_zenith,
+                o.column_nodes,
+                o.column_max_efolds,
+            )
+        };
+        let m = column(o.molecular_scale_per_km);
+        let a = if aerosols {
+            column(o.aerosol_scale_per_km)
+        } else {
+            0.0
+        };
+        [m, a]
+    }
+}
+
+/// Twin of `Optics::optical_depth`.
+#[inline]
+pub fn optics_optical_depth(o: &GpuOptics, molecular_km: f32, aerosol_km: f32) -> f32 {
+    o.molecular_per_km * molecular_km + o.aerosol_extinction_per_km * aerosol_km
+}
+
+/// Twin of `Optics::double_scattering_factor`.
+#[inline]
+pub fn optics_double_scattering_factor(o: &GpuOptics, molecular_km: f32, aerosol_km: f32) -> f32 {
+    if o.double_scattering == 0 {
+        return 1.0;
+    }
+    1.0 + DOUBLE_SCATTERING_MOLECULAR_WEIGHT * o.molecular_per_km * molecular_km
+        + o.aerosol_scattering_per_km * aerosol_km
+}
+
+/// Twin of `Optics::scattering`.
+#[inline]
+pub fn optics_scattering(o: &GpuOptics, height_km: f32, omega: f32, cos_omega: f32) -> f32 {
+    let mut value = o.molecular_per_km
+        * (-o.molecular_scale_per_km * height_km).exp()
+        * rayleigh_phase(cos_omega);
+    if o.aerosol_scattering_per_km > 0.0 {
+        value += o.aerosol_scattering_per_km
+            * (-o.aerosol_scale_per_km * height_km).exp()
+            * aerosol_phase_value(o.aerosol_phase, omega);
+    }
+    value
+}
+
+/// The integrand along one line of sight (core: `integrand::LineIntegrand`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineIntegrand {
+    /// The geometry.
+    pub line: SightLine,
+    /// Where the atmosphere ends, km ([`UNBOUNDED_KM`] when it does not).
+    pub end_km: f32,
+    /// Whether `end_km` is a real end (a flat Earth looking up).
+    pub end_bounded: bool,
+}
+
+/// Twin of `LineIntegrand::new`.
+pub fn line_integrand_new(
+    o: &GpuOptics,
+    zenith: f32,
+    beta: f32,
+    distance_km: f32,
+    observer_height_km: f32,
+) -> LineIntegrand {
+    let mut line = sight_line_new(
+        zenith,
+        beta,
+        distance_km,
+        observer_height_km,
+        o.earth,
+        o.sphere_radius_km,
+    );
+    line.miss_distance_km = line.miss_distance_km.max(MIN_MISS_DISTANCE_KM);
+    let mut end_km = UNBOUNDED_KM;
+    let mut end_bounded = false;
+    if o.earth == tag::EARTH_FLAT && line.cos_zenith > 0.0 {
+        let rise = o.flat_top_km - line.observer_height_km;
+        end_km = (rise / line.cos_zenith.max(1.0e-30))
+            .min(UNBOUNDED_KM)
+            .max(line.start_km);
+        end_bounded = true;
+    }
+    LineIntegrand {
+        line,
+        end_km,
+        end_bounded,
+    }
+}
+
+/// Twin of `LineIntegrand::value`, with u − u* given (see [`sight_line_at_offset`]).
+pub fn line_integrand_value_at_offset(o: &GpuOptics, f: &LineIntegrand, u: f32, dx: f32) -> f32 {
+    let line = &f.line;
+    if !line.visible || u < line.start_km || u > f.end_km {
+        return 0.0;
+    }
+    let p = sight_line_at_offset(line, u, dx);
+    let intensity = emission_intensity_cd(o, p.psi, p.cos_psi);
+    if intensity <= 0.0 {
+        return 0.0;
+    }
+    let xq = optics_columns(o, 0.0, p.s_km, p.cos_psi);
+    let qo = optics_columns(o, line.observer_height_km, u, line.cos_zenith);
+    let tau = optics_optical_depth(o, xq[0] + qo[0], xq[1] + qo[1]);
+    let ds = optics_double_scattering_factor(o, xq[0], xq[1]);
+    let scatter = optics_scattering(o, p.height_km, p.omega, p.cos_omega);
+    intensity / (p.s_km * p.s_km) * (-tau).exp() * ds * scatter
+}
+
+/// Twin of `LineIntegrand::value`.
+#[inline]
+pub fn line_integrand_value(o: &GpuOptics, f: &LineIntegrand, u: f32) -> f32 {
+    line_integrand_value_at_offset(o, f, u, u - f.line.closest_approach_km)
+}
+
+/// Twin of `LineIntegrand::tail_bound` ([`HUGE_BOUND`] where the core says infinity).
+pub fn line_integrand_tail_bound(o: &GpuOptics, f: &LineIntegrand, upper_km: f32) -> f32 {
+    let line = &f.line;
+    if !line.visible || upper_km >= f.end_km {
+        return 0.0;
+    }
+    let gap = upper_km - line.element_distance_km;
+    if gap <= 0.0 {
+        return HUGE_BOUND;
+    }
+    let h = sight_line_height_km(line, upper_km);
+    let qo = optics_columns(o, line.observer_height_km, upper_km, line.cos_zenith);
+    let transmission = (-optics_optical_depth(o, qo[0], qo[1])).exp();
+    let omega = line
+        .miss_distance_km
+        .atan2(line.closest_approach_km - upper_km);
+    let scatter_max =
+        o.molecular_per_km * (-o.molecular_scale_per_km * h).exp() * RAYLEIGH_PHASE_MAX
+            + o.aerosol_scattering_per_km
+                * (-o.aerosol_scale_per_km * h).exp()
+                * aerosol_phase_sup_beyond(o.aerosol_phase, omega);
+    emission_max_intensity_cd(o) * transmission * scatter_max / gap
+}
+
+/// cot of the kinks of the phase function `phase` (a [`tag`]), computed in f64 and rounded once.
+pub fn kink_cotangents(phase: u32) -> [f32; 2] {
+    let p = if phase == tag::PHASE_GARSTANG1991 {
+        AerosolPhase::Garstang1991
+    } else {
+        AerosolPhase::Garstang1986
+    };
+    let k = kink_cotangents_f64(p);
+    [k[0] as f32, k[1] as f32]
+}
+
+/// The breakpoints of a line integrand: `points[..count]`, increasing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Breakpoints {
+    /// The points, km.
+    pub points: [f32; MAX_BREAKPOINTS as usize],
+    /// How many are in use.
+    pub count: u32,
+}
+
+/// Twin of `LineIntegrand::breakpoints`: sorted by insertion, near-duplicates (1e-6 relative,
+/// about 8 f32 ulps; the core uses 1e-12 in f64) dropped.
+pub fn line_integrand_breakpoints(o: &GpuOptics, f: &LineIntegrand) -> Breakpoints {
+    let line = &f.line;
+    let start = line.start_km;
+    let end = f.end_km;
+    let mut raw = [0.0f32; MAX_BREAKPOINTS as usize];
+    let mut n = 0usize;
+    raw[n] = start;
+    n += 1;
+    let cot = kink_cotangents(o.aerosol_phase);
+    let mut candidates = [0.0f32; 5];
+    let mut candidate_count = 3usize;
+    candidates[0] = line.closest_approach_km;
+    candidates[1] = sight_line_distance_at_scattering_angle(line, cot[0]);
+    candidates[2] = sight_line_distance_at_scattering_angle(line, cot[1]);
+    if line.cos_zenith > 1.0e-3 {
+        for scale in [1.0 / o.aerosol_scale_per_km, 1.0 / o.molecular_scale_per_km] {
+            let rise = scale - line.observer_height_km;
+            if rise > 0.0 {
+                candidates[candidate_count] = rise / line.cos_zenith;
+                candidate_count += 1;
+            }
+        }
+    }
+    for &u in candidates.iter().take(candidate_count) {
+        if u > start && u < end && u < UNBOUNDED_KM {
+            raw[n] = u;
+            n += 1;
+        }
+    }
+    if f.end_bounded {
+        raw[n] = end;
+        n += 1;
+    }
+    // Insertion sort.
+    for i in 1..n {
+        let v = raw[i];
+        let mut j = i;
+        while j > 0 && raw[j - 1] > v {
+            raw[j] = raw[j - 1];
+            j -= 1;
+        }
+        raw[j] = v;
+    }
+    let mut out = Breakpoints {
+        points: [0.0; MAX_BREAKPOINTS as usize],
+        count: 0,
+    };
+    for &v in raw.iter().take(n) {
+        if out.count > 0 {
+            let last = out.points[out.count as usize - 1];
+            if (v - last).abs() <= 1.0e-6 * last.abs().max(1.0e-9) {
+                continue;
+            }
+        }
+        out.points[out.count as usize] = v;
+        out.count += 1;
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------------------------
+// methods
+
+/// A line integral and the integrand evaluations it took (core: `quadrature::Integral`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LineResult {
+    /// The integral, cd km⁻².
+    pub value: f32,
+    /// Integrand evaluations.
+    pub evaluations: u32,
+}
+
+/// Twin of `methods::uniform::line_integral`; `distance_km` is the element's D.
+pub fn uniform_line_integral(
+    o: &GpuOptics,
+    f: &LineIntegrand,
+    distance_km: f32,
+    m: &GpuMethod,
+) -> LineResult {
+    let line = &f.line;
+    if !line.visible || m.uniform_samples < 2 {
+        return LineResult::default();
+    }
+    let step = distance_km.max(1.0e-6) * m.uniform_spacing_fraction;
+    let n = m.uniform_samples;
+    let mut sum = KahanSum::default();
+    for i in 0..n {
+        let weight = if i == 0 || i == n - 1 { 0.5 } else { 1.0 };
+        kahan_add(
+            &mut sum,
+            weight * line_integrand_value(o, f, line.start_km + i as f32 * step),
+        );
+    }
+    LineResult {
+        value: sum.sum * step,
+        evaluations: n,
+    }
+}
+
+/// Twin of the paper sampler's `range_end`.
+pub fn paper_range_end(f: &LineIntegrand, distance_km: f32, m: &GpuMethod) -> f32 {
+    let line = &f.line;
+    let end = if m.paper_upper_end == tag::UPPER_END_DISTANCE {
+        m.paper_upper_end_value * distance_km
+    } else {
+        let h = m.paper_upper_end_value;
+        let a = line.observer_height_km;
+        let cz = line.cos_zenith;
+        if line.sphere_radius_km <= 0.0 {
+            if cz > 0.0 {
+                ((h - a) / cz.max(1.0e-30)).min(UNBOUNDED_KM)
+            } else {
+                UNBOUNDED_KM
+            }
+        } else {
+            let r = line.sphere_radius_km;
+            let ra = r + a;
+            let rhs = (h - a) * (2.0 * r + h + a);
+            if rhs <= 0.0 {
+                0.0
+            } else {
+                rhs / (ra * cz + (ra * ra * cz * cz + rhs).sqrt())
+            }
+        }
+    };
+    end.min(m.paper_max_path_km)
+}
+
+/// One pending interval of the paper sampler: [a, b] with its end values and depth.
+#[derive(Debug, Clone, Copy, Default)]
+struct PaperInterval {
+    a: f32,
+    b: f32,
+    fa: f32,
+    fb: f32,
+    depth: u32,
+}
+
+/// Twin of the paper sampler's `Sampler::interval`: the recursion as an explicit stack, left
+/// halves first, so the samples are the core's, in the core's order. Adds the trapezoids of the
+/// leaves to `total` and returns the evaluations spent.
+#[allow(clippy::too_many_arguments)]
+pub fn paper_interval(
+    o: &GpuOptics,
+    f: &LineIntegrand,
+    m: &GpuMethod,
+    forced_min_length: f32,
+    start: PaperIntervalEnds,
+    total: &mut KahanSum,
+) -> u32 {
+    let closest = f.line.closest_approach_km;
+    let mut stack = [PaperInterval::default(); PAPER_STACK_SIZE as usize];
+    stack[0] = PaperInterval {
+        a: start.a,
+        b: start.b,
+        fa: start.fa,
+        fb: start.fb,
+        depth: 0,
+    };
+    let mut top = 1usize;
+    let mut evaluations = 0u32;
+    while top > 0 {
+        top -= 1;
+        let iv = stack[top];
+        let trapezoid = 0.5 * (iv.b - iv.a) * (iv.fa + iv.fb);
+        if iv.depth >= m.paper_max_depth {
+            kahan_add(total, trapezoid);
+            continue;
+        }
+        let forced = forced_min_length >= 0.0
+            && iv.b - iv.a >= forced_min_length
+            && iv.a <= closest
+            && closest <= iv.b;
+        let mid = 0.5 * (iv.a + iv.b);
+        let fm = line_integrand_value(o, f, mid);
+        evaluations += 1;
+        let interpolation = 0.5 * (iv.fa + iv.fb);
+        let test = fm > 0.0 && fm - interpolation >= m.paper_threshold * interpolation;
+        if forced || test {
+            // Right half below the left, so that the left half is taken next.
+            stack[top] = PaperInterval {
+                a: mid,
+                b: iv.b,
+                fa: fm,
+                fb: iv.fb,
+                depth: iv.depth + 1,
+            };
+            stack[top + 1] = PaperInterval {
+                a: iv.a,
+                b: mid,
+                fa: iv.fa,
+                fb: fm,
+                depth: iv.depth + 1,
+            };
+            top += 2;
+        } else {
+            kahan_add(total, trapezoid);
+        }
+    }
+    evaluations
+}
+
+/// The ends of one initial interval of the paper sampler and their sampled values.
+#[derive(Debug, Clone, Copy)]
+pub struct PaperIntervalEnds {
+    /// Left end, km.
+    pub a: f32,
+    /// Right end, km.
+    pub b: f32,
+    /// F(a).
+    pub fa: f32,
+    /// F(b).
+    pub fb: f32,
+}
+
+/// Twin of `methods::paper::line_integral`.
+pub fn paper_line_integral(
+    o: &GpuOptics,
+    f: &LineIntegrand,
+    zenith: f32,
+    beta: f32,
+    distance_km: f32,
+    m: &GpuMethod,
+) -> LineResult {
+    let line = &f.line;
+    if !line.visible {
+        return LineResult::default();
+    }
+    let start = line.start_km;
+    let end = paper_range_end(f, distance_km, m);
+    if end <= start {
+        return LineResult::default();
+    }
+    let d = distance_km.max(1.0e-6);
+    let nominal = d * m.paper_interval_fraction;
+    let count = ((end - start) / nominal)
+        .ceil()
+        .clamp(1.0, m.paper_max_initial_intervals.max(1) as f32) as u32;
+    let step = (end - start) / count as f32;
+    let horizon = m.paper_horizon_rule != 0
+        && zenith > m.paper_horizon_zenith_rad
+        && beta.abs() < m.paper_horizon_beta_rad;
+    let forced_min_length = if horizon { 0.5 * nominal } else { -1.0 };
+    let mut total = KahanSum::default();
+    let mut evaluations = 1u32;
+    let mut a = start;
+    let mut fa = line_integrand_value(o, f, a);
+    for i in 1..=count {
+        let b = if i == count {
+            end
+        } else {
+            start + i as f32 * step
+        };
+        let fb = line_integrand_value(o, f, b);
+        evaluations += 1;
+        evaluations += paper_interval(
+            o,
+            f,
+            m,
+            forced_min_length,
+            PaperIntervalEnds { a, b, fa, fb },
+            &mut total,
+        );
+        a = b;
+        fa = fb;
+    }
+    LineResult {
+        value: total.sum,
+        evaluations,
+    }
+}
+
+/// One panel [wa, wb] of the fast method in w (u = u* + s_min sinh w), cut into pieces no wider
+/// than the rule's widest; adds to `total` and returns the evaluations (core: the `panel` closure
+/// of `fast::direct_line_integral`).
+pub fn fast_panel(
+    o: &GpuOptics,
+    f: &LineIntegrand,
+    m: &GpuMethod,
+    wa: f32,
+    wb: f32,
+    total: &mut KahanSum,
+) -> u32 {
+    let centre = f.line.closest_approach_km;
+    let scale = f.line.miss_distance_km;
+    let pieces = ((wb - wa) / m.fast_max_panel_width).ceil().max(1.0) as u32;
+    let width = (wb - wa) / pieces as f32;
+    for k in 0..pieces {
+        let a = wa + k as f32 * width;
+        let half = 0.5 * width;
+        let mid = a + half;
+        let mut piece = 0.0f32;
+        for i in 0..m.fast_nodes {
+            let [x, wt] = gauss_legendre_node(m.fast_nodes, i);
+            let w = mid + half * x;
+            let dx = scale * sinh_f32(w);
+            let u = centre + dx;
+            piece += wt * line_integrand_value_at_offset(o, f, u, dx) * scale * cosh_f32(w);
+        }
+        kahan_add(total, piece * half);
+    }
+    pieces * m.fast_nodes
+}
+
+/// w of the point u (the inverse of u = u* + s_min sinh w).
+#[inline]
+pub fn fast_to_w(f: &LineIntegrand, u: f32) -> f32 {
+    asinh_f32((u - f.line.closest_approach_km) / f.line.miss_distance_km)
+}
+
+/// Twin of `methods::fast::direct_line_integral`.
+pub fn fast_direct_line_integral(o: &GpuOptics, f: &LineIntegrand, m: &GpuMethod) -> LineResult {
+    let line = &f.line;
+    if !line.visible {
+        return LineResult::default();
+    }
+    let points = line_integrand_breakpoints(o, f);
+    let mut total = KahanSum::default();
+    let mut evaluations = 0u32;
+    for i in 1..points.count as usize {
+        evaluations += fast_panel(
+            o,
+            f,
+            m,
+            fast_to_w(f, points.points[i - 1]),
+            fast_to_w(f, points.points[i]),
+            &mut total,
+        );
+    }
+    if f.end_bounded {
+        return LineResult {
+            value: total.sum,
+            evaluations,
+        };
+    }
+    let mut upper = if points.count > 0 {
+        points.points[points.count as usize - 1]
+    } else {
+        line.start_km
+    };
+    let first = upper
+        .max(line.start_km + 1.0)
+        .max(2.0 * line.element_distance_km + 1.0);
+    if first > upper {
+        evaluations += fast_panel(
+            o,
+            f,
+            m,
+            fast_to_w(f, upper),
+            fast_to_w(f, first),
+            &mut total,
+        );
+        upper = first;
+    }
+    for _ in 0..FAST_MAX_DOUBLINGS {
+        if line_integrand_tail_bound(o, f, upper) <= m.fast_tail_fraction * total.sum.abs() {
+            break;
+        }
+        let next = 2.0 * upper;
+        evaluations += fast_panel(o, f, m, fast_to_w(f, upper), fast_to_w(f, next), &mut total);
+        upper = next;
+    }
+    LineResult {
+        value: total.sum,
+        evaluations,
+    }
+}
+
+/// Twin of `methods::line_integral` for one element at (distance, relative azimuth `beta`).
+pub fn method_line_integral(
+    o: &GpuOptics,
+    zenith: f32,
+    beta: f32,
+    distance_km: f32,
+    observer_height_km: f32,
+    m: &GpuMethod,
+) -> LineResult {
+    let f = line_integrand_new(o, zenith, beta, distance_km, observer_height_km);
+    if m.kind == tag::METHOD_PAPER {
+        paper_line_integral(o, &f, zenith, beta, distance_km, m)
+    } else if m.kind == tag::METHOD_FAST {
+        fast_direct_line_integral(o, &f, m)
+    } else {
+        uniform_line_integral(o, &f, distance_km, m)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// disk.rs
+
+/// Breakpoints of the disk's outer variable (core: `Disk::outer`): τ outside, α inside.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiskOuter {
+    /// Whether the observer is outside the disk (the variable is τ).
+    pub outside: bool,
+    /// The breakpoints, increasing: `points[..count]`.
+    pub points: [f32; 6],
+    /// How many.
+    pub count: u32,
+}
+
+/// Twin of `Disk::outer`.
+pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32) -> DiskOuter {
+    let (d, r) = (centre_distance_km, radius_km);
+    let mut raw = [0.0f32; 6];
+    let n;
+    let outside = d >= r;
+    if outside {
+        raw[0] = -FRAC_PI_2;
+        raw[1] = 0.0;
+        raw[2] = FRAC_PI_2;
+        let s = d * beta.sin() / r;
+        if beta.cos() > 0.0 && s.abs() < 1.0 {
+            raw[3] = s.asin();
+            n = 4;
+        } else {
+            n = 3;
+        }
+    } else {
+        raw[0] = -PI;
+        raw[1] = -FRAC_PI_2;
+        raw[2] = 0.0;
+        raw[3] = FRAC_PI_2;
+        raw[4] = PI;
+        raw[5] = wrap_angle(beta);
+        n = 6;
+    }
+    for i in 1..n {
+        let v = raw[i];
+        let mut j = i;
+        while j > 0 && raw[j - 1] > v {
+            raw[j] = raw[j - 1];
+            j -= 1;
+        }
+        raw[j] = v;
+    }
+    let mut out = DiskOuter {
+        outside,
+        points: [0.0; 6],
+        count: 0,
+    };
+    for &v in raw.iter().take(n) {
+        if out.count > 0 && out.points[out.count as usize - 1] == v {
+            continue;
+        }
+        out.points[out.count as usize] = v;
+        out.count += 1;
+    }
+    out
+}
+
+/// One chord of the disk (core: `Disk::chord`): α, dα/dt, ρ1, ρ2.
+pub fn disk_chord(centre_distance_km: f32, radius_km: f32, outside: bool, t: f32) -> [f32; 4] {
+    let (d, r) = (centre_distance_km, radius_km);
+    if outside {
+        let sin_alpha = (r / d) * t.sin();
+        let alpha = sin_alpha.clamp(-1.0, 1.0).asin();
+        let cos_alpha = alpha.cos();
+        let half_chord = r * t.cos();
+        let dalpha = if cos_alpha > 0.0 {
+            (r / d) * t.cos() / cos_alpha
+        } else {
+            0.0
+        };
+        let mid = d * cos_alpha;
+        [alpha, dalpha, (mid - half_chord).max(0.0), mid + half_chord]
+    } else {
+        let (s, c) = t.sin_cos();
+        let edge = d * c + (r * r - d * d * s * s).max(0.0).sqrt();
+        [t, 1.0, 0.0, edge]
+    }
+}
+
+/// Twin of `Disk::integrate_fixed` with the element integral of the city's method.
+pub fn disk_integrate_fixed(city: &GpuCity, zenith: f32, beta: f32, m: &GpuMethod) -> LineResult {
+    let (d, r) = (city.distance_km, city.disk_radius_km);
+    let outer = disk_outer(d, r, beta);
+    let no = m.disk_azimuth_nodes;
+    let ni = m.disk_radial_nodes;
+    let mut evaluations = 0u32;
+    let mut total = KahanSum::default();
+    for p in 1..outer.count as usize {
+        let (t0, t1) = (outer.points[p - 1], outer.points[p]);
+        let half_t = 0.5 * (t1 - t0);
+        let mid_t = 0.5 * (t1 + t0);
+        let mut piece = KahanSum::default();
+        for i in 0..no {
+            let [xt, wt] = gauss_legendre_node(no, i);
+            let t = mid_t + half_t * xt;
+            let [alpha, dalpha, rho1, rho2] = disk_chord(d, r, outer.outside, t);
+            if dalpha == 0.0 || rho2 <= rho1 {
+                continue;
+            }
+            let half_r = 0.5 * (rho2 - rho1);
+            let mid_r = 0.5 * (rho2 + rho1);
+            let beta_el = wrap_angle(beta - alpha);
+            let mut inner = 0.0f32;
+            for j in 0..ni {
+                let [xr, wr] = gauss_legendre_node(ni, j);
+                let rho = mid_r + half_r * xr;
+                let line = method_line_integral(
+                    &city.optics,
+                    zenith,
+                    beta_el,
+                    rho,
+                    city.observer_height_km,
+                    m,
+                );
+                evaluations = saturating_add(evaluations, line.evaluations);
+                inner += wr * line.value * rho;
+            }
+            kahan_add(&mut piece, wt * inner * half_r * dalpha);
+        }
+        kahan_add(&mut total, piece.sum * half_t);
+    }
+    LineResult {
+        value: total.sum / (PI * r * r),
+        evaluations,
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// sky.rs and camera.rs
+
+/// Twin of `PreparedCity::integral`, for a direction above the horizon.
+pub fn prepared_city_integral(
+    city: &GpuCity,
+    zenith: f32,
+    azimuth: f32,
+    m: &GpuMethod,
+) -> LineResult {
+    if zenith > FRAC_PI_2 {
+        return LineResult::default();
+    }
+    let beta = wrap_angle(azimuth - city.azimuth_rad);
+    if city.disk_radius_km > 0.0 {
+        disk_integrate_fixed(city, zenith, beta, m)
+    } else {
+        method_line_integral(
+            &city.optics,
+            zenith,
+            beta,
+            city.distance_km,
+            city.observer_height_km,
+            m,
+        )
+    }
+}
+
+/// A pixel's direction (core: `Option<Direction>` from `Camera::direction`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelDirection {
+    /// Whether the pixel looks at the sky.
+    pub in_sky: bool,
+    /// Zenith angle, radians.
+    pub zenith: f32,
+    /// Azimuth, radians clockwise from north, in [0, 2π).
+    pub azimuth: f32,
+}
+
+/// a mod 2π into [0, 2π) (core: `rem_euclid(TAU)`).
+#[inline]
+pub fn rem_euclid_tau(a: f32) -> f32 {
+    let r = a - TAU * (a / TAU).floor();
+    if r >= TAU { r - TAU } else { r.max(0.0) }
+}
+
+/// Twin of `Camera::direction` followed by `Direction::is_above_horizon`, for pixel (x, y) of a
+/// width × height image.
+pub fn camera_direction(
+    cam: &GpuCamera,
+    x: u32,
+    y: u32,
+    width: u32,
+    height: u32,
+) -> PixelDirection {
+    let (w, h) = (width as f32, height as f32);
+    let px = x as f32 + 0.5;
+    let py = y as f32 + 0.5;
+    let none = PixelDirection {
+        in_sky: false,
+        zenith: 0.0,
+        azimuth: 0.0,
+    };
+    if cam.kind == tag::CAMERA_ALLSKY {
+        let radius = 0.5 * w.min(h);
+        let ox = px - 0.5 * w;
+        let oy = 0.5 * h - py;
+        // The disk test on the exact pixel offsets (multiples of 1/2, exact in f32 up to 4096
+        // pixels), so that the sky mask is the core's bit for bit.
+        if ox * ox + oy * oy > radius * radius {
+            return none;
+        }
+        let (dx, dy) = (ox / radius, oy / radius);
+        let r = (dx * dx + dy * dy).sqrt().min(1.0);
+        PixelDirection {
+            in_sky: true,
+            zenith: r * FRAC_PI_2,
+            azimuth: rem_euclid_tau((-dx).atan2(dy)),
+        }
+    } else if cam.kind == tag::CAMERA_PANORAMA {
+        let azimuth = px / w * TAU;
+        let top = cam.a_rad;
+        let zenith = top + (py / h) * (FRAC_PI_2 - top);
+        PixelDirection {
+            in_sky: zenith <= FRAC_PI_2,
+            zenith,
+            azimuth: rem_euclid_tau(azimuth),
+        }
+    } else {
+        let focal = 0.5 * h / (0.5 * cam.c_rad).tan();
+        let (sx, sy) = (px - 0.5 * w, 0.5 * h - py);
+        let (sin_yaw, cos_yaw) = cam.a_rad.sin_cos();
+        let (sin_pitch, cos_pitch) = cam.b_rad.sin_cos();
+        let forward = [sin_yaw * cos_pitch, cos_yaw * cos_pitch, sin_pitch];
+        let right = [cos_yaw, -sin_yaw, 0.0];
+        let up = [-sin_yaw * sin_pitch, -cos_yaw * sin_pitch, cos_pitch];
+        let d0 = focal * forward[0] + sx * right[0] + sy * up[0];
+        let d1 = focal * forward[1] + sx * right[1] + sy * up[1];
+        let d2 = focal * forward[2] + sx * right[2] + sy * up[2];
+        let norm = (d0 * d0 + d1 * d1 + d2 * d2).sqrt();
+        let up_component = d2 / norm;
+        if up_component < 0.0 {
+            return none;
+        }
+        PixelDirection {
+            in_sky: true,
+            zenith: up_component.clamp(-1.0, 1.0).acos(),
+            azimuth: rem_euclid_tau(d0.atan2(d1)),
+        }
+    }
+}
+
+/// u32 addition that stops at the largest u32.
+#[inline]
+pub fn saturating_add(a: u32, b: u32) -> u32 {
+    a.saturating_add(b)
+}
+
+/// One pixel: its direction, luminance (cd/m²) and evaluations, over `cities` (core: the
+/// per-pixel body of `render::render_with`).
+pub fn render_pixel(
+    cam: &GpuCamera,
+    m: &GpuMethod,
+    x: u32,
+    y: u32,
+    width: u32,
+    height: u32,
+    cities: &[GpuCity],
+) -> GpuPixel {
+    let dir = camera_direction(cam, x, y, width, height);
+    if !dir.in_sky {
+        return GpuPixel {
+            luminance_cd_m2: 0.0,
+            evaluations: 0,
+            in_sky: 0,
+            pad0: 0,
+        };
+    }
+    let mut total = KahanSum::default();
+    let mut evaluations = 0u32;
+    for city in cities {
+        let r = prepared_city_integral(city, dir.zenith, dir.azimuth, m);
+        kahan_add(&mut total, r.value);
+        evaluations = saturating_add(evaluations, r.evaluations);
+    }
+    GpuPixel {
+        luminance_cd_m2: total.sum * CD_M2_PER_CD_KM2,
+        evaluations,
+        in_sky: 1,
+        pad0: 0,
+    }
+}
