@@ -242,6 +242,27 @@ impl<'a> LineIntegrand<'a> {
         points.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-9));
         points
     }
+
+    /// [`Self::breakpoints`] with a geometric ladder added from the start (a step of 0.1 km or a
+    /// tenth of the distance to the element, doubling) up to `upper_km`: an adaptive rule started on
+    /// one long panel can miss a feature that all its first nodes step over (a near-horizontal line
+    /// of sight is thousands of km long, its light comes from the first tens).
+    pub fn breakpoints_with_ladder(&self, upper_km: f64) -> Vec<f64> {
+        let mut points = self.breakpoints();
+        let start = self.line.start_km;
+        let mut step = (0.1 * self.line.element_distance_km).clamp(1e-4, 0.1);
+        while start + step < upper_km {
+            points.push(start + step);
+            step *= 2.0;
+        }
+        if upper_km.is_finite() {
+            points.push(upper_km);
+        }
+        points.retain(|&u| u <= upper_km);
+        points.sort_by(f64::total_cmp);
+        points.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-9));
+        points
+    }
 }
 
 /// What the line integrators need of an integrand along a line of sight. The model's integrand is
@@ -255,6 +276,15 @@ pub trait LineFunction {
     fn value(&self, u: f64) -> f64;
     /// Increasing breakpoints from the start (and the end when finite).
     fn breakpoints(&self) -> Vec<f64>;
+    /// The breakpoints with a geometric ladder up to `upper_km` (see [`LineIntegrand::breakpoints_with_ladder`]).
+    fn breakpoints_with_ladder(&self, upper_km: f64) -> Vec<f64> {
+        let mut points = self.breakpoints();
+        points.retain(|&u| u <= upper_km);
+        if upper_km.is_finite() && points.last().is_none_or(|&l| l < upper_km) {
+            points.push(upper_km);
+        }
+        points
+    }
     /// An upper bound of the integral from `upper_km` to the end.
     fn tail_bound(&self, upper_km: f64) -> f64;
 }
@@ -272,6 +302,9 @@ impl LineFunction for LineIntegrand<'_> {
     }
     fn breakpoints(&self) -> Vec<f64> {
         LineIntegrand::breakpoints(self)
+    }
+    fn breakpoints_with_ladder(&self, upper_km: f64) -> Vec<f64> {
+        LineIntegrand::breakpoints_with_ladder(self, upper_km)
     }
     fn tail_bound(&self, upper_km: f64) -> f64 {
         LineIntegrand::tail_bound(self, upper_km)

@@ -16,6 +16,7 @@
 //! ```
 
 pub mod atmosphere;
+pub mod bench;
 pub mod camera;
 pub mod disk;
 pub mod emission;

@@ -1,8 +1,20 @@
 //! The render plan: which effects and which cities a render simulates, each decision with its
-//! reason and an estimated error. (Until the planner lands, "auto" means on.)
+//! reason and an estimated error, so that a render simulates only what the scene calls for.
+//!
+//! The plan probes the sky at a set of directions (a grid over the views being rendered, plus each
+//! city's own direction near the horizon, where its light peaks) with a cheap rule, once with
+//! everything on and once with each simplification: the estimated error of a simplification is the
+//! largest change it makes to the total luminance over the probes, relative to that total. The
+//! tolerance is shared out: a quarter each to double scattering, Earth curvature, disks simulated as
+//! points, and cities culled; an effect left at "auto" is dropped only when its estimate fits its
+//! share. Aerosols are off exactly when K = 0 (the aerosol terms are then zero).
 
+use crate::methods::{FastParams, Method};
 use crate::scene::{EffectSetting, Scene};
+use crate::sky::{Direction, Sky};
+use rayon::prelude::*;
 use serde::Serialize;
+use std::f64::consts::FRAC_PI_2;
 
 /// The decision on one effect.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -13,33 +25,9 @@ pub struct EffectDecision {
     pub forced: bool,
     /// Why.
     pub reason: String,
-    /// Estimated relative error of the decision (0 when the effect is simulated).
+    /// Estimated relative error of the decision: the largest relative change of the total
+    /// luminance over the probes that leaving the effect out makes (0 when it is simulated).
     pub estimated_error: f64,
-}
-
-impl EffectDecision {
-    fn from_setting(setting: EffectSetting, auto_reason: &str) -> Self {
-        match setting {
-            EffectSetting::On => EffectDecision {
-                enabled: true,
-                forced: true,
-                reason: "forced on by the scene".into(),
-                estimated_error: 0.0,
-            },
-            EffectSetting::Off => EffectDecision {
-                enabled: false,
-                forced: true,
-                reason: "forced off by the scene".into(),
-                estimated_error: f64::NAN,
-            },
-            EffectSetting::Auto => EffectDecision {
-                enabled: true,
-                forced: false,
-                reason: auto_reason.into(),
-                estimated_error: 0.0,
-            },
-        }
-    }
 }
 
 /// How one city is simulated.
@@ -63,7 +51,7 @@ pub struct CityDecision {
     pub model: CityModel,
     /// Why.
     pub reason: String,
-    /// Estimated relative error of the decision on the city's own contribution.
+    /// Estimated relative error of the decision on the total luminance (0 when simulated in full).
     pub estimated_error: f64,
 }
 
@@ -91,16 +79,349 @@ pub struct RenderPlan {
     pub cities: Vec<CityDecision>,
 }
 
+/// The directions a plan is made for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Views {
+    /// The whole sky down to this zenith angle (radians): the pixel centres nearest the horizon.
+    Hemisphere {
+        /// Largest zenith angle rendered, radians.
+        max_zenith_rad: f64,
+    },
+    /// These directions only (for example the one direction of `eval`).
+    Directions(Vec<Direction>),
+}
+
+impl Views {
+    /// The whole sky down to 89.9°.
+    pub fn hemisphere() -> Self {
+        Views::Hemisphere {
+            max_zenith_rad: 89.9f64.to_radians(),
+        }
+    }
+
+    /// The directions of a camera image, sampled on a grid of at most 48 × 48, with the largest
+    /// zenith angle among all its pixel centres.
+    pub fn of_camera(camera: &crate::camera::Camera, width: usize, height: usize) -> Self {
+        let step_x = width.div_ceil(48).max(1);
+        let step_y = height.div_ceil(48).max(1);
+        let mut directions = Vec::new();
+        for y in (0..height).step_by(step_y) {
+            for x in (0..width).step_by(step_x) {
+                if let Some(d) = camera.direction(x, y, width, height) {
+                    directions.push(d);
+                }
+            }
+        }
+        // The row and column nearest the horizon matter most: add every pixel of the image's rim.
+        for x in 0..width {
+            for y in [0, height.saturating_sub(1)] {
+                if let Some(d) = camera.direction(x, y, width, height) {
+                    directions.push(d);
+                }
+            }
+        }
+        let max_zenith = (0..height)
+            .flat_map(|y| (0..width).map(move |x| (x, y)))
+            .filter_map(|(x, y)| camera.direction(x, y, width, height))
+            .map(|d| d.zenith_rad)
+            .fold(0.0, f64::max);
+        match camera {
+            crate::camera::Camera::AllSky | crate::camera::Camera::Panorama { .. } => Views::Hemisphere {
+                max_zenith_rad: max_zenith.min(FRAC_PI_2),
+            },
+            _ => Views::Directions(directions),
+        }
+    }
+
+    /// The probe directions for a scene: a grid over the views, and each city's direction at the
+    /// lowest elevations rendered (where a city's own light peaks).
+    fn probes(&self, scene: &Scene) -> Vec<Direction> {
+        match self {
+            Views::Directions(d) => d.clone(),
+            Views::Hemisphere { max_zenith_rad } => {
+                let z_max = max_zenith_rad.to_degrees();
+                let mut zeniths: Vec<f64> = [0.0, 40.0, 65.0, 78.0, 85.0, 88.0, 89.5]
+                    .into_iter()
+                    .filter(|&z| z < z_max)
+                    .collect();
+                zeniths.push(z_max);
+                let mut probes = Vec::new();
+                for &z in &zeniths {
+                    for k in 0..12 {
+                        probes.push(Direction::from_degrees(z, 15.0 + 30.0 * k as f64));
+                    }
+                }
+                if scene.cities.len() <= 200 {
+                    for city in &scene.cities {
+                        let az = scene.bearing(city).azimuth_rad.to_degrees();
+                        for z in [z_max, 0.5 * (z_max + 85.0), 75.0] {
+                            probes.push(Direction::from_degrees(z.min(z_max), az));
+                        }
+                    }
+                }
+                probes
+            }
+        }
+    }
+}
+
+/// The cheap rule the plan probes with: the fast method's direct rule at 1 %.
+fn probe_method() -> Method {
+    Method::Fast(FastParams { tolerance: 0.01 })
+}
+
+/// Each city's line (or disk) integral at each probe, in cd km⁻²: `[probe][city]`.
+fn probe(sky: &Sky, probes: &[Direction], method: &Method) -> Vec<Vec<f64>> {
+    probes
+        .par_iter()
+        .map(|&dir| sky.cities.iter().map(|c| c.integral(dir, method).value.max(0.0)).collect())
+        .collect()
+}
+
+/// The largest, over the probes, of |Σ over `cities` of (variant − full)| / total.
+fn relative_change(full: &[Vec<f64>], variant: &[Vec<f64>], cities: &[usize]) -> f64 {
+    full.iter()
+        .zip(variant)
+        .map(|(f, v)| {
+            let total: f64 = f.iter().sum();
+            if total <= 0.0 {
+                return 0.0;
+            }
+            let change: f64 = cities.iter().map(|&i| v[i] - f[i]).sum();
+            change.abs() / total
+        })
+        .fold(0.0, f64::max)
+}
+
+fn forced(setting: EffectSetting, estimated_error: f64) -> Option<EffectDecision> {
+    match setting {
+        EffectSetting::On => Some(EffectDecision {
+            enabled: true,
+            forced: true,
+            reason: "forced on by the scene".into(),
+            estimated_error: 0.0,
+        }),
+        EffectSetting::Off => Some(EffectDecision {
+            enabled: false,
+            forced: true,
+            reason: format!("forced off by the scene (leaving it out changes the sky by up to {:.2} %)", 100.0 * estimated_error),
+            estimated_error,
+        }),
+        EffectSetting::Auto => None,
+    }
+}
+
+fn decide(setting: EffectSetting, estimated_error: f64, share: f64, what: &str) -> EffectDecision {
+    if let Some(d) = forced(setting, estimated_error) {
+        return d;
+    }
+    if estimated_error <= share {
+        EffectDecision {
+            enabled: false,
+            forced: false,
+            reason: format!(
+                "auto: off, {what} changes the sky by at most {:.3} % here, within its share {:.3} % of the tolerance",
+                100.0 * estimated_error,
+                100.0 * share
+            ),
+            estimated_error,
+        }
+    } else {
+        EffectDecision {
+            enabled: true,
+            forced: false,
+            reason: format!("auto: on, {what} changes the sky by up to {:.2} % here", 100.0 * estimated_error),
+            estimated_error: 0.0,
+        }
+    }
+}
+
 impl RenderPlan {
-    /// The plan for `scene`: forced effects as forced; "auto" effects on.
+    /// The plan for `scene` over the whole sky, at the scene's tolerance.
     pub fn for_scene(scene: &Scene) -> Self {
+        RenderPlan::new(scene, &Views::hemisphere())
+    }
+
+    /// The plan for `scene` over `views`, at the scene's tolerance.
+    pub fn new(scene: &Scene, views: &Views) -> Self {
+        let tolerance = scene.render.tolerance;
+        let share = 0.25 * tolerance;
+        let fx = scene.effects;
+        let n = scene.cities.len();
+        let aerosol_scattering = forced(fx.aerosol_scattering, 0.0).unwrap_or_else(|| {
+            if scene.atmosphere.k > 0.0 {
+                EffectDecision {
+                    enabled: true,
+                    forced: false,
+                    reason: format!("auto: on, K = {} > 0", scene.atmosphere.k),
+                    estimated_error: 0.0,
+                }
+            } else {
+                EffectDecision {
+                    enabled: false,
+                    forced: false,
+                    reason: "auto: off, K = 0: the aerosol terms are exactly zero".into(),
+                    estimated_error: 0.0,
+                }
+            }
+        });
+        if n == 0 {
+            let none = |what: &str| EffectDecision {
+                enabled: false,
+                forced: false,
+                reason: format!("no cities: {what} has nothing to act on"),
+                estimated_error: 0.0,
+            };
+            return RenderPlan {
+                tolerance,
+                effects: PlanEffects {
+                    aerosol_scattering,
+                    double_scattering: none("double scattering"),
+                    earth_curvature: none("curvature"),
+                    extended_cities: none("disk integration"),
+                },
+                cities: Vec::new(),
+            };
+        }
+        // Probe: everything on (with the aerosol decision), then one simplification at a time.
+        let probes = views.probes(scene);
+        let method = probe_method();
+        let variant = |ds: bool, curved: bool, disks: bool| {
+            let mut s = scene.clone();
+            s.effects.aerosol_scattering = if aerosol_scattering.enabled { EffectSetting::On } else { EffectSetting::Off };
+            s.effects.double_scattering = if ds { EffectSetting::On } else { EffectSetting::Off };
+            s.effects.earth_curvature = if curved { EffectSetting::On } else { EffectSetting::Off };
+            s.effects.extended_cities = if disks { EffectSetting::On } else { EffectSetting::Off };
+            Sky::with_plan(&s, RenderPlan::fixed(&s))
+        };
+        let full = probe(&variant(true, true, true), &probes, &method);
+        let all: Vec<usize> = (0..n).collect();
+        // A simplification the scene forces on is not probed (its estimate would go unused).
+        let change = |ds: bool, curved: bool, disks: bool| relative_change(&full, &probe(&variant(ds, curved, disks), &probes, &method), &all);
+        let ds_error = if fx.double_scattering == EffectSetting::On { 0.0 } else { change(false, true, true) };
+        let double_scattering = decide(fx.double_scattering, ds_error, share, "double scattering");
+        let flat_error = if fx.earth_curvature == EffectSetting::On { 0.0 } else { change(true, false, true) };
+        let earth_curvature = decide(fx.earth_curvature, flat_error, share, "the curvature of the Earth");
+
+        // Disks as points, city by city, while the summed change fits the share.
+        let disks: Vec<usize> = (0..n).filter(|&i| scene.cities[i].radius_km > 0.0).collect();
+        let points = if disks.is_empty() || fx.extended_cities == EffectSetting::On {
+            full.clone()
+        } else {
+            probe(&variant(true, true, false), &probes, &method)
+        };
+        let mut models: Vec<CityModel> = (0..n)
+            .map(|i| if scene.cities[i].radius_km > 0.0 && fx.extended_cities != EffectSetting::Off { CityModel::Disk } else { CityModel::Point })
+            .collect();
+        let mut errors = vec![0.0; n];
+        let mut reasons: Vec<String> = (0..n)
+            .map(|i| {
+                if scene.cities[i].radius_km == 0.0 {
+                    "a point city (radius 0)".to_string()
+                } else if fx.extended_cities == EffectSetting::Off {
+                    "extended cities forced off: a point at its centre".to_string()
+                } else if fx.extended_cities == EffectSetting::On {
+                    "extended cities forced on: integrated as a disk".to_string()
+                } else {
+                    String::new()
+                }
+            })
+            .collect();
+        let mut as_points: Vec<usize> = Vec::new();
+        let mut point_budget_used = 0.0;
+        if fx.extended_cities == EffectSetting::Auto {
+            let mut candidates: Vec<(f64, usize)> = disks.iter().map(|&i| (relative_change(&full, &points, &[i]), i)).collect();
+            candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for (own, i) in candidates {
+                let mut trial = as_points.clone();
+                trial.push(i);
+                let joint = relative_change(&full, &points, &trial);
+                if joint <= share {
+                    as_points = trial;
+                    point_budget_used = joint;
+                    models[i] = CityModel::Point;
+                    errors[i] = own;
+                    reasons[i] = format!("auto: a point, the disk changes the sky by at most {:.3} % (radius {} km at {:.1} km)", 100.0 * own, scene.cities[i].radius_km, scene.bearing(&scene.cities[i]).distance_km);
+                } else {
+                    reasons[i] = format!("auto: a disk, as a point it would change the sky by up to {:.2} %", 100.0 * own);
+                }
+            }
+        }
+        let extended_cities = match forced(fx.extended_cities, relative_change(&full, &points, &disks)) {
+            Some(decision) => decision,
+            None => EffectDecision {
+                enabled: models.contains(&CityModel::Disk),
+                forced: false,
+                reason: if disks.is_empty() {
+                    "auto: no city has a radius".into()
+                } else {
+                    format!("auto: {} of {} extended cities integrated as disks", disks.len() - as_points.len(), disks.len())
+                },
+                estimated_error: point_budget_used,
+            },
+        };
+
+        // Cull the faintest cities while their summed share of the total fits the share.
+        let zero: Vec<Vec<f64>> = full.iter().map(|f| vec![0.0; f.len()]).collect();
+        let mut by_share: Vec<(f64, usize)> = (0..n).map(|i| (relative_change(&full, &zero, &[i]), i)).collect();
+        by_share.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut culled: Vec<usize> = Vec::new();
+        for (own, i) in by_share {
+            let mut trial = culled.clone();
+            trial.push(i);
+            if relative_change(&full, &zero, &trial) <= share && trial.len() < n {
+                culled = trial;
+                models[i] = CityModel::Culled;
+                errors[i] = own;
+                reasons[i] = format!("culled: at most {:.4} % of the sky's light anywhere probed", 100.0 * own);
+            } else {
+                break;
+            }
+        }
+        for i in 0..n {
+            if reasons[i].is_empty() {
+                reasons[i] = "integrated as a disk".into();
+            }
+        }
+        let cities = scene
+            .cities
+            .iter()
+            .enumerate()
+            .map(|(i, c)| CityDecision {
+                name: c.name.clone(),
+                model: models[i],
+                reason: reasons[i].clone(),
+                estimated_error: errors[i],
+            })
+            .collect();
+        RenderPlan {
+            tolerance,
+            effects: PlanEffects {
+                aerosol_scattering,
+                double_scattering,
+                earth_curvature,
+                extended_cities,
+            },
+            cities,
+        }
+    }
+
+    /// The plan that takes the scene's effects literally, "auto" as on, every city simulated (disk
+    /// cities as disks unless extended cities are off). Reference renders and the plan's own probes
+    /// use it.
+    pub fn fixed(scene: &Scene) -> Self {
         let fx = &scene.effects;
-        let auto = "auto: on (the planner is not in use)";
+        let on = |s: EffectSetting, what: &str| EffectDecision {
+            enabled: s != EffectSetting::Off,
+            forced: s != EffectSetting::Auto,
+            reason: format!("{what}: {}", if s == EffectSetting::Off { "off" } else { "on" }),
+            estimated_error: 0.0,
+        };
         let effects = PlanEffects {
-            aerosol_scattering: EffectDecision::from_setting(fx.aerosol_scattering, auto),
-            double_scattering: EffectDecision::from_setting(fx.double_scattering, auto),
-            earth_curvature: EffectDecision::from_setting(fx.earth_curvature, auto),
-            extended_cities: EffectDecision::from_setting(fx.extended_cities, auto),
+            aerosol_scattering: on(fx.aerosol_scattering, "aerosols"),
+            double_scattering: on(fx.double_scattering, "double scattering"),
+            earth_curvature: on(fx.earth_curvature, "curvature"),
+            extended_cities: on(fx.extended_cities, "extended cities"),
         };
         let cities = scene
             .cities
@@ -109,18 +430,8 @@ impl RenderPlan {
                 let disk = c.radius_km > 0.0 && effects.extended_cities.enabled;
                 CityDecision {
                     name: c.name.clone(),
-                    model: if disk {
-                        CityModel::Disk
-                    } else {
-                        CityModel::Point
-                    },
-                    reason: if disk {
-                        "extended city integrated as a disk".into()
-                    } else if c.radius_km > 0.0 {
-                        "extended cities are off: a point at the centre".into()
-                    } else {
-                        "a point city (radius 0)".into()
-                    },
+                    model: if disk { CityModel::Disk } else { CityModel::Point },
+                    reason: if disk { "integrated as a disk".into() } else { "a point".into() },
                     estimated_error: 0.0,
                 }
             })
@@ -132,13 +443,24 @@ impl RenderPlan {
         }
     }
 
-    /// Every effect on and every city simulated in full: the plan that reference renders use.
+    /// Every effect on and every city simulated in full, whatever the scene says ("auto" included).
     pub fn everything(scene: &Scene) -> Self {
         let mut all = scene.clone();
         all.effects.aerosol_scattering = EffectSetting::On;
         all.effects.double_scattering = EffectSetting::On;
         all.effects.earth_curvature = EffectSetting::On;
         all.effects.extended_cities = EffectSetting::On;
-        RenderPlan::for_scene(&all)
+        RenderPlan::fixed(&all)
+    }
+
+    /// The plan's total estimated error: the sum of its decisions' estimates.
+    pub fn estimated_error(&self) -> f64 {
+        let e = &self.effects;
+        let effects: f64 = [&e.aerosol_scattering, &e.double_scattering, &e.earth_curvature]
+            .iter()
+            .map(|d| if d.enabled { 0.0 } else { d.estimated_error })
+            .filter(|v| v.is_finite())
+            .sum();
+        effects + self.cities.iter().map(|c| c.estimated_error).sum::<f64>()
     }
 }

@@ -1081,9 +1081,30 @@ fn join(path: &str, name: &str) -> String {
     }
 }
 
-/// Named built-in scenes (for `--scene NAME` style use and the bench).
+/// Named built-in scenes: `default` (also `paper-table1`): the paper's Table 1; `hard`: the hard cases
+/// together (cities low over the horizon, one within 2 km, one beyond 100 km, and the observer inside
+/// an extended city).
 pub fn builtin_scenes() -> BTreeMap<&'static str, Scene> {
     let mut map = BTreeMap::new();
     map.insert("default", Scene::default());
+    map.insert("paper-table1", Scene::default());
+    map.insert("hard", Scene::hard());
     map
+}
+
+impl Scene {
+    /// The built-in hard scene: the observer inside a 3 km town, a village 1.5 km away, towns and a
+    /// city low over the horizon at 30 to 60 km, and a metropolis 150 km away.
+    pub fn hard() -> Scene {
+        Scene {
+            cities: vec![
+                City::point("home", 0.8, -0.6, 40_000.0).with_radius(3.0),
+                City::point("village", 1.2, 0.9, 2_000.0),
+                City::point("lakeside", -25.0, 35.0, 300_000.0),
+                City::point("ridge town", 40.0, -10.0, 60_000.0).with_radius(2.5).with_altitude(0.4),
+                City::point("metropolis", -51.3, -141.0, 3_000_000.0).with_radius(12.0),
+            ],
+            ..Scene::default()
+        }
+    }
 }

@@ -132,9 +132,14 @@ pub struct Sky {
 }
 
 impl Sky {
-    /// The scene prepared with its own render plan.
+    /// The scene prepared with its own render plan for the whole sky.
     pub fn new(scene: &Scene) -> Sky {
         Sky::with_plan(scene, RenderPlan::for_scene(scene))
+    }
+
+    /// The scene prepared with its render plan for the directions `views`.
+    pub fn for_views(scene: &Scene, views: &crate::plan::Views) -> Sky {
+        Sky::with_plan(scene, RenderPlan::new(scene, views))
     }
 
     /// The scene prepared with a given plan.

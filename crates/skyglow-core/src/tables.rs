@@ -1,31 +1,417 @@
-//! The `fast` method's per-scene precomputation.
+//! The `fast` method's tables: each city's sky, b(β, elevation), tabulated once per scene and
+//! interpolated for every pixel.
+//!
+//! Why it works: a city's sky is smooth everywhere but towards the city itself, where the point model
+//! has its 1/θ peak (θ = angle from the city's direction). In the warped coordinates
+//! w(a) = asinh(a/θ0) + a/θ1 of the relative azimuth β and the elevation e, that peak becomes a gentle
+//! slope of ln b, the horizon is resolved to θ0 and the open sky to θ1; a Catmull–Rom bicubic of ln b
+//! on an even grid in (w(β), w(e)) is then accurate to the tolerance with a few hundred to a few
+//! thousand nodes per city, against hundreds of integrand evaluations per pixel otherwise.
+//! Within a few θ0 of a point city's direction the table is bypassed and the line integral is
+//! evaluated directly (the sinh rule of `methods::fast`). Each table checks itself at cell centres
+//! against the direct rule and is refined until the check meets the tolerance; the worst check is
+//! the table's error estimate.
 
 use crate::methods::{FastParams, Method};
-use crate::sky::{Direction, Sky};
+use crate::sky::{wrap_angle, Direction, PreparedCity, Sky};
+use crate::units::CD_M2_PER_CD_KM2;
+use rayon::prelude::*;
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::sync::atomic::{AtomicU64, Ordering};
 
-/// A scene prepared for the fast method.
-pub struct FastSky {
-    sky: Sky,
-    method: Method,
+/// The warp of an angle: w(a) = asinh(a/θ0) + a/θ1 (odd, increasing).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Warp {
+    /// Angle below which the warp is linear with slope 1/θ0 (resolves the horizon and the city), rad.
+    pub fine_rad: f64,
+    /// Angle scale of the linear part that caps the spacing in the open sky, rad.
+    pub coarse_rad: f64,
 }
 
-impl FastSky {
-    /// Build the fast method's data for `sky`.
-    pub fn build(sky: &Sky, params: &FastParams) -> Self {
-        FastSky {
-            sky: sky.clone(),
-            method: Method::Fast(*params),
+impl Warp {
+    /// The warped coordinate of `angle` (radians).
+    #[inline]
+    pub fn forward(&self, angle: f64) -> f64 {
+        (angle / self.fine_rad).asinh() + angle / self.coarse_rad
+    }
+
+    /// The angle whose warped coordinate is `w` (Newton's method; w' > 0 everywhere).
+    pub fn inverse(&self, w: f64) -> f64 {
+        let mut a = self.fine_rad * w.sinh().clamp(-1e6, 1e6);
+        a = a.clamp(-4.0 * PI, 4.0 * PI);
+        for _ in 0..100 {
+            let f = self.forward(a) - w;
+            let df = 1.0 / (self.fine_rad * (1.0 + (a / self.fine_rad).powi(2)).sqrt()) + 1.0 / self.coarse_rad;
+            let step = f / df;
+            a -= step;
+            if step.abs() < 1e-15 * (1.0 + a.abs()) {
+                break;
+            }
+        }
+        a
+    }
+}
+
+/// The resolution of the tables and of the direct rule for a tolerance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TableSettings {
+    /// The warp of both axes.
+    pub warp: Warp,
+    /// Grid step in warped units.
+    pub step: f64,
+    /// Pixels closer than this many θ0 to a point city's direction are evaluated directly.
+    pub direct_radius_in_fine: f64,
+    /// The target relative error of the interpolation.
+    pub tolerance: f64,
+    /// Most refinements of a table that fails its check.
+    pub max_refinements: u32,
+}
+
+impl TableSettings {
+    /// The settings for a target relative error.
+    pub fn for_tolerance(tolerance: f64) -> Self {
+        let t = tolerance.clamp(1e-6, 0.5);
+        // Catmull-Rom's error falls as step⁴: the step for 1 % is 0.35 warped units (measured on the
+        // default and hard scenes), scaled by (t / 0.01)^(1/4).
+        let base: f64 = std::env::var("STEP").ok().and_then(|v| v.parse().ok()).unwrap_or(0.35);
+        let step = (base * (t / 0.01).powf(0.25)).clamp(0.04, 0.8);
+        TableSettings {
+            warp: Warp {
+                fine_rad: 0.5f64.to_radians(),
+                coarse_rad: std::env::var("COARSE").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(12.0).to_radians(),
+            },
+            step,
+            direct_radius_in_fine: 3.0,
+            tolerance: t,
+            max_refinements: 3,
+        }
+    }
+}
+
+/// One city's tabulated sky.
+#[derive(Debug, Clone)]
+pub struct CityTable {
+    azimuth_rad: f64,
+    /// Columns (β) and rows (elevation), ghost nodes included.
+    columns: usize,
+    rows: usize,
+    /// Warped step along β and along the elevation.
+    step_beta: f64,
+    step_elevation: f64,
+    warp: Warp,
+    /// ln(b + floor) at the nodes, row-major, b in cd km⁻²; ghost row 0 and column 0 lie before the
+    /// first real node.
+    values: Vec<f32>,
+    floor: f64,
+    /// The largest value at 5° of elevation and above, cd km⁻².
+    open_peak: f64,
+    /// The direction of the city's centre (unit vector in a frame where the city is at azimuth 0).
+    city_direction: [f64; 3],
+    /// cos of the radius of the zone evaluated directly; > 1 when there is none.
+    cos_direct_radius: f64,
+    /// The worst relative error the self-check found.
+    pub estimated_error: f64,
+}
+
+/// Catmull–Rom weights for the four nodes around fraction t of a cell.
+#[inline]
+fn catmull_rom(t: f64) -> [f64; 4] {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    [
+        0.5 * (-t3 + 2.0 * t2 - t),
+        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
+        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
+        0.5 * (t3 - t2),
+    ]
+}
+
+/// Unit vector of elevation e and relative azimuth β.
+#[inline]
+fn unit(elevation: f64, beta: f64) -> [f64; 3] {
+    let (se, ce) = elevation.sin_cos();
+    let (sb, cb) = beta.sin_cos();
+    [ce * cb, ce * sb, se]
+}
+
+impl CityTable {
+    /// Tabulate `city` with `settings` and the direct rule of `method`; `evaluations` counts the
+    /// integrand evaluations.
+    fn build(city: &PreparedCity, settings: &TableSettings, method: &Method, evaluations: &AtomicU64) -> Self {
+        let mut step = settings.step;
+        let mut table = Self::build_at(city, settings, step, method, evaluations);
+        for _ in 0..settings.max_refinements {
+            table.estimated_error = table.self_check(city, method, evaluations);
+            if table.estimated_error <= 0.5 * settings.tolerance {
+                break;
+            }
+            step /= 1.5;
+            table = Self::build_at(city, settings, step, method, evaluations);
+        }
+        if table.estimated_error == 0.0 {
+            table.estimated_error = table.self_check(city, method, evaluations);
+        }
+        table
+    }
+
+    fn build_at(city: &PreparedCity, settings: &TableSettings, step: f64, method: &Method, evaluations: &AtomicU64) -> Self {
+        let warp = settings.warp;
+        let span_beta = warp.forward(PI);
+        let span_elevation = warp.forward(FRAC_PI_2);
+        let real_columns = (span_beta / step).ceil() as usize + 1;
+        let real_rows = (span_elevation / step).ceil() as usize + 1;
+        let step_beta = span_beta / (real_columns - 1) as f64;
+        let step_elevation = span_elevation / (real_rows - 1) as f64;
+        // One ghost node before and after each axis.
+        let columns = real_columns + 2;
+        let rows = real_rows + 2;
+        let node = |index: usize, step: f64| warp.inverse((index as f64 - 1.0) * step);
+        let raw: Vec<f64> = (0..rows * columns)
+            .into_par_iter()
+            .map(|k| {
+                let (row, column) = (k / columns, k % columns);
+                if row == 0 {
+                    return f64::NAN; // below the horizon: extrapolated below
+                }
+                let beta = node(column, step_beta);
+                let elevation = node(row, step_elevation);
+                let (zenith, beta) = if elevation > FRAC_PI_2 {
+                    (elevation - FRAC_PI_2, beta + PI)
+                } else {
+                    (FRAC_PI_2 - elevation, beta)
+                };
+                let dir = Direction {
+                    zenith_rad: zenith.max(0.0),
+                    azimuth_rad: city.azimuth_rad + beta,
+                };
+                let r = city.integral(dir, method);
+                evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
+                r.value.max(0.0)
+            })
+            .collect();
+        // The floor under ln b: far below anything visible, measured against the city's sky away from
+        // its singular direction (the node at the city's own direction can be near-infinite).
+        let open_sky_row = (1..rows).find(|&r| node(r, step_elevation) >= 5f64.to_radians()).unwrap_or(rows - 1);
+        let open_peak = raw[open_sky_row * columns..].iter().copied().filter(|v| v.is_finite()).fold(0.0f64, f64::max);
+        let floor = (open_peak * 1e-10).max(1e-300);
+        let mut values: Vec<f32> = raw.iter().map(|&b| (b + floor).ln() as f32).collect();
+        for column in 0..columns {
+            // Linear extrapolation below the horizon.
+            values[column] = 2.0 * values[columns + column] - values[2 * columns + column];
+        }
+        let (city_direction, cos_direct_radius) = Self::direct_zone(city, settings, step_elevation);
+        CityTable {
+            azimuth_rad: city.azimuth_rad,
+            columns,
+            rows,
+            step_beta,
+            step_elevation,
+            warp,
+            values,
+            floor,
+            open_peak,
+            city_direction,
+            cos_direct_radius,
+            estimated_error: 0.0,
         }
     }
 
-    /// Integrand evaluations spent building.
-    pub fn build_evaluations(&self) -> u64 {
-        0
+    /// Where the point model is singular: the city's direction, and the zone around it that is
+    /// evaluated directly (none for disks, whose sky is smooth).
+    fn direct_zone(city: &PreparedCity, settings: &TableSettings, step: f64) -> ([f64; 3], f64) {
+        let c = city.centre();
+        let (horizontal, down) = match city.optics.earth {
+            crate::geometry::Earth::Flat => (c.distance_km, c.observer_height_km),
+            crate::geometry::Earth::Curved { sphere_radius_km: r } => {
+                let chi = c.distance_km / r;
+                let sag = 2.0 * r * (0.5 * chi).sin().powi(2);
+                (r * chi.sin(), c.observer_height_km + sag)
+            }
+        };
+        let elevation = (-down).atan2(horizontal);
+        let direction = unit(elevation, 0.0);
+        if city.disk_radius_km.is_some() {
+            return (direction, 2.0);
+        }
+        // Wide enough that no interpolation stencil outside it reaches the singular point.
+        let radius = settings.direct_radius_in_fine * settings.warp.fine_rad + 3.0 * step * elevation.abs();
+        (direction, radius.min(PI).cos())
     }
 
-    /// Luminance (cd/m²) in `dir` and the evaluations it took.
+    /// ln(b + floor) interpolated at (β ≥ 0, elevation), radians.
+    #[inline]
+    fn interpolate(&self, beta: f64, elevation: f64) -> f64 {
+        let fx = self.warp.forward(beta) / self.step_beta + 1.0;
+        let fy = self.warp.forward(elevation) / self.step_elevation + 1.0;
+        let ix = (fx.floor() as isize).clamp(1, self.columns as isize - 3) as usize;
+        let iy = (fy.floor() as isize).clamp(1, self.rows as isize - 3) as usize;
+        let wx = catmull_rom((fx - ix as f64).clamp(0.0, 1.0));
+        let wy = catmull_rom((fy - iy as f64).clamp(0.0, 1.0));
+        let mut sum = 0.0;
+        for (b, wyb) in wy.iter().enumerate() {
+            let row = &self.values[(iy - 1 + b) * self.columns + ix - 1..][..4];
+            let mut line = 0.0;
+            for a in 0..4 {
+                line += wx[a] * row[a] as f64;
+            }
+            sum += wyb * line;
+        }
+        sum
+    }
+
+    /// The line (or disk) integral in cd km⁻² for direction (zenith, azimuth), and whether the direct
+    /// zone was hit (then the caller evaluates directly).
+    #[inline]
+    fn lookup(&self, zenith: f64, azimuth: f64) -> Option<f64> {
+        let beta = wrap_angle(azimuth - self.azimuth_rad).abs();
+        let elevation = (FRAC_PI_2 - zenith).clamp(0.0, FRAC_PI_2);
+        if self.cos_direct_radius <= 1.0 {
+            let v = unit(elevation, beta);
+            let d = &self.city_direction;
+            if v[0] * d[0] + v[1] * d[1] + v[2] * d[2] > self.cos_direct_radius {
+                return None;
+            }
+        }
+        Some(((self.interpolate(beta, elevation)).exp() - self.floor).max(0.0))
+    }
+
+    /// The worst relative error of the interpolation at the centres of a spread of cells, against the
+    /// direct rule, over the cells where the city is at least 1e-6 of its peak.
+    fn self_check(&self, city: &PreparedCity, method: &Method, evaluations: &AtomicU64) -> f64 {
+        let real_columns = self.columns - 2;
+        let real_rows = self.rows - 2;
+        let stride = ((real_columns * real_rows) as f64 / 400.0).sqrt().floor().max(1.0) as usize;
+        let mut cells = Vec::new();
+        for row in (0..real_rows - 1).step_by(stride) {
+            for column in (0..real_columns - 1).step_by(stride) {
+                cells.push((row, column));
+            }
+        }
+        // Always the horizon row and the row above it, where the sky changes fastest.
+        for row in 0..2.min(real_rows - 1) {
+            for column in 0..real_columns - 1 {
+                cells.push((row, column));
+            }
+        }
+        let peak = self.open_peak;
+        let worst = cells
+            .par_iter()
+            .map(|&(row, column)| {
+                let beta = self.warp.inverse((column as f64 + 0.5) * self.step_beta);
+                let elevation = self.warp.inverse((row as f64 + 0.5) * self.step_elevation);
+                let zenith = FRAC_PI_2 - elevation;
+                let Some(table) = self.lookup(zenith, self.azimuth_rad + beta) else {
+                    return 0.0;
+                };
+                let r = city.integral(Direction { zenith_rad: zenith, azimuth_rad: self.azimuth_rad + beta }, method);
+                evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
+                if r.value <= 1e-6 * peak {
+                    return 0.0;
+                }
+                (table - r.value).abs() / r.value
+            })
+            .reduce(|| 0.0, f64::max);
+        worst
+    }
+
+    /// Number of nodes (ghosts included).
+    pub fn nodes(&self) -> usize {
+        self.columns * self.rows
+    }
+}
+
+/// A scene prepared for the fast method: one table per simulated city.
+pub struct FastSky {
+    sky: Sky,
+    direct: Method,
+    tables: Vec<Option<CityTable>>,
+    build_evaluations: u64,
+}
+
+impl FastSky {
+    /// Tabulate every simulated city of `sky` for the tolerance of `params`.
+    pub fn build(sky: &Sky, params: &FastParams) -> Self {
+        let settings = TableSettings::for_tolerance(params.tolerance);
+        let direct = Method::Fast(FastParams {
+            tolerance: std::env::var("DIRECTF").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.1) * params.tolerance,
+        });
+        let evaluations = AtomicU64::new(0);
+        let tables = sky
+            .cities
+            .iter()
+            .zip(&sky.simulated)
+            .map(|(city, &on)| on.then(|| CityTable::build(city, &settings, &direct, &evaluations)))
+            .collect();
+        FastSky {
+            sky: sky.clone(),
+            direct,
+            tables,
+            build_evaluations: evaluations.into_inner(),
+        }
+    }
+
+    /// Integrand evaluations spent building the tables.
+    pub fn build_evaluations(&self) -> u64 {
+        self.build_evaluations
+    }
+
+    /// The worst self-check error over the tables (relative).
+    pub fn estimated_error(&self) -> f64 {
+        self.tables.iter().flatten().map(|t| t.estimated_error).fold(0.0, f64::max)
+    }
+
+    /// The tables, one per city (None for culled cities).
+    pub fn tables(&self) -> &[Option<CityTable>] {
+        &self.tables
+    }
+
+    /// Luminance (cd/m²) in `dir` and the integrand evaluations it took (0 from the tables).
     pub fn luminance(&self, dir: Direction) -> (f64, u64) {
-        let e = self.sky.eval(dir, &self.method);
-        (e.luminance_cd_m2, e.evaluations)
+        if !dir.is_above_horizon() {
+            return (0.0, 0);
+        }
+        let mut total = 0.0;
+        let mut evaluations = 0;
+        for (city, table) in self.sky.cities.iter().zip(&self.tables) {
+            let Some(table) = table else { continue };
+            match table.lookup(dir.zenith_rad, dir.azimuth_rad) {
+                Some(v) => total += v,
+                None => {
+                    let r = city.integral(dir, &self.direct);
+                    evaluations += r.evaluations;
+                    total += r.value;
+                }
+            }
+        }
+        (total * CD_M2_PER_CD_KM2, evaluations)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_warp_inverts_and_is_odd() {
+        let w = TableSettings::for_tolerance(0.01).warp;
+        for a in [0.0, 1e-5, 0.003, 0.2, 1.0, 3.1] {
+            assert!((w.inverse(w.forward(a)) - a).abs() < 1e-12);
+            assert!((w.forward(-a) + w.forward(a)).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn catmull_rom_weights_sum_to_one_and_interpolate_the_nodes() {
+        for t in [0.0, 0.3, 0.5, 1.0] {
+            let w = catmull_rom(t);
+            assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        }
+        assert_eq!(catmull_rom(0.0), [0.0, 1.0, 0.0, 0.0]);
+    }
+}
+impl CityTable {
+    /// Debug description.
+    pub fn describe(&self) -> String {
+        format!("cols {} rows {} step {:.3}/{:.3} cos_direct {:.6} dir {:?} floor {:e}", self.columns, self.rows, self.step_beta, self.step_elevation, self.cos_direct_radius, self.city_direction, self.floor)
     }
 }

@@ -32,17 +32,17 @@ pub fn line_integral(integrand: &impl LineFunction, rel_tol: f64) -> Integral {
         return Integral::default();
     }
     let mut f = |u: f64| integrand.value(u);
-    let mut points = integrand.breakpoints();
     if integrand.end_km().is_finite() {
         // A finite atmosphere: its end is the last breakpoint and there is no tail.
-        return integrate_adaptive(&points, rel_tol, 0.0, MAX_PANELS, |u| integrand.value(u));
+        let points = integrand.breakpoints_with_ladder(integrand.end_km());
+        return integrate_adaptive(&points, rel_tol, 0.0, MAX_PANELS, f);
     }
-    let last = points.last().copied().unwrap_or(line.start_km);
+    let last = integrand.breakpoints().last().copied().unwrap_or(line.start_km);
     // First finite range: past every breakpoint and beyond the element, where the tail bound works.
     let mut upper = (2.0 * last)
         .max(line.start_km + 1.0)
         .max(2.0 * line.element_distance_km + 1.0);
-    points.push(upper);
+    let points = integrand.breakpoints_with_ladder(upper);
     let mut integrator = AdaptiveIntegrator::new(MAX_PANELS);
     integrator.add_panels(&points, &mut f);
     integrator.refine(rel_tol, 0.0, &mut f);

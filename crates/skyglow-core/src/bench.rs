@@ -1,0 +1,267 @@
+//! What accuracy costs in time: every method at a ladder of its settings, timed on whole frames and
+//! compared with a tight-tolerance reference render, pixel by pixel.
+
+use crate::camera::Camera;
+use crate::methods::{FastParams, Method, PaperParams, ReferenceParams, UniformParams, UpperEnd};
+use crate::render::{render_with, Evaluator, Image};
+use crate::sky::Sky;
+use crate::units::cd_m2_to_mag_arcsec2;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Pixels dimmer than this are left out of the relative errors, cd/m²: 1/1000 of a dark natural sky
+/// (22.0 mag/arcsec² = 171.9 µcd/m²), far below anything an observer could tell apart.
+pub const ERROR_FLOOR_CD_M2: f64 = 171.9e-6 * 1e-3;
+
+/// Errors of one image against a reference image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrorStats {
+    /// Largest relative error.
+    pub max: f64,
+    /// 99th percentile of the relative error.
+    pub p99: f64,
+    /// Mean relative error.
+    pub mean: f64,
+    /// Largest error in V mag/arcsec².
+    pub max_mag: f64,
+    /// How many pixels were compared (sky pixels above the floor, in the compared set).
+    pub pixels: usize,
+}
+
+/// Which pixels are compared.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PixelSet {
+    /// Indices into the image, row-major.
+    pub indices: Vec<usize>,
+    /// Every k-th pixel in x and y (1 = all).
+    pub stride: usize,
+}
+
+impl PixelSet {
+    /// Every sky pixel of a width × height image of `camera`, or every `stride`-th in x and y.
+    pub fn stratified(camera: &Camera, width: usize, height: usize, stride: usize) -> Self {
+        let stride = stride.max(1);
+        let offset = stride / 2;
+        let mut indices = Vec::new();
+        for y in (offset..height).step_by(stride) {
+            for x in (offset..width).step_by(stride) {
+                if camera.direction(x, y, width, height).is_some_and(|d| d.is_above_horizon()) {
+                    indices.push(y * width + x);
+                }
+            }
+        }
+        PixelSet { indices, stride }
+    }
+}
+
+impl ErrorStats {
+    /// Compare `test` with `reference` at `pixels`, over those whose reference luminance is above
+    /// `floor_cd_m2`.
+    pub fn compare(test: &[f64], reference: &[f64], floor_cd_m2: f64) -> ErrorStats {
+        let mut rel = Vec::with_capacity(reference.len());
+        let mut max_mag: f64 = 0.0;
+        for (&t, &r) in test.iter().zip(reference) {
+            if !(r > floor_cd_m2) {
+                continue;
+            }
+            let e = if t.is_finite() { (t - r).abs() / r } else { f64::INFINITY };
+            rel.push(e);
+            let dm = match (cd_m2_to_mag_arcsec2(t), cd_m2_to_mag_arcsec2(r)) {
+                (Some(a), Some(b)) => (a - b).abs(),
+                _ => f64::INFINITY,
+            };
+            max_mag = max_mag.max(dm);
+        }
+        if rel.is_empty() {
+            return ErrorStats { max: 0.0, p99: 0.0, mean: 0.0, max_mag: 0.0, pixels: 0 };
+        }
+        let mean = rel.iter().sum::<f64>() / rel.len() as f64;
+        rel.sort_by(f64::total_cmp);
+        let p99 = rel[((rel.len() as f64 * 0.99).ceil() as usize).clamp(1, rel.len()) - 1];
+        ErrorStats { max: rel[rel.len() - 1], p99, mean, max_mag, pixels: rel.len() }
+    }
+}
+
+/// One rung of a method's ladder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setting {
+    /// The method's name.
+    pub method: &'static str,
+    /// The setting, in words.
+    pub label: String,
+    /// The method with that setting.
+    pub value: Method,
+    /// Whether this is the paper's own published setting.
+    pub paper_setting: bool,
+}
+
+/// The ladder of settings for every method (`quick`: a short one for CI).
+pub fn ladder(quick: bool) -> Vec<Setting> {
+    let mut out = Vec::new();
+    let uniform_counts: &[usize] = if quick { &[30, 120] } else { &[10, 30, 100, 300, 1000] };
+    for &n in uniform_counts {
+        out.push(Setting {
+            method: "uniform",
+            label: format!("{n} samples, D/20"),
+            value: Method::Uniform(UniformParams { samples: n, ..UniformParams::default() }),
+            paper_setting: n == 30,
+        });
+    }
+    if !quick {
+        for &n in &[100usize, 1000] {
+            // The same sample counts spread over the paper's range (to 60 km of height).
+            out.push(Setting {
+                method: "uniform",
+                label: format!("{n} samples to h = 60 km"),
+                value: Method::Uniform(UniformParams {
+                    samples: n,
+                    spread_to: Some(UpperEnd::HeightKm(60.0)),
+                    ..UniformParams::default()
+                }),
+                paper_setting: false,
+            });
+        }
+    }
+    let thresholds: &[f64] = if quick { &[0.30] } else { &[0.50, 0.30, 0.10, 0.03] };
+    for &t in thresholds {
+        for horizon in [true, false] {
+            if quick && !horizon {
+                continue;
+            }
+            out.push(Setting {
+                method: "paper",
+                label: format!("{:.0}% test, horizon rule {}", t * 100.0, if horizon { "on" } else { "off" }),
+                value: Method::Paper(PaperParams { threshold: t, horizon_rule: horizon, ..PaperParams::default() }),
+                paper_setting: horizon && (t - 0.30).abs() < 1e-9,
+            });
+        }
+    }
+    if !quick {
+        out.push(Setting {
+            method: "paper",
+            label: "30% test, range 1.45 D (the baseline's)".into(),
+            value: Method::Paper(PaperParams { upper_end: UpperEnd::DistanceMultiple(1.45), ..PaperParams::default() }),
+            paper_setting: false,
+        });
+    }
+    let reference_tols: &[f64] = if quick { &[1e-3] } else { &[1e-2, 1e-3, 1e-4] };
+    for &t in reference_tols {
+        out.push(Setting {
+            method: "reference",
+            label: format!("rel_tol {t:e}"),
+            value: Method::Reference(ReferenceParams { rel_tol: t }),
+            paper_setting: false,
+        });
+    }
+    let fast_tols: &[f64] = if quick { &[0.05, 0.01] } else { &[0.1, 0.05, 0.02, 0.01, 0.003, 0.001, 3e-4] };
+    for &t in fast_tols {
+        out.push(Setting {
+            method: "fast",
+            label: format!("tolerance {t}"),
+            value: Method::Fast(FastParams { tolerance: t }),
+            paper_setting: false,
+        });
+    }
+    out
+}
+
+/// The measurements of one setting.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measurement {
+    /// The setting.
+    pub setting: Setting,
+    /// Median seconds per whole frame (tables built inside the frame).
+    pub seconds: f64,
+    /// Frames timed (after one warm-up frame when the frame is short).
+    pub runs: usize,
+    /// Integrand evaluations per sky pixel (table building included).
+    pub evaluations_per_pixel: f64,
+    /// Errors against the reference.
+    pub errors: ErrorStats,
+}
+
+/// Render one frame with `method`, timed, tables built inside the timing.
+pub fn timed_frame(sky: &Sky, camera: &Camera, width: usize, height: usize, method: &Method) -> (Image, u64, f64) {
+    let start = Instant::now();
+    let evaluator = Evaluator::new(sky, method);
+    let rendered = render_with(&evaluator, camera, width, height, &crate::render::no_progress);
+    (rendered.image, rendered.evaluations, start.elapsed().as_secs_f64())
+}
+
+/// The luminance of `pixels` of a width × height `camera` image with `method`, in parallel.
+pub fn render_pixels(sky: &Sky, camera: &Camera, width: usize, height: usize, method: &Method, pixels: &PixelSet) -> Vec<f64> {
+    pixels
+        .indices
+        .par_iter()
+        .map(|&i| {
+            let dir = camera.direction(i % width, i / width, width, height);
+            dir.map(|d| sky.eval(d, method).luminance_cd_m2).unwrap_or(0.0)
+        })
+        .collect()
+}
+
+/// Time `setting` (median of `max_runs` frames after a warm-up, or one frame when a frame takes
+/// longer than `long_frame_s`) and compare it with `reference` at `pixels`.
+#[allow(clippy::too_many_arguments)]
+pub fn measure(
+    sky: &Sky,
+    camera: &Camera,
+    width: usize,
+    height: usize,
+    setting: &Setting,
+    pixels: &PixelSet,
+    reference: &[f64],
+    max_runs: usize,
+    long_frame_s: f64,
+) -> Measurement {
+    let (image, evaluations, first) = timed_frame(sky, camera, width, height, &setting.value);
+    let mut times = Vec::new();
+    if first < long_frame_s {
+        for _ in 0..max_runs.max(1) {
+            times.push(timed_frame(sky, camera, width, height, &setting.value).2);
+        }
+    } else {
+        times.push(first);
+    }
+    times.sort_by(f64::total_cmp);
+    let test: Vec<f64> = pixels.indices.iter().map(|&i| image.luminance_cd_m2[i] as f64).collect();
+    let sky_pixels = image.in_sky.iter().filter(|&&s| s).count().max(1);
+    Measurement {
+        setting: setting.clone(),
+        seconds: times[times.len() / 2],
+        runs: times.len(),
+        evaluations_per_pixel: evaluations as f64 / sky_pixels as f64,
+        errors: ErrorStats::compare(&test, reference, ERROR_FLOOR_CD_M2),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_one_percent_change_in_one_pixel_is_caught() {
+        let reference: Vec<f64> = (0..1000).map(|i| 1e-4 * (1.0 + i as f64 / 100.0)).collect();
+        let mut test = reference.clone();
+        let same = ErrorStats::compare(&test, &reference, ERROR_FLOOR_CD_M2);
+        assert_eq!(same.max, 0.0);
+        test[437] *= 1.01;
+        let s = ErrorStats::compare(&test, &reference, ERROR_FLOOR_CD_M2);
+        assert!((s.max - 0.01).abs() < 1e-9, "max {}", s.max);
+        assert!((s.max_mag - 2.5 * 1.01f64.log10()).abs() < 1e-6, "mag {}", s.max_mag);
+        assert_eq!(s.pixels, 1000);
+        assert!(s.mean > 0.0 && s.mean < 1e-4);
+        // A NaN or infinite pixel is an infinite error, not a skipped one.
+        test[3] = f64::NAN;
+        assert!(ErrorStats::compare(&test, &reference, ERROR_FLOOR_CD_M2).max.is_infinite());
+    }
+
+    #[test]
+    fn pixels_below_the_floor_are_left_out() {
+        let reference = [1.0, 1e-9, 2.0];
+        let test = [1.0, 5e-9, 2.0];
+        let s = ErrorStats::compare(&test, &reference, ERROR_FLOOR_CD_M2);
+        assert_eq!(s.pixels, 2);
+        assert_eq!(s.max, 0.0);
+    }
+}
