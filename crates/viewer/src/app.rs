@@ -1,0 +1,1253 @@
+//! The window: controls on the left, the city table and the map on the right, the sky view in the
+//! middle and the messages below. It draws the state and turns input into state changes; every
+//! render happens on the worker thread.
+
+use crate::backend::Backend;
+use crate::display::{DisplayMode, Palette, Scale, colourize};
+use crate::map::{self, MapState};
+use crate::screenshot::{self, ScreenshotPlan, Sidecar};
+use crate::state::{CityEdit, Effect, MessageKind, ViewerState};
+use crate::view::{
+    CameraKind, FrameSpec, MAX_ALLSKY_ZOOM, MAX_FOV_DEG, MIN_FOV_DEG, MIN_PITCH_DEG,
+};
+use crate::worker::{RenderRequest, RenderWorker};
+use eframe::egui::{
+    self, Align2, Color32, ColorImage, FontId, Pos2, Rect, RichText, Sense, Stroke, TextureHandle,
+    TextureOptions, Vec2,
+};
+use skyglow_core::methods::METHOD_NAMES;
+use skyglow_core::output::{MagnitudeRange, write_exr, write_false_colour_png};
+use skyglow_core::plan::CityModel;
+use skyglow_core::scene::CityPosition;
+use skyglow_core::sky::Direction;
+use skyglow_core::units::cd_m2_to_mag_arcsec2;
+use skyglow_core::{AerosolPhase, EffectSetting, KReference, Scene};
+use std::path::PathBuf;
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The most pixels rendered for the sky view (the view is rendered at a lower resolution beyond).
+const MAX_FRAME_PIXELS: f64 = 1.5e6;
+
+/// How a run of the app ended, for `main`'s exit status (screenshot runs).
+pub type Outcome = Arc<Mutex<Option<Result<String, String>>>>;
+
+/// What the command line asks of the window.
+pub struct AppOptions {
+    /// Take a screenshot once the full-resolution frame is on screen.
+    pub screenshot: Option<ScreenshotPlan>,
+    /// Close once the full-resolution frame is on screen (after the screenshot, if any).
+    pub exit_after_render: bool,
+    /// Give up (and close with an error) if no full-resolution frame came by then.
+    pub timeout: Duration,
+    /// The window's renderer, for the sidecar ("wgpu (Vulkan)", "glow").
+    pub renderer: String,
+    /// Where the end of a screenshot run is reported.
+    pub outcome: Outcome,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ShotPhase {
+    /// Waiting for the full-resolution frame of the current view.
+    Waiting,
+    /// It is on screen; let a few frames be painted first.
+    Settling(u32),
+    /// Asked egui for the screenshot.
+    Requested,
+    /// Finished.
+    Done,
+}
+
+type Captured = Arc<Mutex<Option<Arc<ColorImage>>>>;
+
+struct ShotJob {
+    phase: ShotPhase,
+    started: Instant,
+    captured: Captured,
+    sidecar: Option<Sidecar>,
+}
+
+/// A section of the controls panel.
+type Section = fn(&mut ViewerApp, &mut egui::Ui);
+
+/// The sky view's texture and how it was made.
+struct SkyTexture {
+    handle: TextureHandle,
+    scale: Scale,
+}
+
+/// Paths typed into the window (there is no file dialog: see the README).
+struct Paths {
+    scene: String,
+    exr: String,
+    png: String,
+}
+
+/// The app.
+pub struct ViewerApp {
+    state: ViewerState,
+    worker: Option<RenderWorker>,
+    submitted: Option<RenderRequest>,
+    texture: Option<SkyTexture>,
+    texture_display: Option<crate::display::DisplaySettings>,
+    palette: Palette,
+    paths: Paths,
+    name_draft: Option<(usize, String)>,
+    map: MapState,
+    pinned: Option<Direction>,
+    render_scale: f32,
+    /// The sky view's rectangle (points) and the full-resolution frame it shows.
+    sky: Option<(Rect, FrameSpec)>,
+    exports: Vec<Receiver<Result<String, String>>>,
+    options: AppOptions,
+    shot: Option<ShotJob>,
+    title: String,
+}
+
+impl ViewerApp {
+    /// The app for `state`, rendering with `backend` (`note`: why it is not the one asked for).
+    pub fn new(
+        ctx: &egui::Context,
+        mut state: ViewerState,
+        backend: Box<dyn Backend>,
+        note: Option<String>,
+        options: AppOptions,
+    ) -> Self {
+        if let Some(note) = note {
+            state.push_message(MessageKind::Info, note);
+        }
+        let repaint = ctx.clone();
+        let worker = match RenderWorker::spawn(backend, Box::new(move || repaint.request_repaint()))
+        {
+            Ok(w) => Some(w),
+            Err(e) => {
+                state.push_message(
+                    MessageKind::Error,
+                    format!("cannot start the render thread: {e}"),
+                );
+                None
+            }
+        };
+        let scene_path = state
+            .scene_path()
+            .map_or("scene.toml".to_string(), |p| p.display().to_string());
+        let stem = state
+            .scene_path()
+            .and_then(|p| p.file_stem())
+            .map_or("sky".to_string(), |s| s.to_string_lossy().into_owned());
+        let shot = (options.screenshot.is_some() || options.exit_after_render).then(|| ShotJob {
+            phase: ShotPhase::Waiting,
+            started: Instant::now(),
+            captured: Arc::default(),
+            sidecar: None,
+        });
+        ViewerApp {
+            state,
+            worker,
+            submitted: None,
+            texture: None,
+            texture_display: None,
+            palette: Palette::from_core(),
+            paths: Paths {
+                scene: scene_path,
+                exr: format!("{stem}.exr"),
+                png: format!("{stem}.png"),
+            },
+            name_draft: None,
+            map: MapState::new(),
+            pinned: None,
+            render_scale: 1.0,
+            sky: None,
+            exports: Vec::new(),
+            options,
+            shot,
+            title: String::new(),
+        }
+    }
+
+    /// The state (for the screenshot run and tests).
+    pub fn state(&self) -> &ViewerState {
+        &self.state
+    }
+
+    fn poll(&mut self, ctx: &egui::Context) {
+        if let Some(worker) = &self.worker {
+            for event in worker.poll() {
+                self.state.receive(event);
+            }
+        }
+        let mut still = Vec::new();
+        for rx in self.exports.drain(..) {
+            match rx.try_recv() {
+                Ok(Ok(m)) => self.state.push_message(MessageKind::Info, m),
+                Ok(Err(m)) => self.state.push_message(MessageKind::Error, m),
+                Err(TryRecvError::Empty) => still.push(rx),
+                Err(TryRecvError::Disconnected) => self
+                    .state
+                    .push_message(MessageKind::Error, "an export stopped without finishing"),
+            }
+        }
+        self.exports = still;
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .collect()
+        });
+        for path in dropped {
+            if self.state.open(&path).is_ok() {
+                self.paths.scene = path.display().to_string();
+            }
+        }
+    }
+
+    fn update_title(&mut self, ctx: &egui::Context) {
+        let title = format!(
+            "skyglow viewer — {}{}",
+            self.state.scene_name(),
+            if self.state.unsaved() { " *" } else { "" }
+        );
+        if title != self.title {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
+    }
+
+    fn submit_if_changed(&mut self, frame: FrameSpec) {
+        let request = self.state.render_request(frame);
+        if self.submitted.as_ref() != Some(&request)
+            && let Some(worker) = &mut self.worker
+        {
+            worker.submit(request.clone());
+            self.submitted = Some(request);
+        }
+    }
+
+    /// Whether the full-resolution frame of the current request is on screen.
+    fn current_frame_is_final(&self) -> bool {
+        let (Some(worker), Some(shown)) = (&self.worker, &self.state.render.shown) else {
+            return false;
+        };
+        shown.is_final && shown.generation == worker.latest_generation()
+    }
+
+    fn update_texture(&mut self, ctx: &egui::Context) {
+        let display = self.state.display;
+        let Some(shown) = &self.state.render.shown else {
+            return;
+        };
+        if !self.state.render.image_changed && self.texture_display == Some(display) {
+            return;
+        }
+        let (rgba, scale) = colourize(&shown.image, &display, &self.palette);
+        let image =
+            ColorImage::from_rgba_unmultiplied([shown.image.width, shown.image.height], &rgba);
+        match &mut self.texture {
+            Some(t) => {
+                t.handle.set(image, TextureOptions::LINEAR);
+                t.scale = scale;
+            }
+            None => {
+                self.texture = Some(SkyTexture {
+                    handle: ctx.load_texture("sky", image, TextureOptions::LINEAR),
+                    scale,
+                });
+            }
+        }
+        self.state.render.image_changed = false;
+        self.texture_display = Some(display);
+    }
+
+    // ---------------------------------------------------------------- left panel
+
+    fn controls(&mut self, ui: &mut egui::Ui) {
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            let sections: [(&str, Section); 5] = [
+                ("Scene file", Self::file_controls),
+                ("View", Self::view_controls),
+                ("Display", Self::display_controls),
+                ("Atmosphere and effects", Self::atmosphere_controls),
+                ("Quality", Self::quality_controls),
+            ];
+            for (title, show) in sections {
+                egui::CollapsingHeader::new(title)
+                    .default_open(true)
+                    .show(ui, |ui| show(self, ui));
+            }
+        });
+    }
+
+    fn file_controls(&mut self, ui: &mut egui::Ui) {
+        let name = format!(
+            "{}{}",
+            self.state.scene_name(),
+            if self.state.unsaved() {
+                " (unsaved changes)"
+            } else {
+                ""
+            }
+        );
+        ui.label(RichText::new(name).strong());
+        ui.horizontal(|ui| {
+            ui.label("TOML");
+            ui.add(egui::TextEdit::singleline(&mut self.paths.scene).desired_width(170.0));
+        });
+        ui.horizontal(|ui| {
+            if ui.button("Open").clicked() {
+                let path = PathBuf::from(self.paths.scene.trim());
+                let _ = self.state.open(&path);
+            }
+            if ui.button("Save").clicked() {
+                let path = PathBuf::from(self.paths.scene.trim());
+                let _ = self.state.save(&path);
+            }
+            if ui
+                .button("Default scene")
+                .on_hover_text("the paper's Table 1")
+                .clicked()
+            {
+                self.state.replace_scene(Scene::default(), None);
+            }
+        });
+        ui.label(RichText::new("…or drop a scene file on the window.").weak());
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.label("EXR");
+            ui.add(egui::TextEdit::singleline(&mut self.paths.exr).desired_width(120.0));
+            if ui.button("Export").clicked() {
+                self.export(false);
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("PNG");
+            ui.add(egui::TextEdit::singleline(&mut self.paths.png).desired_width(120.0));
+            if ui.button("Export").clicked() {
+                self.export(true);
+            }
+        });
+    }
+
+    fn export(&mut self, png: bool) {
+        let Some(frame) = self.state.render.last_final.clone() else {
+            self.state.push_message(
+                MessageKind::Error,
+                "nothing to export yet: wait for the full-resolution frame",
+            );
+            return;
+        };
+        let path = PathBuf::from(
+            if png {
+                &self.paths.png
+            } else {
+                &self.paths.exr
+            }
+            .trim(),
+        );
+        let attributes = self.state.export_attributes(&frame);
+        let display = self.state.display;
+        let title = format!("{} · {}", self.state.scene_name(), frame.method);
+        let (tx, rx) = std::sync::mpsc::channel();
+        // Off the UI thread: big images take a moment to compress.
+        std::thread::spawn(move || {
+            let result = if png {
+                let range = if display.mode == DisplayMode::FalseColour && !display.auto_range {
+                    display.range
+                } else {
+                    MagnitudeRange::covering(&frame.image)
+                };
+                write_false_colour_png(&path, &frame.image, range, &title)
+            } else {
+                write_exr(&path, &frame.image, &attributes)
+            };
+            let _ = tx.send(
+                result
+                    .map(|()| {
+                        format!(
+                            "exported {} ({}×{})",
+                            path.display(),
+                            frame.image.width,
+                            frame.image.height
+                        )
+                    })
+                    .map_err(|e| e.to_string()),
+            );
+        });
+        self.exports.push(rx);
+    }
+
+    fn view_controls(&mut self, ui: &mut egui::Ui) {
+        let view = &mut self.state.view;
+        ui.horizontal(|ui| {
+            ui.label("Camera");
+            for kind in CameraKind::ALL {
+                ui.selectable_value(&mut view.kind, kind, kind.name());
+            }
+        });
+        match view.kind {
+            CameraKind::Perspective => {
+                egui::Grid::new("perspective")
+                    .num_columns(2)
+                    .show(ui, |ui| {
+                        ui.label("Azimuth (yaw)");
+                        ui.add(
+                            egui::DragValue::new(&mut view.yaw_deg)
+                                .range(0.0..=360.0)
+                                .suffix("°"),
+                        );
+                        ui.end_row();
+                        ui.label("Elevation (pitch)");
+                        ui.add(
+                            egui::DragValue::new(&mut view.pitch_deg)
+                                .range(MIN_PITCH_DEG..=90.0)
+                                .suffix("°"),
+                        );
+                        ui.end_row();
+                        ui.label("Field of view");
+                        ui.add(
+                            egui::Slider::new(&mut view.fov_deg, MIN_FOV_DEG..=MAX_FOV_DEG)
+                                .suffix("°"),
+                        );
+                        ui.end_row();
+                    });
+            }
+            CameraKind::AllSky => {
+                ui.horizontal(|ui| {
+                    ui.label("Zoom");
+                    let mut zoom = view.zoom;
+                    if ui
+                        .add(egui::Slider::new(&mut zoom, 1.0..=MAX_ALLSKY_ZOOM).logarithmic(true))
+                        .changed()
+                        && let Some((_, frame)) = self.sky
+                    {
+                        view.zoom_by(zoom / view.zoom, frame.width, frame.height);
+                    }
+                });
+            }
+        }
+        ui.horizontal(|ui| {
+            if ui.button("Reset view").clicked() {
+                *view = crate::view::SkyView {
+                    kind: view.kind,
+                    ..Default::default()
+                };
+            }
+            ui.label("Resolution");
+            ui.add(egui::Slider::new(&mut self.render_scale, 0.25..=1.0).show_value(true));
+        });
+        ui.label(
+            RichText::new("Drag the sky to look around, scroll to zoom, click to pin a direction.")
+                .weak(),
+        );
+    }
+
+    fn display_controls(&mut self, ui: &mut egui::Ui) {
+        let display = &mut self.state.display;
+        for mode in DisplayMode::ALL {
+            ui.radio_value(&mut display.mode, mode, mode.label());
+        }
+        match display.mode {
+            DisplayMode::FalseColour => {
+                ui.checkbox(&mut display.auto_range, "Fit the range to the image");
+                ui.add_enabled_ui(!display.auto_range, |ui| {
+                    ui.horizontal(|ui| {
+                        ui.label("Bright");
+                        ui.add(egui::DragValue::new(&mut display.range.bright).speed(0.05));
+                        ui.label("Faint");
+                        ui.add(egui::DragValue::new(&mut display.range.faint).speed(0.05));
+                        ui.label("mag/arcsec²");
+                    });
+                });
+                if display.range.faint <= display.range.bright + 0.1 {
+                    display.range.faint = display.range.bright + 0.1;
+                }
+            }
+            DisplayMode::ToneMapped => {
+                ui.add(
+                    egui::Slider::new(&mut display.exposure_ev, -8.0..=8.0)
+                        .text("exposure (EV from auto)"),
+                );
+            }
+        }
+    }
+
+    fn atmosphere_controls(&mut self, ui: &mut egui::Ui) {
+        let atmosphere = self.state.scene().atmosphere;
+        let mut k = atmosphere.k;
+        if ui
+            .add(egui::Slider::new(&mut k, 0.0..=10.0).text("K (aerosol clarity)"))
+            .changed()
+        {
+            let _ = self.state.set_k(k);
+        }
+        let phases =
+            [AerosolPhase::Garstang1986, AerosolPhase::Garstang1991].map(|p| (p, p.name()));
+        if let Some(phase) = ui
+            .horizontal(|ui| choose(ui, "Phase function", &phases, atmosphere.aerosol_phase))
+            .inner
+        {
+            let _ = self.state.set_phase(phase);
+        }
+        let references = [KReference::SeaLevel, KReference::City].map(|r| (r, r.name()));
+        if let Some(r) = ui
+            .horizontal(|ui| choose(ui, "K refers to", &references, atmosphere.k_reference))
+            .inner
+        {
+            let _ = self.state.set_k_reference(r);
+        }
+        ui.separator();
+        let plan = self
+            .state
+            .render
+            .plan
+            .as_ref()
+            .filter(|(revision, _)| *revision == self.state.revision())
+            .map(|(_, p)| p.clone());
+        egui::Grid::new("effects")
+            .num_columns(3)
+            .striped(true)
+            .show(ui, |ui| {
+                for effect in Effect::ALL {
+                    let settings = [
+                        (EffectSetting::Auto, "auto"),
+                        (EffectSetting::On, "on"),
+                        (EffectSetting::Off, "off"),
+                    ];
+                    let current = effect.setting(self.state.scene());
+                    let label = effect.key().replace('_', " ");
+                    if let Some(setting) = choose(ui, &label, &settings, current) {
+                        let _ = self.state.set_effect(effect, setting);
+                    }
+                    match &plan {
+                        Some(plan) => {
+                            let d = effect.decision(plan);
+                            let (mark, colour) = if d.enabled {
+                                ("simulated", Color32::from_rgb(120, 200, 120))
+                            } else {
+                                ("left out", Color32::from_rgb(220, 160, 90))
+                            };
+                            let error = if d.estimated_error.is_nan() {
+                                "error unknown".to_string()
+                            } else {
+                                format!("est. error {:.2} %", 100.0 * d.estimated_error)
+                            };
+                            ui.colored_label(colour, mark)
+                                .on_hover_text(format!("{}; {error}", d.reason));
+                        }
+                        None => {
+                            ui.label(RichText::new("planning…").weak());
+                        }
+                    }
+                    ui.end_row();
+                }
+            });
+        if let Some(plan) = &plan {
+            ui.label(RichText::new("Plan for the cities").strong());
+            for c in &plan.cities {
+                let model = match c.model {
+                    CityModel::Point => "point",
+                    CityModel::Disk => "disk",
+                    CityModel::Culled => "culled",
+                };
+                ui.label(format!("{}: {model}", c.name))
+                    .on_hover_text(format!(
+                        "{} (est. error {:.2} %)",
+                        c.reason,
+                        100.0 * c.estimated_error
+                    ));
+            }
+        }
+    }
+
+    fn quality_controls(&mut self, ui: &mut egui::Ui) {
+        let method = self.state.method();
+        ui.horizontal(|ui| {
+            ui.label("Method");
+            egui::ComboBox::from_id_salt("method")
+                .selected_text(method.name())
+                .show_ui(ui, |ui| {
+                    for name in METHOD_NAMES {
+                        if ui.selectable_label(method.name() == name, name).clicked() {
+                            let _ = self.state.set_method(name);
+                        }
+                    }
+                });
+        });
+        let mut tolerance = self.state.scene().render.tolerance;
+        if ui
+            .add(
+                egui::Slider::new(&mut tolerance, 1e-4..=0.5)
+                    .logarithmic(true)
+                    .text("target error"),
+            )
+            .on_hover_text("the scene's [render] tolerance: the plan keeps to it, and it is the fast method's knob")
+            .changed()
+        {
+            let _ = self.state.set_tolerance(tolerance);
+        }
+        if let Some(knob) = self.state.knob() {
+            let mut value = knob.value;
+            if ui
+                .add(
+                    egui::Slider::new(&mut value, knob.min..=knob.max)
+                        .logarithmic(knob.logarithmic)
+                        .text(knob.label),
+                )
+                .changed()
+            {
+                let _ = self.state.set_knob(value);
+            }
+        }
+        ui.label(RichText::new(method.describe()).weak());
+        ui.separator();
+        let render = &self.state.render;
+        if let Some(f) = &render.last_final {
+            let per_px = f.render_time.as_secs_f64()
+                / f.image.width.max(1) as f64
+                / f.image.height.max(1) as f64;
+            ui.label(format!(
+                "Full frame: {}×{} in {} ({:.2} µs/pixel)",
+                f.image.width,
+                f.image.height,
+                format_duration(f.render_time),
+                per_px * 1e6
+            ));
+            ui.label(format!(
+                "Request to full frame: {} · {:.3e} evaluations",
+                format_duration(f.since_request),
+                f.evaluations as f64
+            ));
+        }
+        if let Some(p) = &render.preparation {
+            let error = p.estimated_error.map_or(String::new(), |e| {
+                format!(", self-checked to {:.3} %", 100.0 * e)
+            });
+            ui.label(format!(
+                "Prepared ({}) in {}{error}{}",
+                p.stage,
+                format_duration(p.prepare_time),
+                if p.more_to_come {
+                    "; building the fast tables…"
+                } else {
+                    ""
+                }
+            ));
+        }
+        match (&render.probes, method.name()) {
+            (_, "reference") => {
+                ui.label("Estimated error: the reference is the ground truth");
+            }
+            (Some(p), _) => {
+                ui.label(format!(
+                    "Estimated error: max {:.3} %, mean {:.3} % ({} pixels checked against the reference)",
+                    100.0 * p.max_relative_error,
+                    100.0 * p.mean_relative_error,
+                    p.probes
+                ));
+            }
+            (None, _) => {
+                ui.label(format!(
+                    "Estimated error: target {:.2} % (checking…)",
+                    100.0 * self.state.scene().render.tolerance
+                ));
+            }
+        }
+        if let Some(worker) = &self.worker {
+            ui.label(RichText::new(format!("Backend: {}", worker.backend_name())).weak());
+        }
+        ui.label(RichText::new(format!("Window: {}", self.options.renderer)).weak());
+    }
+
+    // ---------------------------------------------------------------- right panel
+
+    fn cities(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            ui.heading("Cities");
+            if ui.button("+ Add city").clicked() {
+                let _ = self.state.add_city();
+            }
+        });
+        let mut edits: Vec<(usize, CityEdit)> = Vec::new();
+        let mut remove = None;
+        let scene = self.state.scene().clone();
+        egui::ScrollArea::vertical()
+            .max_height(0.45 * ui.available_height())
+            .id_salt("cities")
+            .show(ui, |ui| {
+                egui::Grid::new("city table")
+                    .num_columns(7)
+                    .striped(true)
+                    .spacing([6.0, 3.0])
+                    .show(ui, |ui| {
+                        for h in [
+                            "name",
+                            "east / lat",
+                            "north / lon",
+                            "people / lm",
+                            "radius km",
+                            "lm/person",
+                            "",
+                        ] {
+                            ui.label(RichText::new(h).small().strong());
+                        }
+                        ui.end_row();
+                        for (i, city) in scene.cities.iter().enumerate() {
+                            self.city_row(ui, i, city, &scene, &mut edits, &mut remove);
+                            ui.end_row();
+                        }
+                    });
+            });
+        for (i, edit) in edits {
+            let _ = self.state.edit_city(i, edit);
+        }
+        if let Some(i) = remove {
+            let _ = self.state.remove_city(i);
+            self.name_draft = None;
+        }
+        ui.separator();
+        ui.label(RichText::new("Map (north up; drag a city to move it, scroll to zoom)").weak());
+        map::show(ui, &mut self.state, &mut self.map);
+    }
+
+    fn city_row(
+        &mut self,
+        ui: &mut egui::Ui,
+        i: usize,
+        city: &skyglow_core::City,
+        scene: &Scene,
+        edits: &mut Vec<(usize, CityEdit)>,
+        remove: &mut Option<usize>,
+    ) {
+        let mut name = match &self.name_draft {
+            Some((j, text)) if *j == i => text.clone(),
+            _ => city.name.clone(),
+        };
+        let r = ui.add(egui::TextEdit::singleline(&mut name).desired_width(72.0));
+        if r.changed() {
+            self.name_draft = Some((i, name));
+        }
+        if r.lost_focus()
+            && let Some((j, text)) = self.name_draft.take()
+            && j == i
+        {
+            edits.push((i, CityEdit::Name(text)));
+        }
+        let number = |ui: &mut egui::Ui, value: f64, speed: f64, edit: fn(f64) -> CityEdit| {
+            let mut v = value;
+            let r = ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(4));
+            r.changed().then(|| edit(v))
+        };
+        let mut row: Vec<Option<CityEdit>> = Vec::new();
+        match city.position {
+            CityPosition::Local { east_km, north_km } => {
+                row.push(number(ui, east_km, 0.05, CityEdit::EastKm));
+                row.push(number(ui, north_km, 0.05, CityEdit::NorthKm));
+            }
+            CityPosition::Geographic {
+                latitude_deg,
+                longitude_deg,
+            } => {
+                row.push(number(ui, latitude_deg, 0.001, CityEdit::LatitudeDeg));
+                row.push(number(ui, longitude_deg, 0.001, CityEdit::LongitudeDeg));
+            }
+        }
+        match city.output {
+            skyglow_core::scene::CityOutput::Population { population } => {
+                row.push(number(
+                    ui,
+                    population,
+                    (population * 0.005).max(1.0),
+                    CityEdit::Population,
+                ));
+            }
+            skyglow_core::scene::CityOutput::UpwardFlux { upward_flux_lm } => {
+                row.push(number(
+                    ui,
+                    upward_flux_lm,
+                    (upward_flux_lm * 0.005).max(1.0),
+                    CityEdit::UpwardFluxLm,
+                ));
+            }
+        }
+        row.push(number(ui, city.radius_km, 0.02, CityEdit::RadiusKm));
+        match city.output {
+            skyglow_core::scene::CityOutput::Population { .. } => {
+                let effective = city
+                    .lumens_per_person
+                    .unwrap_or(scene.emission.lumens_per_person);
+                let r = number(ui, effective, 5.0, |v| CityEdit::LumensPerPerson(Some(v)));
+                row.push(r);
+            }
+            skyglow_core::scene::CityOutput::UpwardFlux { .. } => {
+                ui.label("—");
+            }
+        }
+        if ui.small_button("🗑").on_hover_text("remove").clicked() {
+            *remove = Some(i);
+        }
+        edits.extend(row.into_iter().flatten().map(|e| (i, e)));
+    }
+
+    // ---------------------------------------------------------------- sky view
+
+    fn sky_view(&mut self, ui: &mut egui::Ui) {
+        let legend_width = 96.0;
+        let info_height = 58.0;
+        let area = ui.available_rect_before_wrap();
+        let rect = Rect::from_min_max(
+            area.min,
+            Pos2::new(
+                (area.max.x - legend_width).max(area.min.x + 32.0),
+                (area.max.y - info_height).max(area.min.y + 32.0),
+            ),
+        );
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        let ppp = ui.ctx().pixels_per_point();
+        let mut px = f64::from(rect.width() * ppp * self.render_scale);
+        let mut py = f64::from(rect.height() * ppp * self.render_scale);
+        let limit = (MAX_FRAME_PIXELS / (px * py)).sqrt();
+        if limit < 1.0 {
+            px *= limit;
+            py *= limit;
+        }
+        let (w, h) = ((px.round() as usize).max(8), (py.round() as usize).max(8));
+        let to_frame_px = f64::from(w as f32 / rect.width().max(1.0));
+        // Input first, so that this frame already asks for the new view.
+        if response.dragged() {
+            let d = response.drag_delta();
+            self.state.view.drag(
+                f64::from(d.x) * to_frame_px,
+                f64::from(d.y) * to_frame_px,
+                w,
+                h,
+            );
+        }
+        if response.hovered() {
+            let (scroll, pinch) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
+            let factor = f64::from((scroll * 0.003).exp() * pinch);
+            if factor != 1.0 {
+                self.state.view.zoom_by(factor, w, h);
+            }
+        }
+        let frame = self.state.view.frame(w, h);
+        self.sky = Some((rect, frame));
+        self.submit_if_changed(frame);
+        self.update_texture(ui.ctx());
+
+        let painter = ui.painter_at(rect);
+        painter.rect_filled(rect, 0.0, Color32::from_rgb(10, 10, 14));
+        if let Some(t) = &self.texture {
+            let uv = Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));
+            painter.image(t.handle.id(), rect, uv, Color32::WHITE);
+        }
+        let uv_of = |p: Pos2| {
+            (
+                f64::from((p.x - rect.min.x) / rect.width()),
+                f64::from((p.y - rect.min.y) / rect.height()),
+            )
+        };
+        let at = |uv: [f64; 2]| {
+            Pos2::new(
+                rect.min.x + uv[0] as f32 * rect.width(),
+                rect.min.y + uv[1] as f32 * rect.height(),
+            )
+        };
+        // Compass points on the horizon, and each city's azimuth just above it.
+        let font = FontId::proportional(13.0);
+        for (label, az) in [("N", 0.0), ("E", 90.0), ("S", 180.0), ("W", 270.0)] {
+            if let Some(uv) = frame.position_of(Direction::from_degrees(86.0, az)) {
+                painter.text(
+                    at(uv),
+                    Align2::CENTER_CENTER,
+                    label,
+                    font.clone(),
+                    Color32::WHITE,
+                );
+            }
+        }
+        for city in &self.state.scene().cities {
+            let az = self.state.scene().bearing(city).azimuth_rad.to_degrees();
+            if let Some(uv) = frame.position_of(Direction::from_degrees(80.0, az)) {
+                let p = at(uv);
+                painter.circle_stroke(p, 3.0, Stroke::new(1.0, Color32::from_rgb(120, 220, 255)));
+                painter.text(
+                    p + Vec2::new(0.0, -5.0),
+                    Align2::CENTER_BOTTOM,
+                    &city.name,
+                    FontId::proportional(11.0),
+                    Color32::from_rgb(120, 220, 255),
+                );
+            }
+        }
+        if let Some(dir) = self.pinned
+            && let Some(uv) = frame.position_of(dir)
+        {
+            let p = at(uv);
+            painter.circle_stroke(p, 6.0, Stroke::new(2.0, Color32::from_rgb(80, 255, 120)));
+        }
+        let hover = response.hover_pos().and_then(|p| {
+            let (u, v) = uv_of(p);
+            frame.direction_at(u, v)
+        });
+        if response.clicked()
+            && let Some(p) = response.interact_pointer_pos()
+        {
+            let (u, v) = uv_of(p);
+            self.pinned = frame.direction_at(u, v);
+        }
+        self.legend(
+            ui,
+            Rect::from_min_max(
+                Pos2::new(rect.max.x + 6.0, rect.min.y),
+                Pos2::new(area.max.x, rect.max.y),
+            ),
+        );
+
+        // The readouts under the view.
+        let info = Rect::from_min_max(Pos2::new(area.min.x, rect.max.y + 4.0), area.max);
+        let mut info_ui = ui.new_child(egui::UiBuilder::new().max_rect(info));
+        info_ui.label(self.readout("Pointer", hover));
+        info_ui.label(self.readout("Pinned", self.pinned));
+        info_ui.label(self.progress_line());
+    }
+
+    /// "zenith …, azimuth …: … cd/m² = … mag/arcsec²" for `dir`, read from the image on screen.
+    fn readout(&self, what: &str, dir: Option<Direction>) -> String {
+        let Some(dir) = dir else {
+            return format!("{what}: —");
+        };
+        let place = format!(
+            "{what}: zenith {:.1}°, azimuth {:.1}°",
+            dir.zenith_rad.to_degrees(),
+            dir.azimuth_rad.to_degrees()
+        );
+        let Some(shown) = &self.state.render.shown else {
+            return place;
+        };
+        match screenshot::sample(shown, dir) {
+            Some((l, _)) => {
+                let mag = cd_m2_to_mag_arcsec2(l)
+                    .map_or("no light".to_string(), |m| format!("{m:.2} mag/arcsec²"));
+                let preview = if shown.scale > 1 {
+                    format!(" (1/{} preview)", shown.scale)
+                } else {
+                    String::new()
+                };
+                format!("{place}: {l:.4e} cd/m² = {mag}{preview}")
+            }
+            None => format!("{place}: not in the image"),
+        }
+    }
+
+    fn progress_line(&self) -> String {
+        let Some(shown) = &self.state.render.shown else {
+            return "rendering…".to_string();
+        };
+        let waiting =
+            self.state.render.waiting == self.worker.as_ref().map(|w| w.latest_generation());
+        let status = if self.current_frame_is_final() {
+            "done".to_string()
+        } else if waiting && shown.generation == self.state.render.waiting.unwrap_or(0) {
+            format!(
+                "1/{} preview; full resolution once the fast tables are built…",
+                shown.scale
+            )
+        } else if shown.is_final {
+            "updating…".to_string()
+        } else {
+            format!("refining (1/{} resolution)…", shown.scale)
+        };
+        format!(
+            "Frame {}×{} in {} · {} · {status}",
+            shown.image.width,
+            shown.image.height,
+            format_duration(shown.render_time),
+            shown.method
+        )
+    }
+
+    fn legend(&self, ui: &mut egui::Ui, rect: Rect) {
+        let Some(t) = &self.texture else {
+            return;
+        };
+        let painter = ui.painter_at(rect);
+        let text = ui.visuals().text_color();
+        let bar = Rect::from_min_max(
+            Pos2::new(rect.min.x + 4.0, rect.min.y + 34.0),
+            Pos2::new(rect.min.x + 22.0, rect.max.y - 12.0),
+        );
+        let steps = 128;
+        let colour_at = |t: f64| -> Color32 {
+            match &self.texture.as_ref().map(|t| t.scale) {
+                Some(Scale::ToneMap { .. }) => {
+                    let v = (t.powf(1.0 / 2.2) * 255.0).round() as u8;
+                    Color32::from_gray(v)
+                }
+                _ => {
+                    let [r, g, b] = self.palette.colour(t);
+                    Color32::from_rgb(r, g, b)
+                }
+            }
+        };
+        for k in 0..steps {
+            let t0 = k as f32 / steps as f32;
+            let y1 = bar.max.y - t0 * bar.height();
+            let y0 = bar.max.y - (k + 1) as f32 / steps as f32 * bar.height();
+            let band = Rect::from_min_max(Pos2::new(bar.min.x, y0), Pos2::new(bar.max.x, y1 + 0.5));
+            painter.rect_filled(band, 0.0, colour_at(f64::from(t0) + 0.5 / f64::from(steps)));
+        }
+        let font = FontId::proportional(11.0);
+        let tick = |t: f64, label: String| {
+            let y = bar.max.y - t as f32 * bar.height();
+            painter.line_segment(
+                [Pos2::new(bar.max.x, y), Pos2::new(bar.max.x + 4.0, y)],
+                Stroke::new(1.0, text),
+            );
+            painter.text(
+                Pos2::new(bar.max.x + 6.0, y),
+                Align2::LEFT_CENTER,
+                label,
+                font.clone(),
+                text,
+            );
+        };
+        match t.scale {
+            Scale::Magnitudes(range) => {
+                painter.text(
+                    rect.min,
+                    Align2::LEFT_TOP,
+                    "mag/\narcsec²",
+                    font.clone(),
+                    text,
+                );
+                let span = range.faint - range.bright;
+                let step = if span > 12.0 {
+                    2.0
+                } else if span > 0.0 {
+                    1.0
+                } else {
+                    return;
+                };
+                let mut m = range.bright.ceil();
+                while m <= range.faint + 1e-9 {
+                    tick((range.faint - m) / span, format!("{m:.0}"));
+                    m += step;
+                }
+            }
+            Scale::ToneMap { exposure_per_cd_m2 } => {
+                painter.text(rect.min, Align2::LEFT_TOP, "cd/m²", font.clone(), text);
+                for v in [0.1, 0.3, 0.5, 0.7, 0.9] {
+                    let l = Scale::tone_map_luminance(exposure_per_cd_m2, v);
+                    tick(v, format!("{l:.1e}"));
+                }
+            }
+        }
+    }
+
+    // ---------------------------------------------------------------- messages
+
+    fn messages(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            ui.label(RichText::new("Messages").strong());
+            if ui.small_button("clear").clicked() {
+                self.state.clear_messages();
+            }
+        });
+        egui::ScrollArea::vertical()
+            .stick_to_bottom(true)
+            .max_height(70.0)
+            .show(ui, |ui| {
+                if self.state.messages().is_empty() {
+                    ui.label(RichText::new("none").weak());
+                }
+                for m in self.state.messages() {
+                    let colour = match m.kind {
+                        MessageKind::Info => ui.visuals().text_color(),
+                        MessageKind::Error => Color32::from_rgb(255, 110, 100),
+                    };
+                    let text = if m.count > 1 {
+                        format!("{} (×{})", m.text, m.count)
+                    } else {
+                        m.text.clone()
+                    };
+                    ui.colored_label(colour, text);
+                }
+            });
+    }
+
+    // ---------------------------------------------------------------- screenshot runs
+
+    fn screenshot_step(&mut self, ctx: &egui::Context) {
+        let Some(mut job) = self.shot.take() else {
+            return;
+        };
+        ctx.request_repaint();
+        if job.phase != ShotPhase::Done && job.started.elapsed() > self.options.timeout {
+            self.finish(
+                ctx,
+                Err(format!(
+                    "no full-resolution frame within {} s",
+                    self.options.timeout.as_secs()
+                )),
+            );
+            job.phase = ShotPhase::Done;
+        }
+        match job.phase {
+            ShotPhase::Waiting => {
+                if self.current_frame_is_final() && !self.state.render.image_changed {
+                    job.phase = ShotPhase::Settling(0);
+                }
+            }
+            ShotPhase::Settling(n) if n < 3 => job.phase = ShotPhase::Settling(n + 1),
+            ShotPhase::Settling(_) => match &self.options.screenshot {
+                None => {
+                    self.finish(ctx, Ok("the full-resolution frame is on screen".into()));
+                    job.phase = ShotPhase::Done;
+                }
+                Some(_) => {
+                    job.sidecar = self.sidecar(ctx);
+                    let captured = job.captured.clone();
+                    let repaint = ctx.clone();
+                    ctx.request_screenshot(move |image| {
+                        if let Ok(mut slot) = captured.lock() {
+                            *slot = Some(image);
+                        }
+                        repaint.request_repaint();
+                    });
+                    job.phase = ShotPhase::Requested;
+                }
+            },
+            ShotPhase::Requested => {
+                let image = job.captured.lock().ok().and_then(|mut slot| slot.take());
+                if let (Some(image), Some(plan)) = (image, self.options.screenshot.clone()) {
+                    let result = match &mut job.sidecar {
+                        Some(sidecar) => {
+                            sidecar.image_size = image.size;
+                            let rgba: Vec<u8> =
+                                image.pixels.iter().flat_map(|c| c.to_array()).collect();
+                            screenshot::save(&plan, image.size, &rgba, sidecar)
+                        }
+                        None => Err("the sky view was not drawn".into()),
+                    };
+                    self.finish(ctx, result);
+                    job.phase = ShotPhase::Done;
+                }
+            }
+            ShotPhase::Done => {}
+        }
+        self.shot = Some(job);
+    }
+
+    fn finish(&mut self, ctx: &egui::Context, result: Result<String, String>) {
+        match &result {
+            Ok(m) => self.state.push_message(MessageKind::Info, m.clone()),
+            Err(m) => self.state.push_message(MessageKind::Error, m.clone()),
+        }
+        if let Ok(mut slot) = self.options.outcome.lock() {
+            *slot = Some(result);
+        }
+        if self.options.exit_after_render {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+    }
+
+    fn sidecar(&self, ctx: &egui::Context) -> Option<Sidecar> {
+        let (rect, _) = self.sky?;
+        let shown = self.state.render.shown.as_ref()?;
+        let plan = self.options.screenshot.as_ref()?;
+        let ppp = ctx.pixels_per_point();
+        let rect_px = [
+            f64::from(rect.min.x * ppp),
+            f64::from(rect.min.y * ppp),
+            f64::from(rect.width() * ppp),
+            f64::from(rect.height() * ppp),
+        ];
+        let scene = self.state.scene();
+        let found = screenshot::bright_and_opposite(scene, shown);
+        let (bright_city, toward, away) = match found {
+            Some((name, [t, a])) => (Some(name), Some(t.locate(rect_px)), Some(a.locate(rect_px))),
+            None => (None, None, None),
+        };
+        Some(Sidecar {
+            screenshot: plan.path.display().to_string(),
+            image_size: [0, 0],
+            pixels_per_point: ppp,
+            sky_rect: rect_px,
+            camera: self.state.view.kind.name().to_string(),
+            display: self.state.display.mode.name().to_string(),
+            method: shown.method.clone(),
+            backend: shown.backend.clone(),
+            renderer: self.options.renderer.clone(),
+            scene: self.state.scene_name().to_string(),
+            frame_size: [shown.image.width, shown.image.height],
+            render_ms: shown.render_time.as_secs_f64() * 1e3,
+            since_request_ms: shown.since_request.as_secs_f64() * 1e3,
+            bright_city,
+            toward,
+            away,
+        })
+    }
+}
+
+/// A label and a row of exclusive choices; the one clicked, if it is not `current`.
+fn choose<T: Copy + PartialEq>(
+    ui: &mut egui::Ui,
+    label: &str,
+    options: &[(T, &str)],
+    current: T,
+) -> Option<T> {
+    ui.label(label);
+    let mut chosen = None;
+    ui.horizontal(|ui| {
+        for &(value, text) in options {
+            if ui.selectable_label(current == value, text).clicked() && value != current {
+                chosen = Some(value);
+            }
+        }
+    });
+    chosen
+}
+
+/// "12 ms", "1.25 s".
+fn format_duration(d: Duration) -> String {
+    let s = d.as_secs_f64();
+    if s < 1.0 {
+        format!("{:.0} ms", s * 1e3)
+    } else {
+        format!("{s:.2} s")
+    }
+}
+
+impl eframe::App for ViewerApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        self.poll(&ctx);
+        egui::Panel::left("controls")
+            .resizable(true)
+            .default_size(300.0)
+            .show(ui, |ui| self.controls(ui));
+        egui::Panel::right("cities")
+            .resizable(true)
+            .default_size(390.0)
+            .show(ui, |ui| self.cities(ui));
+        egui::Panel::bottom("messages")
+            .resizable(true)
+            .default_size(90.0)
+            .show(ui, |ui| self.messages(ui));
+        egui::CentralPanel::default().show(ui, |ui| self.sky_view(ui));
+        self.screenshot_step(&ctx);
+        self.update_title(&ctx);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn durations_read_naturally() {
+        assert_eq!(format_duration(Duration::from_millis(12)), "12 ms");
+        assert_eq!(format_duration(Duration::from_millis(1250)), "1.25 s");
+    }
+}

@@ -1,0 +1,291 @@
+//! Render backends: what turns a prepared sky and a frame into an image. Today the CPU, in two
+//! stages: right away, every pixel integrated on its own (rows in parallel on rayon); then, once
+//! a background thread has built them, the fast method's tables (microseconds per pixel). The GPU
+//! renderer of `skyglow-gpu` plugs in as another [`Backend`] on eframe's wgpu device (see
+//! [`select_backend`]).
+
+use crate::view::FrameSpec;
+use rayon::prelude::*;
+use skyglow_core::sky::Direction;
+use skyglow_core::tables::FastSky;
+use skyglow_core::{Image, Method, Rendered, Sky};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// Answers "has this render been overtaken by a newer request?"; checked often while rendering.
+pub type Cancelled<'a> = &'a (dyn Fn() -> bool + Sync);
+
+/// A slow preparation, run on its own thread: what it returns renders faster than the quick one.
+pub type Preparation = Box<dyn FnOnce() -> Result<Box<dyn PreparedSky>, String> + Send>;
+
+/// A renderer. It lives on the render worker thread, so it must be `Send`.
+pub trait Backend: Send {
+    /// A short name for the window ("cpu (2 threads)", "gpu: llvmpipe", ...).
+    fn name(&self) -> String;
+
+    /// Prepare `sky` for `method` quickly (well under a second): the worker renders with it at
+    /// once, and again for every camera change, until the scene or the method changes.
+    fn prepare(&mut self, sky: &Arc<Sky>, method: &Method) -> Result<Box<dyn PreparedSky>, String>;
+
+    /// A slower preparation that renders faster per pixel, if the backend has one (the CPU's fast
+    /// tables); the worker runs it in the background and switches to it when it is ready.
+    fn slow_preparation(&self, sky: &Arc<Sky>, method: &Method) -> Option<Preparation>;
+}
+
+/// A sky ready to be rendered by one backend.
+pub trait PreparedSky: Send + Sync {
+    /// How it renders, for the window ("direct", "tables").
+    fn describe(&self) -> String;
+
+    /// Integrand evaluations spent preparing (tables), counted once.
+    fn setup_evaluations(&self) -> u64;
+
+    /// The preparation's own estimate of its relative error, if it has one (the tables check
+    /// themselves against the direct rule).
+    fn estimated_error(&self) -> Option<f64>;
+
+    /// Render `frame`; `None` when `cancelled` said so before the end.
+    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Option<Rendered>;
+}
+
+/// Render `frame` row by row in parallel with `luminance` (cd/m² and evaluations per direction),
+/// stopping between rows once `cancelled` says so. Like `skyglow_core::render::render_with`, but
+/// over a window of a larger image and stoppable, so that a stale frame costs a row per thread.
+pub fn render_rows(
+    frame: &FrameSpec,
+    cancelled: Cancelled,
+    luminance: impl Fn(Direction) -> (f64, u64) + Sync,
+) -> Option<Rendered> {
+    let width = frame.width.max(1);
+    let mut values = vec![0f32; frame.pixels()];
+    let mut in_sky = vec![false; frame.pixels()];
+    let evaluations = AtomicU64::new(0);
+    let stopped = AtomicBool::new(false);
+    values
+        .par_chunks_mut(width)
+        .zip(in_sky.par_chunks_mut(width))
+        .enumerate()
+        .for_each(|(y, (row, sky_row))| {
+            if stopped.load(Ordering::Relaxed) || cancelled() {
+                stopped.store(true, Ordering::Relaxed);
+                return;
+            }
+            let mut count = 0;
+            for x in 0..frame.width {
+                if let Some(dir) = frame.direction(x, y) {
+                    let (value, n) = luminance(dir);
+                    row[x] = value as f32;
+                    sky_row[x] = true;
+                    count += n;
+                }
+            }
+            evaluations.fetch_add(count, Ordering::Relaxed);
+        });
+    if stopped.into_inner() {
+        return None;
+    }
+    Some(Rendered {
+        image: Image {
+            width: frame.width,
+            height: frame.height,
+            luminance_cd_m2: values,
+            in_sky,
+        },
+        evaluations: evaluations.into_inner(),
+    })
+}
+
+/// The CPU backend.
+#[derive(Debug, Default)]
+pub struct CpuBackend;
+
+/// Every pixel integrated on its own with the method (for `fast`: its direct sinh rule, the rule
+/// its tables are checked against).
+struct Direct {
+    sky: Arc<Sky>,
+    method: Method,
+}
+
+impl PreparedSky for Direct {
+    fn describe(&self) -> String {
+        "direct".into()
+    }
+
+    fn setup_evaluations(&self) -> u64 {
+        0
+    }
+
+    fn estimated_error(&self) -> Option<f64> {
+        None
+    }
+
+    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Option<Rendered> {
+        render_rows(frame, cancelled, |dir| {
+            let e = self.sky.eval(dir, &self.method);
+            (e.luminance_cd_m2, e.evaluations)
+        })
+    }
+}
+
+/// The fast method's tables: what `skyglow_core::render` uses for `fast`.
+struct Tables {
+    tables: FastSky,
+}
+
+impl PreparedSky for Tables {
+    fn describe(&self) -> String {
+        "tables".into()
+    }
+
+    fn setup_evaluations(&self) -> u64 {
+        self.tables.build_evaluations()
+    }
+
+    fn estimated_error(&self) -> Option<f64> {
+        Some(self.tables.estimated_error())
+    }
+
+    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Option<Rendered> {
+        render_rows(frame, cancelled, |dir| self.tables.luminance(dir))
+    }
+}
+
+impl Backend for CpuBackend {
+    fn name(&self) -> String {
+        format!("cpu ({} threads)", rayon::current_num_threads())
+    }
+
+    fn prepare(&mut self, sky: &Arc<Sky>, method: &Method) -> Result<Box<dyn PreparedSky>, String> {
+        Ok(Box::new(Direct {
+            sky: sky.clone(),
+            method: method.clone(),
+        }))
+    }
+
+    fn slow_preparation(&self, sky: &Arc<Sky>, method: &Method) -> Option<Preparation> {
+        let Method::Fast(params) = method else {
+            return None;
+        };
+        let (sky, params) = (sky.clone(), *params);
+        Some(Box::new(move || {
+            let tables = FastSky::build(&sky, &params);
+            Ok(Box::new(Tables { tables }) as Box<dyn PreparedSky>)
+        }))
+    }
+}
+
+/// Which backend the viewer was asked for (`--backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackendChoice {
+    /// The GPU when it is available, else the CPU.
+    Auto,
+    /// The CPU.
+    Cpu,
+    /// The GPU, or the CPU with a message saying why not.
+    Gpu,
+}
+
+impl BackendChoice {
+    /// The choice called `name` (`auto`, `cpu` or `gpu`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "auto" => Some(BackendChoice::Auto),
+            "cpu" => Some(BackendChoice::Cpu),
+            "gpu" => Some(BackendChoice::Gpu),
+            _ => None,
+        }
+    }
+}
+
+/// The backend for `choice`, given eframe's wgpu render state (`None` under the glow renderer),
+/// and a message for the window when the choice could not be honoured.
+///
+/// This is where the GPU renderer plugs in: when `skyglow-gpu` offers a renderer built on an
+/// existing device, wrap it in a `GpuBackend` implementing [`Backend`] (`prepare` uploads the sky
+/// and builds the pipeline for its plan; `PreparedSky::render` writes the frame's parameters, the
+/// window offset of [`FrameSpec`] included, dispatches and reads the image back;
+/// `slow_preparation` is `None`) and return it here, built from `wgpu.device.clone()` and
+/// `wgpu.queue.clone()`: eframe's own device, shared with egui.
+pub fn select_backend(
+    choice: BackendChoice,
+    wgpu: Option<&eframe::egui_wgpu::RenderState>,
+) -> (Box<dyn Backend>, Option<String>) {
+    let note = match (choice, wgpu) {
+        (BackendChoice::Cpu | BackendChoice::Auto, _) => None,
+        (BackendChoice::Gpu, None) => Some(
+            "the GPU backend needs the wgpu renderer (started with glow): rendering on the CPU"
+                .to_string(),
+        ),
+        (BackendChoice::Gpu, Some(state)) => Some(format!(
+            "the GPU backend is not in this build yet (device: {}): rendering on the CPU",
+            state.adapter.get_info().name
+        )),
+    };
+    (Box::new(CpuBackend), note)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skyglow_core::methods::FastParams;
+    use skyglow_core::{Camera, Scene};
+
+    fn sky() -> Arc<Sky> {
+        Arc::new(Sky::new(&Scene::default()))
+    }
+
+    #[test]
+    fn direct_rendering_matches_the_core_renderer_for_a_per_pixel_method() {
+        let sky = sky();
+        let method = Method::from_name("uniform").expect("a method");
+        let camera = Camera::AllSky;
+        let expected = skyglow_core::render(&sky, &camera, 24, 20, &method, &|_, _| {});
+        let prepared = CpuBackend.prepare(&sky, &method).expect("prepared");
+        let got = prepared
+            .render(&FrameSpec::whole(camera, 24, 20), &|| false)
+            .expect("not cancelled");
+        assert_eq!(got.image, expected.image);
+    }
+
+    #[test]
+    fn the_tables_match_the_core_renderer_and_the_direct_rule_to_the_tolerance() {
+        let sky = sky();
+        // A loose tolerance keeps the table build short.
+        let method = Method::Fast(FastParams { tolerance: 0.1 });
+        let camera = Camera::AllSky;
+        let frame = FrameSpec::whole(camera, 20, 20);
+        let expected = skyglow_core::render(&sky, &camera, 20, 20, &method, &|_, _| {});
+        let build = CpuBackend
+            .slow_preparation(&sky, &method)
+            .expect("the fast method has tables");
+        let tables = build().expect("built");
+        assert_eq!(tables.describe(), "tables");
+        assert!(tables.estimated_error().is_some_and(|e| e.is_finite()));
+        let got = tables.render(&frame, &|| false).expect("not cancelled");
+        assert_eq!(
+            got.image, expected.image,
+            "the same tables as the core's render"
+        );
+        let direct = CpuBackend.prepare(&sky, &method).expect("prepared");
+        let d = direct.render(&frame, &|| false).expect("not cancelled");
+        for (a, b) in d
+            .image
+            .luminance_cd_m2
+            .iter()
+            .zip(&got.image.luminance_cd_m2)
+        {
+            assert!((a - b).abs() <= 0.15 * a.abs().max(1e-12), "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn a_cancelled_render_returns_nothing_and_only_fast_has_a_slow_stage() {
+        let sky = sky();
+        let method = Method::from_name("fast").expect("a method");
+        let prepared = CpuBackend.prepare(&sky, &method).expect("prepared");
+        let frame = FrameSpec::whole(Camera::AllSky, 16, 16);
+        assert!(prepared.render(&frame, &|| true).is_none());
+        let paper = Method::from_name("paper").expect("a method");
+        assert!(CpuBackend.slow_preparation(&sky, &paper).is_none());
+    }
+}

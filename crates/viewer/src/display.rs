@@ -1,0 +1,255 @@
+//! How an image of luminance becomes pixels: false colour in mag/arcsec² (the core's colour map,
+//! so the window and the exported PNG agree) or a tone-mapped luminance view.
+
+use skyglow_core::Image;
+use skyglow_core::output::{MagnitudeRange, false_colour_rgb};
+use skyglow_core::units::{cd_m2_to_mag_arcsec2, mag_arcsec2_to_cd_m2};
+
+/// The two ways of showing the sky.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DisplayMode {
+    /// mag/arcsec² of the artificial light, in the core's false-colour map.
+    FalseColour,
+    /// Luminance, tone-mapped to grey (Reinhard's x / (1 + x) after an exposure).
+    ToneMapped,
+}
+
+impl DisplayMode {
+    /// Both modes, in the order the window lists them.
+    pub const ALL: [DisplayMode; 2] = [DisplayMode::FalseColour, DisplayMode::ToneMapped];
+
+    /// The label in the window.
+    pub fn label(self) -> &'static str {
+        match self {
+            DisplayMode::FalseColour => "false colour (mag/arcsec²)",
+            DisplayMode::ToneMapped => "luminance (tone-mapped)",
+        }
+    }
+
+    /// The name used in the screenshot's sidecar.
+    pub fn name(self) -> &'static str {
+        match self {
+            DisplayMode::FalseColour => "false-colour",
+            DisplayMode::ToneMapped => "tone-mapped",
+        }
+    }
+}
+
+/// Display settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DisplaySettings {
+    /// The mode.
+    pub mode: DisplayMode,
+    /// False colour: fit the range to each image (the core's `MagnitudeRange::covering`).
+    pub auto_range: bool,
+    /// False colour: the range when it is not automatic.
+    pub range: MagnitudeRange,
+    /// Tone map: exposure in stops relative to the automatic exposure.
+    pub exposure_ev: f64,
+}
+
+impl Default for DisplaySettings {
+    fn default() -> Self {
+        DisplaySettings {
+            mode: DisplayMode::FalseColour,
+            auto_range: true,
+            range: MagnitudeRange {
+                bright: 17.0,
+                faint: 24.0,
+            },
+            exposure_ev: 0.0,
+        }
+    }
+}
+
+/// Colour of pixels that do not look at the sky (transparent: the panel shows through).
+pub const OFF_SKY: [u8; 4] = [0, 0, 0, 0];
+
+/// The false-colour map, sampled from the core's own renderer of false-colour images.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Palette {
+    /// Colours from faint (index 0) to bright.
+    colours: Vec<[u8; 3]>,
+}
+
+impl Palette {
+    /// Entries of the table.
+    const SIZE: usize = 512;
+
+    /// The core's colour map, read back from a one-pixel-wide image that runs through its range.
+    pub fn from_core() -> Self {
+        let range = MagnitudeRange {
+            bright: 10.0,
+            faint: 20.0,
+        };
+        let n = Self::SIZE;
+        let luminance = (0..n)
+            .map(|i| {
+                let t = i as f64 / (n - 1) as f64;
+                mag_arcsec2_to_cd_m2(range.faint - t * (range.faint - range.bright)) as f32
+            })
+            .collect();
+        let ramp = Image {
+            width: 1,
+            height: n,
+            luminance_cd_m2: luminance,
+            in_sky: vec![true; n],
+        };
+        let (rgb, stride, _) = false_colour_rgb(&ramp, range, "");
+        let colours = (0..n)
+            .map(|i| {
+                let o = i * stride as usize * 3;
+                [rgb[o], rgb[o + 1], rgb[o + 2]]
+            })
+            .collect();
+        Palette { colours }
+    }
+
+    /// The colour of brightness `t` in [0, 1] (1 = brightest).
+    pub fn colour(&self, t: f64) -> [u8; 3] {
+        let last = self.colours.len() - 1;
+        let i = (t.clamp(0.0, 1.0) * last as f64).round() as usize;
+        self.colours[i.min(last)]
+    }
+
+    /// The colour of `mag_arcsec2` in `range`.
+    pub fn colour_of_mag(&self, mag_arcsec2: f64, range: MagnitudeRange) -> [u8; 3] {
+        self.colour((range.faint - mag_arcsec2) / (range.faint - range.bright))
+    }
+}
+
+/// How an image was mapped to colours, for the legend.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scale {
+    /// False colour over this range.
+    Magnitudes(MagnitudeRange),
+    /// Tone map: display value x / (1 + x) of x = luminance · `exposure_per_cd_m2`.
+    ToneMap {
+        /// The exposure, 1 / (cd/m²).
+        exposure_per_cd_m2: f64,
+    },
+}
+
+impl Scale {
+    /// Luminance (cd/m²) shown at display level `t` in (0, 1) of a tone map.
+    pub fn tone_map_luminance(exposure_per_cd_m2: f64, t: f64) -> f64 {
+        t / (1.0 - t) / exposure_per_cd_m2
+    }
+}
+
+/// The exposure that puts the log-average luminance of the sky at 0.18 (Reinhard et al. 2002).
+pub fn auto_exposure(image: &Image) -> f64 {
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for (l, sky) in image.luminance_cd_m2.iter().zip(&image.in_sky) {
+        if *sky && *l > 0.0 {
+            sum += f64::from(*l).ln();
+            n += 1;
+        }
+    }
+    if n == 0 {
+        return 1.0;
+    }
+    0.18 / (sum / n as f64).exp()
+}
+
+/// The image as RGBA pixels (row-major, top-left first) and the scale used.
+pub fn colourize(image: &Image, settings: &DisplaySettings, palette: &Palette) -> (Vec<u8>, Scale) {
+    let mut rgba = Vec::with_capacity(image.luminance_cd_m2.len() * 4);
+    match settings.mode {
+        DisplayMode::FalseColour => {
+            let range = if settings.auto_range {
+                MagnitudeRange::covering(image)
+            } else {
+                settings.range
+            };
+            for (l, sky) in image.luminance_cd_m2.iter().zip(&image.in_sky) {
+                if !*sky {
+                    rgba.extend_from_slice(&OFF_SKY);
+                    continue;
+                }
+                let [r, g, b] = match cd_m2_to_mag_arcsec2(f64::from(*l)) {
+                    Some(m) => palette.colour_of_mag(m, range),
+                    None => palette.colour(0.0),
+                };
+                rgba.extend_from_slice(&[r, g, b, 255]);
+            }
+            (rgba, Scale::Magnitudes(range))
+        }
+        DisplayMode::ToneMapped => {
+            let exposure = auto_exposure(image) * 2f64.powf(settings.exposure_ev);
+            for (l, sky) in image.luminance_cd_m2.iter().zip(&image.in_sky) {
+                if !*sky {
+                    rgba.extend_from_slice(&OFF_SKY);
+                    continue;
+                }
+                let v = tone_map(f64::from(*l) * exposure);
+                rgba.extend_from_slice(&[v, v, v, 255]);
+            }
+            (
+                rgba,
+                Scale::ToneMap {
+                    exposure_per_cd_m2: exposure,
+                },
+            )
+        }
+    }
+}
+
+/// Reinhard's x / (1 + x), then sRGB-like gamma 1/2.2, to 8 bits.
+pub fn tone_map(x: f64) -> u8 {
+    let v = if x > 0.0 { x / (1.0 + x) } else { 0.0 };
+    (v.powf(1.0 / 2.2) * 255.0).round().clamp(0.0, 255.0) as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ramp_image() -> Image {
+        Image {
+            width: 4,
+            height: 1,
+            luminance_cd_m2: vec![1e-4, 1e-3, 1e-2, 0.0],
+            in_sky: vec![true, true, true, false],
+        }
+    }
+
+    fn luma(p: &[u8]) -> f64 {
+        0.2126 * f64::from(p[0]) + 0.7152 * f64::from(p[1]) + 0.0722 * f64::from(p[2])
+    }
+
+    #[test]
+    fn the_palette_runs_from_dark_to_bright_as_the_cores_png() {
+        let palette = Palette::from_core();
+        let lumas: Vec<f64> = (0..=10)
+            .map(|i| luma(&palette.colour(f64::from(i) / 10.0)))
+            .collect();
+        assert!(lumas.windows(2).all(|w| w[1] > w[0]), "{lumas:?}");
+        assert!(lumas[0] < 10.0 && lumas[10] > 200.0, "{lumas:?}");
+    }
+
+    #[test]
+    fn brighter_sky_is_drawn_brighter_in_both_modes() {
+        let palette = Palette::from_core();
+        for mode in DisplayMode::ALL {
+            let settings = DisplaySettings {
+                mode,
+                ..DisplaySettings::default()
+            };
+            let (rgba, _) = colourize(&ramp_image(), &settings, &palette);
+            let l: Vec<f64> = rgba.chunks(4).map(luma).collect();
+            assert!(l[0] < l[1] && l[1] < l[2], "{mode:?}: {l:?}");
+            assert_eq!(&rgba[12..16], &OFF_SKY, "below the horizon is transparent");
+        }
+    }
+
+    #[test]
+    fn tone_map_legend_inverts_the_tone_map() {
+        let exposure = 250.0;
+        let l = Scale::tone_map_luminance(exposure, 0.5);
+        assert!(
+            (l * exposure - 1.0).abs() < 1e-12,
+            "x / (1 + x) = 0.5 at x = 1"
+        );
+    }
+}

@@ -1,0 +1,14 @@
+//! skyglow-viewer: an egui desktop app to edit cities and look around the sky lit by them, live.
+//!
+//! The state ([`state`]) is apart from the drawing ([`app`]) so that it can be tested without a
+//! window; renders run on a worker thread ([`worker`]) through a [`backend::Backend`], today the
+//! CPU one, later the GPU renderer of `skyglow-gpu` on eframe's own wgpu device.
+
+pub mod app;
+pub mod backend;
+pub mod display;
+pub mod map;
+pub mod screenshot;
+pub mod state;
+pub mod view;
+pub mod worker;

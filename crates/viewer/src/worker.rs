@@ -1,0 +1,759 @@
+//! The render worker: a thread that owns the backend, renders each request progressively (coarse
+//! first, then finer, to full resolution) and drops work that a newer request has overtaken, so
+//! the window never waits for a render. A backend's slow preparation (the fast method's tables)
+//! runs on a thread of its own meanwhile; the worker switches to it when it is ready.
+
+use crate::backend::{Backend, Preparation, PreparedSky};
+use crate::view::FrameSpec;
+use skyglow_core::methods::ReferenceParams;
+use skyglow_core::{Image, Method, RenderPlan, Scene, Sky};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
+use std::time::{Duration, Instant};
+
+/// What to render.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderRequest {
+    /// The scene (already validated).
+    pub scene: Scene,
+    /// Bumped by every accepted scene edit: the worker prepares the sky again when it changes.
+    pub scene_revision: u64,
+    /// The method and its knob.
+    pub method: Method,
+    /// The full-resolution frame.
+    pub frame: FrameSpec,
+}
+
+/// A sky was prepared (quickly, or slowly in the background) for a scene revision and method.
+#[derive(Debug, Clone)]
+pub struct PreparedReport {
+    /// The scene revision.
+    pub scene_revision: u64,
+    /// The render plan the sky follows (with the quick preparation only).
+    pub plan: Option<RenderPlan>,
+    /// How it renders ("direct", "tables").
+    pub stage: String,
+    /// Wall time of the preparation.
+    pub prepare_time: Duration,
+    /// Integrand evaluations spent preparing.
+    pub setup_evaluations: u64,
+    /// The preparation's own error estimate (relative), if it has one.
+    pub estimated_error: Option<f64>,
+    /// Whether a slower, faster-rendering preparation is on its way.
+    pub more_to_come: bool,
+}
+
+/// One level of a progressive render.
+#[derive(Debug, Clone)]
+pub struct FrameReport {
+    /// The request generation.
+    pub generation: u64,
+    /// The scene revision it shows.
+    pub scene_revision: u64,
+    /// The method, described with its settings, and how it was rendered.
+    pub method: String,
+    /// The backend's name.
+    pub backend: String,
+    /// 1/scale of the full resolution (1 = full).
+    pub scale: usize,
+    /// Whether this is the full-resolution level (the last).
+    pub is_final: bool,
+    /// The frame of this level.
+    pub frame: FrameSpec,
+    /// The image (cd/m²).
+    pub image: Image,
+    /// Integrand evaluations of this level.
+    pub evaluations: u64,
+    /// Wall time of this level.
+    pub render_time: Duration,
+    /// Wall time from the request reaching the worker to the end of this level.
+    pub since_request: Duration,
+}
+
+/// The measured error of a final frame: a few pixels evaluated again with the reference method.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProbeReport {
+    /// The request generation.
+    pub generation: u64,
+    /// How many pixels were checked.
+    pub probes: usize,
+    /// Largest relative error of those pixels against the reference.
+    pub max_relative_error: f64,
+    /// Mean relative error.
+    pub mean_relative_error: f64,
+}
+
+/// What the worker sends back.
+#[derive(Debug, Clone)]
+pub enum WorkerEvent {
+    /// A sky was prepared (its plan and cost).
+    Prepared(Box<PreparedReport>),
+    /// A level of a render.
+    Frame(Box<FrameReport>),
+    /// The error of the final frame, measured.
+    Probes(ProbeReport),
+    /// The finer levels wait for the slow preparation (they would take too long without it).
+    Waiting {
+        /// The request generation.
+        generation: u64,
+    },
+    /// Something failed (the message is for the window).
+    Failed {
+        /// The request generation.
+        generation: u64,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// The first level of a render aims to be ready within this time.
+const FIRST_LEVEL_BUDGET_S: f64 = 0.04;
+
+/// While a slow preparation is on its way, no level estimated to take longer is started.
+const LEVEL_BUDGET_WHILE_PREPARING_S: f64 = 1.5;
+
+/// The resolution divisors tried for the first level, coarsest first.
+const SCALES: [usize; 5] = [16, 8, 4, 2, 1];
+
+/// The levels of a progressive render of `pixels` (at full resolution), coarsest first, ending at
+/// full resolution: the first is the finest whose estimated time fits the budget (1/8 while the
+/// speed is unknown), then each halves the divisor.
+pub fn progressive_scales(pixels: usize, seconds_per_pixel: Option<f64>) -> Vec<usize> {
+    let first = match seconds_per_pixel {
+        None => 8,
+        Some(s) => SCALES
+            .iter()
+            .rev()
+            .copied()
+            .find(|&k| (pixels / (k * k)) as f64 * s <= FIRST_LEVEL_BUDGET_S)
+            .unwrap_or(SCALES[0]),
+    };
+    let mut scales = vec![first];
+    while let Some(&last) = scales.last()
+        && last > 1
+    {
+        scales.push(last / 2);
+    }
+    scales
+}
+
+/// What reaches the worker thread.
+enum Inbox {
+    Request(u64, Box<RenderRequest>),
+    Prepared {
+        revision: u64,
+        method: Method,
+        result: Result<Box<dyn PreparedSky>, String>,
+        time: Duration,
+    },
+    Stop,
+}
+
+/// The handle the window holds: submit requests, collect events.
+pub struct RenderWorker {
+    inbox: Sender<Inbox>,
+    events: Receiver<WorkerEvent>,
+    latest: Arc<AtomicU64>,
+    next_generation: u64,
+    backend_name: String,
+}
+
+impl RenderWorker {
+    /// Start the worker thread with `backend`; `notify` is called after every event (the window
+    /// passes `Context::request_repaint`).
+    pub fn spawn(backend: Box<dyn Backend>, notify: Box<dyn Fn() + Send>) -> std::io::Result<Self> {
+        let (inbox_tx, inbox_rx) = channel();
+        let (event_tx, event_rx) = channel();
+        let latest = Arc::new(AtomicU64::new(0));
+        let backend_name = backend.name();
+        let mut worker = Worker {
+            backend,
+            backend_name: backend_name.clone(),
+            inbox: inbox_tx.clone(),
+            events: event_tx,
+            latest: latest.clone(),
+            notify,
+            current: None,
+            building: false,
+            queued_build: None,
+        };
+        std::thread::Builder::new()
+            .name("skyglow-render".into())
+            .spawn(move || worker.run(&inbox_rx))?;
+        Ok(RenderWorker {
+            inbox: inbox_tx,
+            events: event_rx,
+            latest,
+            next_generation: 0,
+            backend_name,
+        })
+    }
+
+    /// The backend's name.
+    pub fn backend_name(&self) -> &str {
+        &self.backend_name
+    }
+
+    /// Render `request`, overtaking whatever is in progress; returns its generation.
+    pub fn submit(&mut self, request: RenderRequest) -> u64 {
+        self.next_generation += 1;
+        let generation = self.next_generation;
+        self.latest.store(generation, Ordering::SeqCst);
+        // A send fails only once the worker has gone; `poll` then reports it.
+        let _ = self
+            .inbox
+            .send(Inbox::Request(generation, Box::new(request)));
+        generation
+    }
+
+    /// The generation of the latest request.
+    pub fn latest_generation(&self) -> u64 {
+        self.next_generation
+    }
+
+    /// Every event that has arrived; an event says so if the worker has stopped.
+    pub fn poll(&self) -> Vec<WorkerEvent> {
+        let mut out = Vec::new();
+        loop {
+            match self.events.try_recv() {
+                Ok(event) => out.push(event),
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => {
+                    out.push(WorkerEvent::Failed {
+                        generation: self.next_generation,
+                        message: "the render worker has stopped".into(),
+                    });
+                    break;
+                }
+            }
+        }
+        out
+    }
+}
+
+impl Drop for RenderWorker {
+    fn drop(&mut self) {
+        // Cancel what is running and stop the thread (it is not joined: closing the window
+        // never waits for a render or a table build).
+        self.latest.store(u64::MAX, Ordering::SeqCst);
+        let _ = self.inbox.send(Inbox::Stop);
+    }
+}
+
+/// The sky the worker renders now.
+struct Current {
+    revision: u64,
+    method: Method,
+    sky: Arc<Sky>,
+    prepared: Box<dyn PreparedSky>,
+    /// Measured seconds per pixel of `prepared`.
+    pace: Option<f64>,
+    /// A slow preparation for this sky is running or queued.
+    slow_pending: bool,
+}
+
+struct Worker {
+    backend: Box<dyn Backend>,
+    backend_name: String,
+    inbox: Sender<Inbox>,
+    events: Sender<WorkerEvent>,
+    latest: Arc<AtomicU64>,
+    notify: Box<dyn Fn() + Send>,
+    current: Option<Current>,
+    /// A slow preparation is running (at most one at a time: the machine has few cores).
+    building: bool,
+    /// The newest slow preparation waiting for the running one to end.
+    queued_build: Option<(u64, Method, Preparation)>,
+}
+
+/// The pixels checked against the reference: the brightest and the faintest sky pixel and a 3×3
+/// grid, all in the sky.
+pub fn probe_pixels(image: &Image) -> Vec<[usize; 2]> {
+    let sky: Vec<usize> = (0..image.in_sky.len())
+        .filter(|&i| image.in_sky[i])
+        .collect();
+    let key = |i: &&usize| image.luminance_cd_m2[**i];
+    let mut picks = Vec::new();
+    if let Some(&i) = sky.iter().max_by(|a, b| key(a).total_cmp(&key(b))) {
+        picks.push(i);
+    }
+    if let Some(&i) = sky.iter().min_by(|a, b| key(a).total_cmp(&key(b))) {
+        picks.push(i);
+    }
+    for gy in 1..=3 {
+        for gx in 1..=3 {
+            let (x, y) = (gx * image.width / 4, gy * image.height / 4);
+            let i = y * image.width + x;
+            if i < image.in_sky.len() && image.in_sky[i] {
+                picks.push(i);
+            }
+        }
+    }
+    picks.dedup();
+    picks
+        .into_iter()
+        .map(|i| [i % image.width, i / image.width])
+        .collect()
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+impl Worker {
+    fn send(&self, event: WorkerEvent) -> bool {
+        let ok = self.events.send(event).is_ok();
+        (self.notify)();
+        ok
+    }
+
+    fn is_current(&self, generation: u64) -> bool {
+        self.latest.load(Ordering::SeqCst) == generation
+    }
+
+    fn run(&mut self, inbox: &Receiver<Inbox>) {
+        let mut job: Option<(u64, Box<RenderRequest>, Instant)> = None;
+        let mut pending = false;
+        loop {
+            let message = if pending {
+                match inbox.try_recv() {
+                    Ok(m) => Some(m),
+                    Err(TryRecvError::Empty) => None,
+                    Err(TryRecvError::Disconnected) => return,
+                }
+            } else {
+                match inbox.recv() {
+                    Ok(m) => Some(m),
+                    Err(_) => return,
+                }
+            };
+            match message {
+                Some(Inbox::Stop) => return,
+                Some(Inbox::Request(generation, request)) => {
+                    job = Some((generation, request, Instant::now()));
+                    pending = true;
+                }
+                Some(Inbox::Prepared {
+                    revision,
+                    method,
+                    result,
+                    time,
+                }) => {
+                    if self.take_prepared(revision, &method, result, time) {
+                        pending = true;
+                    }
+                }
+                None => {
+                    // Nothing more queued: render the newest request.
+                    if let Some((generation, request, received)) = &job {
+                        let (generation, received) = (*generation, *received);
+                        let request = request.clone();
+                        let outcome = catch_unwind(AssertUnwindSafe(|| {
+                            self.render(generation, &request, received)
+                        }));
+                        let failure = match outcome {
+                            Ok(Ok(())) => None,
+                            Ok(Err(message)) => Some(message),
+                            Err(payload) => {
+                                Some(format!("the renderer failed: {}", panic_message(&*payload)))
+                            }
+                        };
+                        if let Some(message) = failure {
+                            self.current = None;
+                            if !self.send(WorkerEvent::Failed {
+                                generation,
+                                message,
+                            }) {
+                                return;
+                            }
+                        }
+                    }
+                    pending = false;
+                }
+            }
+        }
+    }
+
+    /// A slow preparation has finished: use it if it is for the sky being rendered; whether the
+    /// current request should be rendered again.
+    fn take_prepared(
+        &mut self,
+        revision: u64,
+        method: &Method,
+        result: Result<Box<dyn PreparedSky>, String>,
+        time: Duration,
+    ) -> bool {
+        self.building = false;
+        if let Some((revision, method, build)) = self.queued_build.take() {
+            self.start_build(revision, method, build);
+        }
+        let Some(current) = &mut self.current else {
+            return false;
+        };
+        if current.revision != revision || current.method != *method {
+            return false;
+        }
+        current.slow_pending = false;
+        match result {
+            Ok(prepared) => {
+                let report = PreparedReport {
+                    scene_revision: revision,
+                    plan: None,
+                    stage: prepared.describe(),
+                    prepare_time: time,
+                    setup_evaluations: prepared.setup_evaluations(),
+                    estimated_error: prepared.estimated_error(),
+                    more_to_come: false,
+                };
+                current.prepared = prepared;
+                current.pace = None;
+                self.send(WorkerEvent::Prepared(Box::new(report)));
+            }
+            Err(message) => {
+                self.send(WorkerEvent::Failed {
+                    generation: self.latest.load(Ordering::SeqCst),
+                    message: format!("{message}; rendering directly"),
+                });
+            }
+        }
+        true
+    }
+
+    fn start_build(&mut self, revision: u64, method: Method, build: Preparation) {
+        if self.building {
+            self.queued_build = Some((revision, method, build));
+            return;
+        }
+        self.building = true;
+        let inbox = self.inbox.clone();
+        let spawned = std::thread::Builder::new()
+            .name("skyglow-prepare".into())
+            .spawn(move || {
+                let started = Instant::now();
+                let result = catch_unwind(AssertUnwindSafe(build))
+                    .unwrap_or_else(|p| Err(format!("preparing failed: {}", panic_message(&*p))));
+                let _ = inbox.send(Inbox::Prepared {
+                    revision,
+                    method,
+                    result,
+                    time: started.elapsed(),
+                });
+            });
+        if spawned.is_err() {
+            self.building = false;
+        }
+    }
+
+    /// Make `current` the sky of `request` (quickly), starting its slow preparation if any.
+    fn prepare(&mut self, request: &RenderRequest) -> Result<(), String> {
+        if let Some(c) = &self.current
+            && c.revision == request.scene_revision
+            && c.method == request.method
+        {
+            return Ok(());
+        }
+        let started = Instant::now();
+        let sky = Arc::new(Sky::new(&request.scene));
+        let prepared = self.backend.prepare(&sky, &request.method)?;
+        let slow = self.backend.slow_preparation(&sky, &request.method);
+        self.send(WorkerEvent::Prepared(Box::new(PreparedReport {
+            scene_revision: request.scene_revision,
+            plan: Some(sky.plan.clone()),
+            stage: prepared.describe(),
+            prepare_time: started.elapsed(),
+            setup_evaluations: prepared.setup_evaluations(),
+            estimated_error: prepared.estimated_error(),
+            more_to_come: slow.is_some(),
+        })));
+        self.current = Some(Current {
+            revision: request.scene_revision,
+            method: request.method.clone(),
+            sky,
+            prepared,
+            pace: None,
+            slow_pending: slow.is_some(),
+        });
+        if let Some(build) = slow {
+            self.start_build(request.scene_revision, request.method.clone(), build);
+        }
+        Ok(())
+    }
+
+    /// Render every level of `request` that is worth it now, then check the final frame.
+    fn render(
+        &mut self,
+        generation: u64,
+        request: &RenderRequest,
+        received: Instant,
+    ) -> Result<(), String> {
+        if !self.is_current(generation) {
+            return Ok(());
+        }
+        self.prepare(request)?;
+        let Some(current) = &mut self.current else {
+            return Ok(());
+        };
+        let method = format!(
+            "{} · {}",
+            request.method.describe(),
+            current.prepared.describe()
+        );
+        let latest = self.latest.clone();
+        let cancelled = move || latest.load(Ordering::SeqCst) != generation;
+        let (events, notify) = (&self.events, &self.notify);
+        let mut final_image = None;
+        let scales = progressive_scales(request.frame.pixels(), current.pace);
+        for (level, scale) in scales.into_iter().enumerate() {
+            if cancelled() {
+                return Ok(());
+            }
+            let frame = request.frame.scaled(scale);
+            // The first level always; finer ones wait for the slow preparation if they are slow.
+            if current.slow_pending
+                && level > 0
+                && current
+                    .pace
+                    .is_some_and(|s| s * frame.pixels() as f64 > LEVEL_BUDGET_WHILE_PREPARING_S)
+            {
+                let _ = events.send(WorkerEvent::Waiting { generation });
+                notify();
+                return Ok(());
+            }
+            let started = Instant::now();
+            let Some(rendered) = current.prepared.render(&frame, &cancelled) else {
+                return Ok(());
+            };
+            let render_time = started.elapsed();
+            let measured = render_time.as_secs_f64() / frame.pixels().max(1) as f64;
+            current.pace = Some(match current.pace {
+                Some(old) => 0.5 * (old + measured),
+                None => measured,
+            });
+            let is_final = scale == 1;
+            if is_final {
+                final_image = Some(rendered.image.clone());
+            }
+            let report = FrameReport {
+                generation,
+                scene_revision: request.scene_revision,
+                method: method.clone(),
+                backend: self.backend_name.clone(),
+                scale,
+                is_final,
+                frame,
+                image: rendered.image,
+                evaluations: rendered.evaluations,
+                render_time,
+                since_request: received.elapsed(),
+            };
+            if events.send(WorkerEvent::Frame(Box::new(report))).is_err() {
+                return Ok(());
+            }
+            notify();
+        }
+        if let Some(image) = final_image
+            && !matches!(request.method, Method::Reference(_))
+        {
+            let sky = current.sky.clone();
+            self.probe(&sky, generation, &request.frame, &image);
+        }
+        Ok(())
+    }
+
+    /// Check a few pixels of the final image against the reference method.
+    fn probe(&self, sky: &Sky, generation: u64, frame: &FrameSpec, image: &Image) {
+        // 1e-6 is ample to measure errors near the 1e-2 of a fast render, and much quicker than 1e-8.
+        let reference = Method::Reference(ReferenceParams { rel_tol: 1e-6 });
+        let (mut max, mut sum, mut n) = (0.0f64, 0.0f64, 0usize);
+        for [x, y] in probe_pixels(image) {
+            if !self.is_current(generation) {
+                return;
+            }
+            let Some(dir) = frame.direction(x, y) else {
+                continue;
+            };
+            let truth = sky.eval(dir, &reference).luminance_cd_m2;
+            if truth > 0.0 {
+                let e = (f64::from(image.get(x, y)) - truth).abs() / truth;
+                max = max.max(e);
+                sum += e;
+                n += 1;
+            }
+        }
+        if n > 0 && self.is_current(generation) {
+            self.send(WorkerEvent::Probes(ProbeReport {
+                generation,
+                probes: n,
+                max_relative_error: max,
+                mean_relative_error: sum / n as f64,
+            }));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::CpuBackend;
+    use skyglow_core::Camera;
+    use skyglow_core::methods::FastParams;
+
+    #[test]
+    fn progressive_scales_start_coarse_and_end_at_full_resolution() {
+        assert_eq!(progressive_scales(640 * 480, None), vec![8, 4, 2, 1]);
+        // Fast enough to render everything at once within the budget.
+        assert_eq!(progressive_scales(100 * 100, Some(1e-7)), vec![1]);
+        // Very slow: start at the coarsest level.
+        assert_eq!(
+            progressive_scales(640 * 480, Some(1e-2)),
+            vec![16, 8, 4, 2, 1]
+        );
+    }
+
+    fn request(frame: FrameSpec, revision: u64, method: &str) -> RenderRequest {
+        RenderRequest {
+            scene: Scene::default(),
+            scene_revision: revision,
+            method: match method {
+                // A loose tolerance keeps the table build short.
+                "fast" => Method::Fast(FastParams { tolerance: 0.1 }),
+                other => Method::from_name(other).expect("a method"),
+            },
+            frame,
+        }
+    }
+
+    fn spawn() -> RenderWorker {
+        RenderWorker::spawn(Box::new(CpuBackend), Box::new(|| {})).expect("thread")
+    }
+
+    /// Events until `done` says so (or a generous time has passed: a failure, not a timing).
+    fn wait_until(worker: &RenderWorker, done: impl Fn(&WorkerEvent) -> bool) -> Vec<WorkerEvent> {
+        let mut seen = Vec::new();
+        for _ in 0..60_000 {
+            for event in worker.poll() {
+                if let WorkerEvent::Failed { message, .. } = &event {
+                    panic!("worker failed: {message}");
+                }
+                let stop = done(&event);
+                seen.push(event);
+                if stop {
+                    return seen;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        panic!("the awaited event never came; saw {} events", seen.len());
+    }
+
+    fn is_final_of(generation: u64) -> impl Fn(&WorkerEvent) -> bool {
+        move |e| matches!(e, WorkerEvent::Frame(f) if f.generation == generation && f.is_final)
+    }
+
+    fn frames(events: &[WorkerEvent]) -> Vec<&FrameReport> {
+        events
+            .iter()
+            .filter_map(|e| match e {
+                WorkerEvent::Frame(f) => Some(&**f),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn worker_refines_to_full_resolution_and_drops_overtaken_requests() {
+        let mut worker = spawn();
+        let big = FrameSpec::whole(Camera::AllSky, 96, 96);
+        let first = worker.submit(request(big, 1, "uniform"));
+        let small = FrameSpec::whole(Camera::AllSky, 40, 30);
+        let second = worker.submit(request(small, 1, "uniform"));
+        let events = wait_until(&worker, is_final_of(second));
+        let frames = frames(&events);
+        assert!(
+            frames.iter().all(|f| f.generation != first || !f.is_final),
+            "the overtaken request must not reach full resolution"
+        );
+        let last = frames.last().expect("frames");
+        assert_eq!((last.image.width, last.image.height), (40, 30));
+        let current: Vec<usize> = frames
+            .iter()
+            .filter(|f| f.generation == second)
+            .map(|f| f.scale)
+            .collect();
+        assert!(
+            current.windows(2).all(|w| w[0] > w[1]),
+            "coarse to fine: {current:?}"
+        );
+        assert_eq!(current.last(), Some(&1));
+        // The final frame of a per-pixel method is checked against the reference.
+        wait_until(
+            &worker,
+            |e| matches!(e, WorkerEvent::Probes(p) if p.generation == second),
+        );
+    }
+
+    #[test]
+    fn a_camera_change_reuses_the_prepared_sky_and_a_scene_change_prepares_again() {
+        let mut worker = spawn();
+        let frame = FrameSpec::whole(Camera::AllSky, 24, 24);
+        let prepared = |events: &[WorkerEvent]| {
+            events
+                .iter()
+                .filter(|e| matches!(e, WorkerEvent::Prepared(_)))
+                .count()
+        };
+        let g1 = worker.submit(request(frame, 1, "paper"));
+        assert_eq!(prepared(&wait_until(&worker, is_final_of(g1))), 1);
+        let moved = FrameSpec::whole(Camera::from_name("perspective").expect("camera"), 24, 24);
+        let g2 = worker.submit(request(moved, 1, "paper"));
+        assert_eq!(prepared(&wait_until(&worker, is_final_of(g2))), 0);
+        let g3 = worker.submit(request(moved, 2, "paper"));
+        assert_eq!(prepared(&wait_until(&worker, is_final_of(g3))), 1);
+    }
+
+    #[test]
+    fn the_fast_method_switches_to_its_tables_once_they_are_built() {
+        let mut worker = spawn();
+        let frame = FrameSpec::whole(Camera::AllSky, 32, 32);
+        let g = worker.submit(request(frame, 1, "fast"));
+        let events = wait_until(
+            &worker,
+            |e| matches!(e, WorkerEvent::Frame(f) if f.is_final && f.method.ends_with("tables")),
+        );
+        let stages: Vec<(&str, Option<f64>)> = events
+            .iter()
+            .filter_map(|e| match e {
+                WorkerEvent::Prepared(p) => Some((p.stage.as_str(), p.estimated_error)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(stages.first().map(|s| s.0), Some("direct"));
+        assert!(
+            stages.iter().any(|(s, e)| *s == "tables" && e.is_some()),
+            "{stages:?}"
+        );
+        let f = frames(&events);
+        assert!(f.iter().all(|f| f.generation == g));
+        assert!(f.first().is_some_and(|f| f.method.ends_with("direct")));
+    }
+
+    #[test]
+    fn probe_pixels_are_in_the_sky_and_include_the_brightest() {
+        let mut image = Image {
+            width: 8,
+            height: 8,
+            luminance_cd_m2: (0..64).map(|i| i as f32).collect(),
+            in_sky: vec![true; 64],
+        };
+        image.in_sky[63] = false;
+        let picks = probe_pixels(&image);
+        assert!(picks.contains(&[6, 7]), "brightest sky pixel: {picks:?}");
+        assert!(picks.iter().all(|&[x, y]| image.in_sky[y * 8 + x]));
+    }
+}
