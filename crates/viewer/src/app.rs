@@ -6,7 +6,7 @@ use crate::backend::Backend;
 use crate::display::{DisplayMode, Palette, Scale, colourize};
 use crate::map::{self, MapState};
 use crate::screenshot::{self, ScreenshotPlan, Sidecar};
-use crate::state::{CityEdit, Effect, MessageKind, ViewerState};
+use crate::state::{CityEdit, Effect, ExportKind, MessageKind, ViewerState};
 use crate::view::{
     CameraKind, FrameSpec, MAX_ALLSKY_ZOOM, MAX_FOV_DEG, MIN_FOV_DEG, MIN_PITCH_DEG,
 };
@@ -16,7 +16,6 @@ use eframe::egui::{
     TextureOptions, Vec2,
 };
 use skyglow_core::methods::METHOD_NAMES;
-use skyglow_core::output::{MagnitudeRange, write_exr, write_false_colour_png};
 use skyglow_core::plan::CityModel;
 use skyglow_core::scene::CityPosition;
 use skyglow_core::sky::Direction;
@@ -317,62 +316,31 @@ impl ViewerApp {
             ui.label("EXR");
             ui.add(egui::TextEdit::singleline(&mut self.paths.exr).desired_width(120.0));
             if ui.button("Export").clicked() {
-                self.export(false);
+                self.export(ExportKind::Exr);
             }
         });
         ui.horizontal(|ui| {
             ui.label("PNG");
             ui.add(egui::TextEdit::singleline(&mut self.paths.png).desired_width(120.0));
             if ui.button("Export").clicked() {
-                self.export(true);
+                self.export(ExportKind::Png);
             }
         });
     }
 
-    fn export(&mut self, png: bool) {
-        let Some(frame) = self.state.render.last_final.clone() else {
-            self.state.push_message(
-                MessageKind::Error,
-                "nothing to export yet: wait for the full-resolution frame",
-            );
+    fn export(&mut self, kind: ExportKind) {
+        let text = match kind {
+            ExportKind::Exr => &self.paths.exr,
+            ExportKind::Png => &self.paths.png,
+        };
+        let path = PathBuf::from(text.trim());
+        let Ok(job) = self.state.export_job(kind, &path) else {
             return;
         };
-        let path = PathBuf::from(
-            if png {
-                &self.paths.png
-            } else {
-                &self.paths.exr
-            }
-            .trim(),
-        );
-        let attributes = self.state.export_attributes(&frame);
-        let display = self.state.display;
-        let title = format!("{} · {}", self.state.scene_name(), frame.method);
         let (tx, rx) = std::sync::mpsc::channel();
         // Off the UI thread: big images take a moment to compress.
         std::thread::spawn(move || {
-            let result = if png {
-                let range = if display.mode == DisplayMode::FalseColour && !display.auto_range {
-                    display.range
-                } else {
-                    MagnitudeRange::covering(&frame.image)
-                };
-                write_false_colour_png(&path, &frame.image, range, &title)
-            } else {
-                write_exr(&path, &frame.image, &attributes)
-            };
-            let _ = tx.send(
-                result
-                    .map(|()| {
-                        format!(
-                            "exported {} ({}×{})",
-                            path.display(),
-                            frame.image.width,
-                            frame.image.height
-                        )
-                    })
-                    .map_err(|e| e.to_string()),
-            );
+            let _ = tx.send(job());
         });
         self.exports.push(rx);
     }
@@ -543,6 +511,12 @@ impl ViewerApp {
                 }
             });
         if let Some(plan) = &plan {
+            ui.label(format!(
+                "Plan: estimated error {:.3} % (tolerance {:.2} %)",
+                100.0 * plan.estimated_error(),
+                100.0 * plan.tolerance
+            ))
+            .on_hover_text("the sum of the estimates of what the plan leaves out; hover an effect for its reason");
             ui.label(RichText::new("Plan for the cities").strong());
             for c in &plan.cities {
                 let model = match c.model {
@@ -723,7 +697,7 @@ impl ViewerApp {
             Some((j, text)) if *j == i => text.clone(),
             _ => city.name.clone(),
         };
-        let r = ui.add(egui::TextEdit::singleline(&mut name).desired_width(72.0));
+        let r = ui.add(egui::TextEdit::singleline(&mut name).desired_width(56.0));
         if r.changed() {
             self.name_draft = Some((i, name));
         }
@@ -783,7 +757,7 @@ impl ViewerApp {
                 ui.label("—");
             }
         }
-        if ui.small_button("🗑").on_hover_text("remove").clicked() {
+        if ui.small_button("×").on_hover_text("remove").clicked() {
             *remove = Some(i);
         }
         edits.extend(row.into_iter().flatten().map(|e| (i, e)));
@@ -1229,7 +1203,7 @@ impl eframe::App for ViewerApp {
             .show(ui, |ui| self.controls(ui));
         egui::Panel::right("cities")
             .resizable(true)
-            .default_size(390.0)
+            .default_size(350.0)
             .show(ui, |ui| self.cities(ui));
         egui::Panel::bottom("messages")
             .resizable(true)

@@ -2,10 +2,11 @@
 //! validated and a refused one leaves a message instead), the view, the display, the method and
 //! its knob, the latest render and the messages. The window only reads it and calls its methods.
 
-use crate::display::DisplaySettings;
+use crate::display::{DisplayMode, DisplaySettings};
 use crate::view::{FrameSpec, SkyView};
 use crate::worker::{FrameReport, PreparedReport, ProbeReport, RenderRequest, WorkerEvent};
 use skyglow_core::methods::{FastParams, PaperParams, ReferenceParams, UniformParams};
+use skyglow_core::output::{MagnitudeRange, write_exr, write_false_colour_png};
 use skyglow_core::scene::{CityOutput, CityPosition};
 use skyglow_core::{AerosolPhase, City, EffectSetting, KReference, Method, RenderPlan, Scene};
 use skyglow_core::{Problem, SceneError};
@@ -30,6 +31,18 @@ pub struct Message {
     /// How many times in a row it was given (a refused drag repeats itself).
     pub count: usize,
 }
+
+/// What an export writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExportKind {
+    /// OpenEXR: luminance in cd/m² (Y) and the sky mask (A), with attributes.
+    Exr,
+    /// The false-colour PNG in mag/arcsec² with its legend.
+    Png,
+}
+
+/// An export, ready to run on another thread; its message.
+pub type ExportJob = Box<dyn FnOnce() -> Result<String, String> + Send>;
 
 /// The most messages kept.
 const MAX_MESSAGES: usize = 50;
@@ -614,16 +627,47 @@ impl ViewerState {
         }
     }
 
-    /// The attributes an exported EXR carries.
-    pub fn export_attributes(&self, frame: &FrameReport) -> Vec<(&'static str, String)> {
-        vec![
+    /// The export of the newest full-resolution frame to `path`, to be run off the UI thread; a
+    /// message (and `Err`) when there is nothing to export yet.
+    pub fn export_job(&mut self, kind: ExportKind, path: &Path) -> Result<ExportJob, String> {
+        let Some(frame) = self.render.last_final.clone() else {
+            let why = "nothing to export yet: wait for the full-resolution frame".to_string();
+            self.push_message(MessageKind::Error, why.clone());
+            return Err(why);
+        };
+        let attributes: Vec<(&'static str, String)> = vec![
             ("scene", self.scene_name.clone()),
             ("method", frame.method.clone()),
             ("camera", frame.frame.camera.name().to_string()),
             ("units", "cd/m2".to_string()),
             ("natural_sky", "not added".to_string()),
             ("generator", "skyglow-viewer".to_string()),
-        ]
+        ];
+        // The PNG keeps the window's fixed range; an automatic one is fitted to the image.
+        let display = self.display;
+        let range = if display.mode == DisplayMode::FalseColour && !display.auto_range {
+            display.range
+        } else {
+            MagnitudeRange::covering(&frame.image)
+        };
+        let title = format!("{} · {}", self.scene_name, frame.method);
+        let path = path.to_path_buf();
+        Ok(Box::new(move || {
+            let image = &frame.image;
+            match kind {
+                ExportKind::Exr => write_exr(&path, image, &attributes),
+                ExportKind::Png => write_false_colour_png(&path, image, range, &title),
+            }
+            .map(|()| {
+                format!(
+                    "exported {} ({}×{})",
+                    path.display(),
+                    image.width,
+                    image.height
+                )
+            })
+            .map_err(|e| e.to_string())
+        }))
     }
 }
 
@@ -994,6 +1038,41 @@ mod tests {
         let missing = ViewerState::open_or_default(Some(&dir.path().join("missing.toml")));
         assert_eq!(missing.scene(), &Scene::default());
         assert!(last_error(&missing).contains("cannot open"));
+    }
+
+    #[test]
+    fn exports_write_the_newest_full_resolution_frame_and_are_refused_before_one() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let mut state = ViewerState::new(Scene::default(), None);
+        let exr = dir.path().join("sky.exr");
+        assert!(state.export_job(ExportKind::Exr, &exr).is_err());
+        assert!(last_error(&state).contains("nothing to export"));
+        let image = render(&state);
+        state.receive(WorkerEvent::Frame(Box::new(FrameReport {
+            generation: 1,
+            scene_revision: state.revision(),
+            method: "fast".into(),
+            backend: "cpu".into(),
+            scale: 1,
+            is_final: true,
+            frame: FrameSpec::whole(Camera::AllSky, image.width, image.height),
+            image: image.clone(),
+            evaluations: 0,
+            render_time: std::time::Duration::ZERO,
+            since_request: std::time::Duration::ZERO,
+        })));
+        let message = state.export_job(ExportKind::Exr, &exr).expect("a frame")().expect("written");
+        assert!(message.contains("sky.exr"), "{message}");
+        assert!(std::fs::metadata(&exr).expect("the EXR").len() > 100);
+        let png = dir.path().join("sky.png");
+        state.export_job(ExportKind::Png, &png).expect("a frame")().expect("written");
+        let decoded = image::open(&png).expect("a PNG");
+        assert!(
+            decoded.width() as usize > image.width,
+            "the image and its legend"
+        );
+        let bad = dir.path().join("no such dir").join("sky.exr");
+        assert!(state.export_job(ExportKind::Exr, &bad).expect("a frame")().is_err());
     }
 
     #[test]

@@ -250,8 +250,10 @@ struct Current {
     prepared: Box<dyn PreparedSky>,
     /// Measured seconds per pixel of `prepared`.
     pace: Option<f64>,
-    /// A slow preparation for this sky is running or queued.
+    /// A slow preparation for this sky is on its way (not started, running or queued).
     slow_pending: bool,
+    /// The slow preparation, until it is started.
+    slow_start: Option<Preparation>,
 }
 
 struct Worker {
@@ -478,10 +480,8 @@ impl Worker {
             prepared,
             pace: None,
             slow_pending: slow.is_some(),
+            slow_start: slow,
         });
-        if let Some(build) = slow {
-            self.start_build(request.scene_revision, request.method.clone(), build);
-        }
         Ok(())
     }
 
@@ -496,9 +496,34 @@ impl Worker {
             return Ok(());
         }
         self.prepare(request)?;
-        let Some(current) = &mut self.current else {
-            return Ok(());
-        };
+        let final_image = self.render_levels(generation, request, received);
+        // Start the slow preparation once a frame of this sky was shown and no newer request has
+        // come meanwhile: dragging a city makes a sky per step, and each would be wasted.
+        if self.is_current(generation)
+            && let Some(current) = &mut self.current
+            && let Some(build) = current.slow_start.take()
+        {
+            let (revision, method) = (current.revision, current.method.clone());
+            self.start_build(revision, method, build);
+        }
+        if let Some(image) = final_image
+            && !matches!(request.method, Method::Reference(_))
+            && let Some(current) = &self.current
+        {
+            self.probe(&current.sky, generation, &request.frame, &image);
+        }
+        Ok(())
+    }
+
+    /// Render the levels of `request` coarse to fine, until overtaken or until a level would be
+    /// too slow before the slow preparation is ready; the full-resolution image, if it was reached.
+    fn render_levels(
+        &mut self,
+        generation: u64,
+        request: &RenderRequest,
+        received: Instant,
+    ) -> Option<Image> {
+        let current = self.current.as_mut()?;
         let method = format!(
             "{} · {}",
             request.method.describe(),
@@ -507,11 +532,10 @@ impl Worker {
         let latest = self.latest.clone();
         let cancelled = move || latest.load(Ordering::SeqCst) != generation;
         let (events, notify) = (&self.events, &self.notify);
-        let mut final_image = None;
         let scales = progressive_scales(request.frame.pixels(), current.pace);
         for (level, scale) in scales.into_iter().enumerate() {
             if cancelled() {
-                return Ok(());
+                return None;
             }
             let frame = request.frame.scaled(scale);
             // The first level always; finer ones wait for the slow preparation if they are slow.
@@ -523,12 +547,10 @@ impl Worker {
             {
                 let _ = events.send(WorkerEvent::Waiting { generation });
                 notify();
-                return Ok(());
+                return None;
             }
             let started = Instant::now();
-            let Some(rendered) = current.prepared.render(&frame, &cancelled) else {
-                return Ok(());
-            };
+            let rendered = current.prepared.render(&frame, &cancelled)?;
             let render_time = started.elapsed();
             let measured = render_time.as_secs_f64() / frame.pixels().max(1) as f64;
             current.pace = Some(match current.pace {
@@ -536,9 +558,7 @@ impl Worker {
                 None => measured,
             });
             let is_final = scale == 1;
-            if is_final {
-                final_image = Some(rendered.image.clone());
-            }
+            let final_image = is_final.then(|| rendered.image.clone());
             let report = FrameReport {
                 generation,
                 scene_revision: request.scene_revision,
@@ -553,17 +573,14 @@ impl Worker {
                 since_request: received.elapsed(),
             };
             if events.send(WorkerEvent::Frame(Box::new(report))).is_err() {
-                return Ok(());
+                return None;
             }
             notify();
+            if final_image.is_some() {
+                return final_image;
+            }
         }
-        if let Some(image) = final_image
-            && !matches!(request.method, Method::Reference(_))
-        {
-            let sky = current.sky.clone();
-            self.probe(&sky, generation, &request.frame, &image);
-        }
-        Ok(())
+        None
     }
 
     /// Check a few pixels of the final image against the reference method.
