@@ -44,8 +44,8 @@ pub trait PreparedSky: Send + Sync {
     /// themselves against the direct rule).
     fn estimated_error(&self) -> Option<f64>;
 
-    /// Render `frame`; `None` when `cancelled` said so before the end.
-    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Option<Rendered>;
+    /// Render `frame`; `Ok(None)` when `cancelled` said so before the end.
+    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Result<Option<Rendered>, String>;
 }
 
 /// Render `frame` row by row in parallel with `luminance` (cd/m² and evaluations per direction),
@@ -119,11 +119,11 @@ impl PreparedSky for Direct {
         None
     }
 
-    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Option<Rendered> {
-        render_rows(frame, cancelled, |dir| {
+    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Result<Option<Rendered>, String> {
+        Ok(render_rows(frame, cancelled, |dir| {
             let e = self.sky.eval(dir, &self.method);
             (e.luminance_cd_m2, e.evaluations)
-        })
+        }))
     }
 }
 
@@ -145,8 +145,10 @@ impl PreparedSky for Tables {
         Some(self.tables.estimated_error())
     }
 
-    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Option<Rendered> {
-        render_rows(frame, cancelled, |dir| self.tables.luminance(dir))
+    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Result<Option<Rendered>, String> {
+        Ok(render_rows(frame, cancelled, |dir| {
+            self.tables.luminance(dir)
+        }))
     }
 }
 
@@ -200,28 +202,163 @@ impl BackendChoice {
 /// The backend for `choice`, given eframe's wgpu render state (`None` under the glow renderer),
 /// and a message for the window when the choice could not be honoured.
 ///
-/// This is where the GPU renderer plugs in: when `skyglow-gpu` offers a renderer built on an
-/// existing device, wrap it in a `GpuBackend` implementing [`Backend`] (`prepare` uploads the sky
-/// and builds the pipeline for its plan; `PreparedSky::render` writes the frame's parameters, the
-/// window offset of [`FrameSpec`] included, dispatches and reads the image back;
-/// `slow_preparation` is `None`) and return it here, built from `wgpu.device.clone()` and
-/// `wgpu.queue.clone()`: eframe's own device, shared with egui.
+/// This is where the GPU renderer plugs in. Built with `--features gpu`, `gpu` (and `auto` on a
+/// real GPU) run `skyglow_gpu::GpuRenderer` on eframe's own device and queue, shared with egui
+/// ([`gpu::GpuBackend`]); without the feature, or without a wgpu device, the CPU renders.
 pub fn select_backend(
     choice: BackendChoice,
     wgpu: Option<&eframe::egui_wgpu::RenderState>,
 ) -> (Box<dyn Backend>, Option<String>) {
-    let note = match (choice, wgpu) {
-        (BackendChoice::Cpu | BackendChoice::Auto, _) => None,
-        (BackendChoice::Gpu, None) => Some(
+    let Some(state) = wgpu else {
+        let note = (choice == BackendChoice::Gpu).then(|| {
             "the GPU backend needs the wgpu renderer (started with glow): rendering on the CPU"
-                .to_string(),
-        ),
-        (BackendChoice::Gpu, Some(state)) => Some(format!(
-            "the GPU backend is not in this build yet (device: {}): rendering on the CPU",
-            state.adapter.get_info().name
-        )),
+                .to_string()
+        });
+        return (Box::new(CpuBackend), note);
     };
+    gpu_backend(choice, state)
+}
+
+#[cfg(not(feature = "gpu"))]
+fn gpu_backend(
+    choice: BackendChoice,
+    state: &eframe::egui_wgpu::RenderState,
+) -> (Box<dyn Backend>, Option<String>) {
+    let note = (choice == BackendChoice::Gpu).then(|| {
+        format!(
+            "this build has no GPU backend (build with `--features gpu`; device: {}): rendering on the CPU",
+            state.adapter.get_info().name
+        )
+    });
     (Box::new(CpuBackend), note)
+}
+
+#[cfg(feature = "gpu")]
+fn gpu_backend(
+    choice: BackendChoice,
+    state: &eframe::egui_wgpu::RenderState,
+) -> (Box<dyn Backend>, Option<String>) {
+    let info = state.adapter.get_info();
+    // `auto` keeps a software adapter (lavapipe) for egui alone: it computes on the same cores.
+    if choice == BackendChoice::Cpu
+        || (choice == BackendChoice::Auto && info.device_type == eframe::wgpu::DeviceType::Cpu)
+    {
+        return (Box::new(CpuBackend), None);
+    }
+    match gpu::GpuBackend::on(state) {
+        Ok(backend) => (Box::new(backend), None),
+        Err(e) => (
+            Box::new(CpuBackend),
+            Some(format!(
+                "the GPU backend failed on {}: {e}; rendering on the CPU",
+                info.name
+            )),
+        ),
+    }
+}
+
+/// The GPU backend: `skyglow_gpu::GpuRenderer` on eframe's device.
+#[cfg(feature = "gpu")]
+pub mod gpu {
+    use super::{Backend, Cancelled, CpuBackend, Preparation, PreparedSky};
+    use crate::view::FrameSpec;
+    use skyglow_core::{Method, Rendered, Sky};
+    use skyglow_gpu::{Frame, GpuContext, GpuRenderer};
+    use std::sync::{Arc, Mutex};
+
+    /// The renderer, shared by the backend and the sky it prepared last.
+    pub struct GpuBackend {
+        renderer: Arc<Mutex<GpuRenderer>>,
+        label: String,
+    }
+
+    impl GpuBackend {
+        /// The GPU renderer on eframe's adapter, device and queue.
+        pub fn on(state: &eframe::egui_wgpu::RenderState) -> Result<Self, String> {
+            let ctx = GpuContext::from_parts(
+                state.adapter.clone(),
+                state.device.clone(),
+                state.queue.clone(),
+            )
+            .map_err(|e| e.to_string())?;
+            let label = ctx.summary().label();
+            let renderer = GpuRenderer::new(&ctx).map_err(|e| e.to_string())?;
+            Ok(GpuBackend {
+                renderer: Arc::new(Mutex::new(renderer)),
+                label,
+            })
+        }
+    }
+
+    struct GpuPrepared {
+        renderer: Arc<Mutex<GpuRenderer>>,
+    }
+
+    impl Backend for GpuBackend {
+        fn name(&self) -> String {
+            format!("gpu: {}", self.label)
+        }
+
+        fn prepare(
+            &mut self,
+            sky: &Arc<Sky>,
+            method: &Method,
+        ) -> Result<Box<dyn PreparedSky>, String> {
+            let mut renderer = self
+                .renderer
+                .lock()
+                .map_err(|_| "the GPU renderer was poisoned".to_string())?;
+            match renderer.prepare(sky, method) {
+                Ok(()) => Ok(Box::new(GpuPrepared {
+                    renderer: self.renderer.clone(),
+                })),
+                // A method the GPU lacks (the reference) renders on the CPU.
+                Err(_) => CpuBackend.prepare(sky, method),
+            }
+        }
+
+        fn slow_preparation(&self, _sky: &Arc<Sky>, _method: &Method) -> Option<Preparation> {
+            None
+        }
+    }
+
+    impl PreparedSky for GpuPrepared {
+        fn describe(&self) -> String {
+            "gpu".into()
+        }
+
+        fn setup_evaluations(&self) -> u64 {
+            0
+        }
+
+        fn estimated_error(&self) -> Option<f64> {
+            None
+        }
+
+        fn render(
+            &self,
+            frame: &FrameSpec,
+            cancelled: Cancelled,
+        ) -> Result<Option<Rendered>, String> {
+            let gpu_frame = Frame {
+                camera: frame.camera,
+                virtual_width: frame.virtual_width,
+                virtual_height: frame.virtual_height,
+                x0: frame.x0,
+                y0: frame.y0,
+                width: frame.width,
+                height: frame.height,
+            };
+            let mut renderer = self
+                .renderer
+                .lock()
+                .map_err(|_| "the GPU renderer was poisoned".to_string())?;
+            renderer
+                .render_frame(&gpu_frame, &|_, _| {}, &|| cancelled())
+                .map(|r| r.map(|(rendered, _timing)| rendered))
+                .map_err(|e| e.to_string())
+        }
+    }
 }
 
 #[cfg(test)]
@@ -243,6 +380,7 @@ mod tests {
         let prepared = CpuBackend.prepare(&sky, &method).expect("prepared");
         let got = prepared
             .render(&FrameSpec::whole(camera, 24, 20), &|| false)
+            .expect("rendered")
             .expect("not cancelled");
         assert_eq!(got.image, expected.image);
     }
@@ -261,13 +399,19 @@ mod tests {
         let tables = build().expect("built");
         assert_eq!(tables.describe(), "tables");
         assert!(tables.estimated_error().is_some_and(|e| e.is_finite()));
-        let got = tables.render(&frame, &|| false).expect("not cancelled");
+        let got = tables
+            .render(&frame, &|| false)
+            .expect("rendered")
+            .expect("not cancelled");
         assert_eq!(
             got.image, expected.image,
             "the same tables as the core's render"
         );
         let direct = CpuBackend.prepare(&sky, &method).expect("prepared");
-        let d = direct.render(&frame, &|| false).expect("not cancelled");
+        let d = direct
+            .render(&frame, &|| false)
+            .expect("rendered")
+            .expect("not cancelled");
         for (a, b) in d
             .image
             .luminance_cd_m2
@@ -284,7 +428,12 @@ mod tests {
         let method = Method::from_name("fast").expect("a method");
         let prepared = CpuBackend.prepare(&sky, &method).expect("prepared");
         let frame = FrameSpec::whole(Camera::AllSky, 16, 16);
-        assert!(prepared.render(&frame, &|| true).is_none());
+        assert!(
+            prepared
+                .render(&frame, &|| true)
+                .expect("no error")
+                .is_none()
+        );
         let paper = Method::from_name("paper").expect("a method");
         assert!(CpuBackend.slow_preparation(&sky, &paper).is_none());
     }

@@ -18,7 +18,7 @@ use std::time::Duration;
 
 /// Look around the night sky lit by cities (Garstang's model), and edit the cities, live.
 #[derive(Debug, Parser)]
-#[command(name = "skyglow-viewer", version)]
+#[command(name = "skyglow-viewer", version, args_override_self = true)]
 struct Args {
     /// Scene file (TOML); without one, the built-in default scene (the paper's Table 1).
     scene: Option<PathBuf>,

@@ -195,7 +195,10 @@ mod tests {
         let backend_name = backend.name();
         // The direct rule: no tables to build.
         let prepared = backend.prepare(&sky, &method).expect("prepared");
-        let rendered = prepared.render(&spec, &|| false).expect("rendered");
+        let rendered = prepared
+            .render(&spec, &|| false)
+            .expect("rendered")
+            .expect("not cancelled");
         let frame = FrameReport {
             generation: 1,
             scene_revision: 1,

@@ -804,6 +804,7 @@ mod tests {
         let prepared = CpuBackend.prepare(&sky, &request.method).expect("prepared");
         prepared
             .render(&request.frame, &|| false)
+            .expect("rendered")
             .expect("not cancelled")
             .image
     }

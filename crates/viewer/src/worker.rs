@@ -550,7 +550,18 @@ impl Worker {
                 return None;
             }
             let started = Instant::now();
-            let rendered = current.prepared.render(&frame, &cancelled)?;
+            let rendered = match current.prepared.render(&frame, &cancelled) {
+                Ok(Some(r)) => r,
+                Ok(None) => return None,
+                Err(message) => {
+                    let _ = events.send(WorkerEvent::Failed {
+                        generation,
+                        message: format!("rendering failed: {message}"),
+                    });
+                    notify();
+                    return None;
+                }
+            };
             let render_time = started.elapsed();
             let measured = render_time.as_secs_f64() / frame.pixels().max(1) as f64;
             current.pace = Some(match current.pace {

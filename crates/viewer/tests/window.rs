@@ -214,6 +214,29 @@ fn window_screenshot_of_a_scene_file_glows_toward_its_southern_city_with_glow() 
     check(&image, &sidecar);
 }
 
+/// Built with `--features gpu`: skyglow-gpu's renderer on eframe's own wgpu device (on lavapipe
+/// here, slow: so a smaller window).
+#[cfg(feature = "gpu")]
+#[test]
+fn window_screenshot_rendered_by_the_gpu_backend_on_eframes_device_glows_toward_the_cities() {
+    let Some(xvfb) = xvfb_run() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("temp dir");
+    let extra = [
+        "--renderer",
+        "wgpu",
+        "--backend",
+        "gpu",
+        "--window",
+        "1000x600",
+    ];
+    let (image, sidecar) = screenshot(&xvfb, dir.path(), &extra, None);
+    assert!(sidecar.backend.starts_with("gpu:"), "{}", sidecar.backend);
+    assert!(sidecar.method.ends_with("gpu"), "{}", sidecar.method);
+    check(&image, &sidecar);
+}
+
 #[test]
 fn the_glow_comparator_fails_when_the_city_is_on_the_dark_side() {
     // A synthetic screenshot: bright on the left, dark on the right.
