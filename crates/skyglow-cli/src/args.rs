@@ -19,6 +19,28 @@ pub enum Command {
     Eval(EvalArgs),
     /// Render an image of the sky to OpenEXR (and optionally a false-colour PNG).
     Render(RenderArgs),
+    /// Accuracy against time for every method: results.csv, accuracy_vs_time.png and a table.
+    Bench(BenchArgs),
+}
+
+/// `skyglow bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Scene file (TOML) or built-in scene name (`default`/`paper-table1`, `hard`).
+    pub scene: Option<String>,
+    /// Directory for results.csv and accuracy_vs_time.png.
+    #[arg(short, long, default_value = "bench-results")]
+    pub output: PathBuf,
+    /// A short ladder on a 32x32 image, for CI.
+    #[arg(long)]
+    pub quick: bool,
+    /// Image size, WIDTHxHEIGHT (default 256x256; 32x32 with --quick).
+    #[arg(long)]
+    pub size: Option<String>,
+    /// A per-direction method whose frame would take longer than this is timed on the compared
+    /// pixels and extrapolated, seconds.
+    #[arg(long, default_value_t = 120.0)]
+    pub frame_budget_s: f64,
 }
 
 /// How the line-of-sight integral is computed.

@@ -2,7 +2,9 @@
 //! runs it through skyglow-core's public API, and presents the result.
 
 mod args;
+mod bench;
 mod eval;
+mod plot;
 mod render;
 mod scene_arg;
 
@@ -13,6 +15,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         args::Command::Eval(a) => eval::run(a),
         args::Command::Render(a) => render::run(a),
+        args::Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

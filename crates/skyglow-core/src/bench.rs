@@ -61,7 +61,7 @@ impl ErrorStats {
         let mut rel = Vec::with_capacity(reference.len());
         let mut max_mag: f64 = 0.0;
         for (&t, &r) in test.iter().zip(reference) {
-            if !(r > floor_cd_m2) {
+            if r.is_nan() || r <= floor_cd_m2 {
                 continue;
             }
             let e = if t.is_finite() { (t - r).abs() / r } else { f64::INFINITY };
@@ -183,7 +183,8 @@ pub struct Measurement {
 /// Render one frame with `method`, timed, tables built inside the timing.
 pub fn timed_frame(sky: &Sky, camera: &Camera, width: usize, height: usize, method: &Method) -> (Image, u64, f64) {
     let start = Instant::now();
-    let evaluator = Evaluator::new(sky, method);
+    let sky_pixels = PixelSet::stratified(camera, width, height, 1).indices.len();
+    let evaluator = Evaluator::for_pixels(sky, method, sky_pixels);
     let rendered = render_with(&evaluator, camera, width, height, &crate::render::no_progress);
     (rendered.image, rendered.evaluations, start.elapsed().as_secs_f64())
 }

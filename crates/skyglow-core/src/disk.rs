@@ -119,25 +119,24 @@ impl Disk {
         }
     }
 
-    /// The disk integral with a fixed Gauss–Legendre rule (used by the sampling methods).
-    pub fn integrate_fixed(
-        &self,
-        beta: f64,
-        rule: DiskRule,
-        point: &dyn Fn(f64, f64) -> Integral,
-    ) -> Integral {
+    /// The disk integral with a fixed Gauss–Legendre rule (used by the sampling methods). Every
+    /// piece is mapped by x = a + (b − a)(3t² − 2t³), which clusters the nodes at its ends: the
+    /// pieces end where the line of sight's ground track crosses (where the elements' integrals peak
+    /// like log |α − β| near the horizon) and at the observer (ρ log ρ), and the map's vanishing
+    /// derivative there tames both, so that the rule's result varies smoothly with the direction.
+    pub fn integrate_fixed(&self, beta: f64, rule: DiskRule, point: &dyn Fn(f64, f64) -> Integral) -> Integral {
         let outer = self.outer(beta);
         let gl_outer = GaussLegendre::of_order(rule.azimuth_nodes);
         let gl_inner = GaussLegendre::of_order(rule.radial_nodes);
         let mut evaluations = 0u64;
         let mut total = 0.0;
         for w in outer.breakpoints.windows(2) {
-            total += gl_outer.integrate(w[0], w[1], |t| {
+            total += clustered(gl_outer, w[0], w[1], &mut |t| {
                 let (alpha, dalpha, rho1, rho2) = self.chord(outer.outside, t);
                 if dalpha == 0.0 || rho2 <= rho1 {
                     return 0.0;
                 }
-                let inner = gl_inner.integrate(rho1, rho2, |rho| {
+                let inner = clustered(gl_inner, rho1, rho2, &mut |rho| {
                     let p = point(rho, alpha);
                     evaluations += p.evaluations;
                     p.value * rho
@@ -151,6 +150,15 @@ impl Disk {
             evaluations,
         }
     }
+}
+
+/// ∫_a^b f with `rule` after the map x = a + (b − a)(3t² − 2t³), t ∈ [0, 1].
+fn clustered(rule: &GaussLegendre, a: f64, b: f64, f: &mut dyn FnMut(f64) -> f64) -> f64 {
+    let span = b - a;
+    rule.integrate(0.0, 1.0, |t| {
+        let x = a + span * t * t * (3.0 - 2.0 * t);
+        f(x) * span * 6.0 * t * (1.0 - t)
+    })
 }
 
 #[cfg(test)]

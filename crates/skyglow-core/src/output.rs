@@ -172,7 +172,8 @@ impl MagnitudeRange {
     }
 }
 
-fn register_font() {
+/// Register the font that plots and legends are drawn with (once).
+pub fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font(

@@ -378,10 +378,8 @@ impl RenderPlan {
                 break;
             }
         }
-        for i in 0..n {
-            if reasons[i].is_empty() {
-                reasons[i] = "integrated as a disk".into();
-            }
+        for reason in reasons.iter_mut().filter(|r| r.is_empty()) {
+            *reason = "integrated as a disk".into();
         }
         let cities = scene
             .cities

@@ -8,6 +8,9 @@ use crate::tables::FastSky;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
+/// Below this many sky pixels the fast method evaluates each pixel directly instead of tabulating.
+pub const TABLE_BREAK_EVEN_PIXELS: usize = 3000;
+
 /// An image of artificial sky luminance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Image {
@@ -49,11 +52,21 @@ pub enum Evaluator<'a> {
 }
 
 impl<'a> Evaluator<'a> {
-    /// The evaluator of `method` for directions like `hint` (the fast method builds its tables).
+    /// The evaluator of `method` (the fast method builds its tables).
     pub fn new(sky: &'a Sky, method: &'a Method) -> Self {
         match method {
             Method::Fast(params) => Evaluator::Tables(Box::new(FastSky::build(sky, params))),
             _ => Evaluator::Direct(sky, method),
+        }
+    }
+
+    /// The evaluator of `method` for an image of `sky_pixels` sky pixels: the fast method tabulates
+    /// only when the image has more pixels than a table has nodes (a few thousand); for fewer, its
+    /// direct rule per pixel is cheaper, and as accurate.
+    pub fn for_pixels(sky: &'a Sky, method: &'a Method, sky_pixels: usize) -> Self {
+        match method {
+            Method::Fast(_) if sky_pixels < TABLE_BREAK_EVEN_PIXELS => Evaluator::Direct(sky, method),
+            _ => Evaluator::new(sky, method),
         }
     }
 
@@ -86,7 +99,11 @@ pub fn render(
     method: &Method,
     progress: Progress,
 ) -> Rendered {
-    let evaluator = Evaluator::new(sky, method);
+    let sky_pixels = (0..height)
+        .flat_map(|y| (0..width).map(move |x| (x, y)))
+        .filter(|&(x, y)| camera.direction(x, y, width, height).is_some_and(|d| d.is_above_horizon()))
+        .count();
+    let evaluator = Evaluator::for_pixels(sky, method, sky_pixels);
     render_with(&evaluator, camera, width, height, progress)
 }
 

@@ -19,6 +19,21 @@ use rayon::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+/// The floor under ln b, as a fraction of the city's open-sky peak: values far below it (the faint
+/// onset beyond a far city's horizon plane, where b falls to 0 like exp(−c/Δe)) saturate smoothly.
+const FLOOR_OF_PEAK: f64 = 1e-6;
+
+/// Below this fraction of its open-sky peak a city's table value is in its faint band: there the
+/// table is only accurate in absolute terms (to about this fraction of the peak), and a pixel whose
+/// total could feel that is evaluated directly for that city.
+const FAINT_OF_PEAK: f64 = 1e-3;
+
+/// A table is rebuilt finer when its self-check exceeds this fraction of the tolerance (the check
+/// samples cells; the unchecked ones are rarely worse than the checked, see the tests).
+const REFINE_ABOVE: f64 = 0.7;
+/// Each rebuild divides the step by this.
+const REFINE_FACTOR: f64 = 1.3;
+
 /// The warp of an angle: w(a) = asinh(a/θ0) + a/θ1 (odd, increasing).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Warp {
@@ -55,8 +70,11 @@ impl Warp {
 /// The resolution of the tables and of the direct rule for a tolerance.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TableSettings {
-    /// The warp of both axes.
+    /// The warp of the relative azimuth β.
     pub warp: Warp,
+    /// The warp of the elevation above the city's horizon edge (finer: the sky changes fastest just
+    /// above the horizon, and on a curved Earth the light of a city falls to zero there).
+    pub elevation_warp: Warp,
     /// Grid step in warped units.
     pub step: f64,
     /// Pixels closer than this many θ0 to a point city's direction are evaluated directly.
@@ -65,25 +83,33 @@ pub struct TableSettings {
     pub tolerance: f64,
     /// Most refinements of a table that fails its check.
     pub max_refinements: u32,
+    /// Lines of sight less than this above the horizon (or a curved-Earth city's edge) are evaluated
+    /// directly: within a tenth of a degree of the horizon the sky can change by a factor of a few
+    /// (the line of sight grazes the aerosol layer for hundreds of km), too fast for any table.
+    pub horizon_band_rad: f64,
 }
 
 impl TableSettings {
     /// The settings for a target relative error.
     pub fn for_tolerance(tolerance: f64) -> Self {
         let t = tolerance.clamp(1e-6, 0.5);
-        // Catmull-Rom's error falls as step⁴: the step for 1 % is 0.35 warped units (measured on the
-        // default and hard scenes), scaled by (t / 0.01)^(1/4).
-        let base: f64 = std::env::var("STEP").ok().and_then(|v| v.parse().ok()).unwrap_or(0.35);
-        let step = (base * (t / 0.01).powf(0.25)).clamp(0.04, 0.8);
+        // Catmull-Rom's error falls as step⁴: the step for 1 % is 0.4 warped units (measured on the
+        // default scene, flat and curved: max error 0.4 %), scaled by (t / 0.01)^(1/4).
+        let step = (0.4 * (t / 0.01).powf(0.25)).clamp(0.04, 0.8);
         TableSettings {
             warp: Warp {
                 fine_rad: 0.5f64.to_radians(),
-                coarse_rad: std::env::var("COARSE").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(12.0).to_radians(),
+                coarse_rad: 30f64.to_radians(),
+            },
+            elevation_warp: Warp {
+                fine_rad: 0.1f64.to_radians(),
+                coarse_rad: 30f64.to_radians(),
             },
             step,
             direct_radius_in_fine: 3.0,
             tolerance: t,
             max_refinements: 3,
+            horizon_band_rad: 0.2f64.to_radians(),
         }
     }
 }
@@ -99,6 +125,13 @@ pub struct CityTable {
     step_beta: f64,
     step_elevation: f64,
     warp: Warp,
+    elevation_warp: Warp,
+    /// tan χ of a point city on a curved Earth whose horizon plane passes above the observer: looking
+    /// away from the city, its light ends at the elevation e_b(β) = atan(−cos β tan χ), where the line
+    /// of sight stops rising above that plane. The elevation axis is measured from that edge.
+    edge_tan_chi: Option<f64>,
+    /// Elevation above the edge of the first row of nodes above it, rad.
+    first_elevation: f64,
     /// ln(b + floor) at the nodes, row-major, b in cd km⁻²; ghost row 0 and column 0 lie before the
     /// first real node.
     values: Vec<f32>,
@@ -111,6 +144,17 @@ pub struct CityTable {
     cos_direct_radius: f64,
     /// The worst relative error the self-check found.
     pub estimated_error: f64,
+    /// The tolerance the table was built for.
+    tolerance: f64,
+}
+
+/// The elevation of a city's horizon edge at relative azimuth β (0 where there is none).
+#[inline]
+fn edge_elevation(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
+    match edge_tan_chi {
+        Some(t) => (-beta.cos() * t).max(0.0).atan(),
+        None => 0.0,
+    }
 }
 
 /// Catmull–Rom weights for the four nodes around fraction t of a cell.
@@ -142,10 +186,10 @@ impl CityTable {
         let mut table = Self::build_at(city, settings, step, method, evaluations);
         for _ in 0..settings.max_refinements {
             table.estimated_error = table.self_check(city, method, evaluations);
-            if table.estimated_error <= 0.5 * settings.tolerance {
+            if table.estimated_error <= REFINE_ABOVE * settings.tolerance {
                 break;
             }
-            step /= 1.5;
+            step /= REFINE_FACTOR;
             table = Self::build_at(city, settings, step, method, evaluations);
         }
         if table.estimated_error == 0.0 {
@@ -156,8 +200,10 @@ impl CityTable {
 
     fn build_at(city: &PreparedCity, settings: &TableSettings, step: f64, method: &Method, evaluations: &AtomicU64) -> Self {
         let warp = settings.warp;
+        let elevation_warp = settings.elevation_warp;
+        let edge_tan_chi = Self::edge(city);
         let span_beta = warp.forward(PI);
-        let span_elevation = warp.forward(FRAC_PI_2);
+        let span_elevation = elevation_warp.forward(FRAC_PI_2);
         let real_columns = (span_beta / step).ceil() as usize + 1;
         let real_rows = (span_elevation / step).ceil() as usize + 1;
         let step_beta = span_beta / (real_columns - 1) as f64;
@@ -166,6 +212,7 @@ impl CityTable {
         let columns = real_columns + 2;
         let rows = real_rows + 2;
         let node = |index: usize, step: f64| warp.inverse((index as f64 - 1.0) * step);
+        let elevation_node = |index: usize| elevation_warp.inverse((index as f64 - 1.0) * step_elevation);
         let raw: Vec<f64> = (0..rows * columns)
             .into_par_iter()
             .map(|k| {
@@ -174,7 +221,7 @@ impl CityTable {
                     return f64::NAN; // below the horizon: extrapolated below
                 }
                 let beta = node(column, step_beta);
-                let elevation = node(row, step_elevation);
+                let elevation = elevation_node(row) + edge_elevation(edge_tan_chi, beta);
                 let (zenith, beta) = if elevation > FRAC_PI_2 {
                     (elevation - FRAC_PI_2, beta + PI)
                 } else {
@@ -191,9 +238,9 @@ impl CityTable {
             .collect();
         // The floor under ln b: far below anything visible, measured against the city's sky away from
         // its singular direction (the node at the city's own direction can be near-infinite).
-        let open_sky_row = (1..rows).find(|&r| node(r, step_elevation) >= 5f64.to_radians()).unwrap_or(rows - 1);
+        let open_sky_row = (1..rows).find(|&r| elevation_node(r) >= 5f64.to_radians()).unwrap_or(rows - 1);
         let open_peak = raw[open_sky_row * columns..].iter().copied().filter(|v| v.is_finite()).fold(0.0f64, f64::max);
-        let floor = (open_peak * 1e-10).max(1e-300);
+        let floor = (open_peak * FLOOR_OF_PEAK).max(1e-300);
         let mut values: Vec<f32> = raw.iter().map(|&b| (b + floor).ln() as f32).collect();
         for column in 0..columns {
             // Linear extrapolation below the horizon.
@@ -207,6 +254,10 @@ impl CityTable {
             step_beta,
             step_elevation,
             warp,
+            elevation_warp,
+            edge_tan_chi,
+            first_elevation: elevation_warp.inverse(step_elevation).max(settings.horizon_band_rad),
+            tolerance: settings.tolerance,
             values,
             floor,
             open_peak,
@@ -238,11 +289,24 @@ impl CityTable {
         (direction, radius.min(PI).cos())
     }
 
-    /// ln(b + floor) interpolated at (β ≥ 0, elevation), radians.
+    /// Where a point city on a curved Earth has a horizon edge (see `edge_tan_chi`).
+    fn edge(city: &PreparedCity) -> Option<f64> {
+        let crate::geometry::Earth::Curved { sphere_radius_km: r } = city.optics.earth else {
+            return None;
+        };
+        if city.disk_radius_km.is_some() {
+            return None;
+        }
+        let chi = city.distance_km / r;
+        let plane_height = city.observer_height_km * chi.cos() - 2.0 * r * (0.5 * chi).sin().powi(2);
+        (plane_height < 0.0 && chi < FRAC_PI_2).then(|| chi.tan())
+    }
+
+    /// ln(b + floor) interpolated at (β ≥ 0, elevation above the edge), radians.
     #[inline]
     fn interpolate(&self, beta: f64, elevation: f64) -> f64 {
         let fx = self.warp.forward(beta) / self.step_beta + 1.0;
-        let fy = self.warp.forward(elevation) / self.step_elevation + 1.0;
+        let fy = self.elevation_warp.forward(elevation) / self.step_elevation + 1.0;
         let ix = (fx.floor() as isize).clamp(1, self.columns as isize - 3) as usize;
         let iy = (fy.floor() as isize).clamp(1, self.rows as isize - 3) as usize;
         let wx = catmull_rom((fx - ix as f64).clamp(0.0, 1.0));
@@ -272,46 +336,66 @@ impl CityTable {
                 return None;
             }
         }
-        Some(((self.interpolate(beta, elevation)).exp() - self.floor).max(0.0))
+        let above_edge = elevation - edge_elevation(self.edge_tan_chi, beta);
+        if above_edge < 0.0 {
+            // Below the city's horizon plane all the way: no light at all (model.md 4, u0 rules).
+            return Some(0.0);
+        }
+        if above_edge < self.first_elevation {
+            // The first hundredths of a degree above the horizon (or the edge), where the sky can
+            // change by a factor of a few within one cell: evaluated directly.
+            return None;
+        }
+        Some(((self.interpolate(beta, above_edge)).exp() - self.floor).max(0.0))
     }
 
     /// The worst relative error of the interpolation at the centres of a spread of cells, against the
-    /// direct rule, over the cells where the city is at least 1e-6 of its peak.
+    /// direct rule (in the faint band, relative to the band's top).
     fn self_check(&self, city: &PreparedCity, method: &Method, evaluations: &AtomicU64) -> f64 {
         let real_columns = self.columns - 2;
         let real_rows = self.rows - 2;
         let stride = ((real_columns * real_rows) as f64 / 400.0).sqrt().floor().max(1.0) as usize;
         let mut cells = Vec::new();
-        for row in (0..real_rows - 1).step_by(stride) {
+        for row in (1..real_rows - 1).step_by(stride).filter(|&r| self.elevation_warp.inverse((r as f64 + 0.5) * self.step_elevation) >= self.first_elevation) {
             for column in (0..real_columns - 1).step_by(stride) {
                 cells.push((row, column));
             }
         }
-        // Always the horizon row and the row above it, where the sky changes fastest.
-        for row in 0..2.min(real_rows - 1) {
+        // Always the rows next to the horizon, where the sky changes fastest (the cell below the
+        // first row is evaluated directly).
+        let first_row = (1..real_rows - 1)
+            .find(|&r| self.elevation_warp.inverse(r as f64 * self.step_elevation) >= self.first_elevation)
+            .unwrap_or(1)
+            .max(1)
+            - 1;
+        for row in first_row..(first_row + 2).min(real_rows - 1) {
             for column in 0..real_columns - 1 {
                 cells.push((row, column));
             }
         }
         let peak = self.open_peak;
-        let worst = cells
+        cells
             .par_iter()
             .map(|&(row, column)| {
                 let beta = self.warp.inverse((column as f64 + 0.5) * self.step_beta);
-                let elevation = self.warp.inverse((row as f64 + 0.5) * self.step_elevation);
+                let elevation = self.elevation_warp.inverse((row as f64 + 0.5) * self.step_elevation)
+                    + edge_elevation(self.edge_tan_chi, beta);
                 let zenith = FRAC_PI_2 - elevation;
                 let Some(table) = self.lookup(zenith, self.azimuth_rad + beta) else {
                     return 0.0;
                 };
                 let r = city.integral(Direction { zenith_rad: zenith, azimuth_rad: self.azimuth_rad + beta }, method);
                 evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
-                if r.value <= 1e-6 * peak {
-                    return 0.0;
+                // Relative error; in the faint band (where the lookup promises only an absolute bound,
+                // 2 FAINT_OF_PEAK of the peak, see FastSky::luminance) the share of that bound used,
+                // scaled so that meeting the bound counts as meeting the tolerance.
+                if table < FAINT_OF_PEAK * peak {
+                    (table - r.value).abs() / (2.0 * FAINT_OF_PEAK * peak) * 0.5 * self.tolerance
+                } else {
+                    (table - r.value).abs() / r.value.max(1e-300)
                 }
-                (table - r.value).abs() / r.value
             })
-            .reduce(|| 0.0, f64::max);
-        worst
+            .reduce(|| 0.0, f64::max)
     }
 
     /// Number of nodes (ghosts included).
@@ -324,6 +408,7 @@ impl CityTable {
 pub struct FastSky {
     sky: Sky,
     direct: Method,
+    tolerance: f64,
     tables: Vec<Option<CityTable>>,
     build_evaluations: u64,
 }
@@ -333,7 +418,7 @@ impl FastSky {
     pub fn build(sky: &Sky, params: &FastParams) -> Self {
         let settings = TableSettings::for_tolerance(params.tolerance);
         let direct = Method::Fast(FastParams {
-            tolerance: std::env::var("DIRECTF").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.1) * params.tolerance,
+            tolerance: params.tolerance,
         });
         let evaluations = AtomicU64::new(0);
         let tables = sky
@@ -345,6 +430,7 @@ impl FastSky {
         FastSky {
             sky: sky.clone(),
             direct,
+            tolerance: params.tolerance,
             tables,
             build_evaluations: evaluations.into_inner(),
         }
@@ -355,7 +441,7 @@ impl FastSky {
         self.build_evaluations
     }
 
-    /// The worst self-check error over the tables (relative).
+    /// The worst self-check error over the tables (relative, see [`CityTable::estimated_error`]).
     pub fn estimated_error(&self) -> f64 {
         self.tables.iter().flatten().map(|t| t.estimated_error).fold(0.0, f64::max)
     }
@@ -372,10 +458,15 @@ impl FastSky {
         }
         let mut total = 0.0;
         let mut evaluations = 0;
-        for (city, table) in self.sky.cities.iter().zip(&self.tables) {
+        let mut faint: Vec<(usize, f64)> = Vec::new();
+        for (i, (city, table)) in self.sky.cities.iter().zip(&self.tables).enumerate() {
             let Some(table) = table else { continue };
             match table.lookup(dir.zenith_rad, dir.azimuth_rad) {
-                Some(v) => total += v,
+                Some(v) if v >= FAINT_OF_PEAK * table.open_peak => total += v,
+                Some(v) => {
+                    faint.push((i, v));
+                    total += v;
+                }
                 None => {
                     let r = city.integral(dir, &self.direct);
                     evaluations += r.evaluations;
@@ -383,7 +474,18 @@ impl FastSky {
                 }
             }
         }
-        (total * CD_M2_PER_CD_KM2, evaluations)
+        // A city in its faint band is known to about FAINT_OF_PEAK of its peak; evaluate it directly
+        // when that could be more than the tolerance of this pixel's total.
+        for (i, v) in faint {
+            let Some(table) = &self.tables[i] else { continue };
+            let bound = 2.0 * FAINT_OF_PEAK * table.open_peak;
+            if bound > self.tolerance * (total - v) {
+                let r = self.sky.cities[i].integral(dir, &self.direct);
+                evaluations += r.evaluations;
+                total += r.value - v;
+            }
+        }
+        (total.max(0.0) * CD_M2_PER_CD_KM2, evaluations)
     }
 }
 
@@ -407,11 +509,5 @@ mod tests {
             assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-15);
         }
         assert_eq!(catmull_rom(0.0), [0.0, 1.0, 0.0, 0.0]);
-    }
-}
-impl CityTable {
-    /// Debug description.
-    pub fn describe(&self) -> String {
-        format!("cols {} rows {} step {:.3}/{:.3} cos_direct {:.6} dir {:?} floor {:e}", self.columns, self.rows, self.step_beta, self.step_elevation, self.cos_direct_radius, self.city_direction, self.floor)
     }
 }

@@ -1,0 +1,271 @@
+//! `skyglow bench`: what accuracy costs in time. Every method at a ladder of its settings, timed on
+//! whole frames and compared pixel by pixel with a tight-tolerance reference render; a CSV, a
+//! log-log plot of error against time, and a table.
+
+use crate::args::BenchArgs;
+use crate::render::parse_size;
+use crate::scene_arg;
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use skyglow_core::bench::{ladder, measure, render_pixels, ErrorStats, Measurement, PixelSet, Setting, ERROR_FLOOR_CD_M2};
+use skyglow_core::methods::{FastParams, ReferenceParams};
+use skyglow_core::plan::{CityModel, Views};
+use skyglow_core::{Camera, Method, RenderPlan, Sky};
+use std::fmt::Write as _;
+use std::time::Instant;
+
+/// One row of the results.
+struct Row {
+    measurement: Measurement,
+    /// "frame" (whole frames timed) or "extrapolated" (from the compared pixels).
+    timing: &'static str,
+    /// Which plan the row was rendered with.
+    plan: &'static str,
+}
+
+pub fn run(args: BenchArgs) -> Result<()> {
+    let named = scene_arg::resolve(args.scene.as_deref())?;
+    let default_size = if args.quick { "32x32" } else { "256x256" };
+    let (width, height) = parse_size(args.size.as_deref().unwrap_or(default_size))?;
+    let camera = Camera::AllSky;
+    let out_dir = args.output.clone();
+    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let views = Views::of_camera(&camera, width, height);
+    let plan = RenderPlan::new(&named.scene, &views);
+    let sky = Sky::with_plan(&named.scene, plan.clone());
+    let all_on = Sky::with_plan(&named.scene, RenderPlan::everything(&named.scene));
+    let disks = plan.cities.iter().any(|c| c.model == CityModel::Disk);
+    let budget = if args.quick { 4.0 } else { args.frame_budget_s };
+    let runs = if args.quick { 1 } else { 3 };
+
+    // The compared pixels: all of them unless the reference is expensive (disks), then a stratified
+    // grid of about 2000 (200 for --quick).
+    let target = if args.quick { 200.0 } else { 2000.0 };
+    let total_sky = PixelSet::stratified(&camera, width, height, 1).indices.len();
+    let stride = if disks { ((total_sky as f64 / target).sqrt().ceil() as usize).max(1) } else { 1 };
+    let pixels = PixelSet::stratified(&camera, width, height, stride);
+    let reference_method = Method::Reference(ReferenceParams { rel_tol: if args.quick { 1e-5 } else { 1e-7 } });
+    eprintln!(
+        "bench: {} at {width}x{height} all-sky; reference ({}) at {} of {total_sky} sky pixels (every {stride}th in x and y)",
+        named.name,
+        reference_method.describe(),
+        pixels.indices.len()
+    );
+    let t0 = Instant::now();
+    let reference = render_pixels(&sky, &camera, width, height, &reference_method, &pixels);
+    let reference_all_on = render_pixels(&all_on, &camera, width, height, &reference_method, &pixels);
+    eprintln!("reference computed in {:.1} s", t0.elapsed().as_secs_f64());
+
+    let settings = ladder(args.quick);
+    let bar = ProgressBar::new(settings.len() as u64 + 1);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {pos}/{len} settings [{bar:30}] {elapsed} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let mut rows = Vec::new();
+    for setting in &settings {
+        bar.set_message(format!("{} {}", setting.method, setting.label));
+        rows.push(bench_setting(&sky, &camera, width, height, setting, &pixels, &reference, runs, budget, "auto"));
+        bar.inc(1);
+    }
+    // What the plan saves: the fast method at 1 % with every effect on, against the auto plan.
+    let fast_1 = Setting {
+        method: "fast",
+        label: "tolerance 0.01, every effect on".into(),
+        value: Method::Fast(FastParams { tolerance: 0.01 }),
+        paper_setting: false,
+    };
+    bar.set_message("fast with every effect on");
+    rows.push(bench_setting(&all_on, &camera, width, height, &fast_1, &pixels, &reference_all_on, runs, budget, "all effects on"));
+    bar.finish_and_clear();
+
+    let plan_error = ErrorStats::compare(&reference, &reference_all_on, ERROR_FLOOR_CD_M2);
+    let csv = results_csv(&rows, &named.name, width, height, &reference_method);
+    let csv_path = out_dir.join("results.csv");
+    skyglow_core::output::write_atomically(&csv_path, |w| {
+        use std::io::Write;
+        w.write_all(csv.as_bytes()).map_err(|e| e.to_string())
+    })?;
+    let plot_path = out_dir.join("accuracy_vs_time.png");
+    crate::plot::accuracy_vs_time(&plot_path, &rows_for_plot(&rows), &format!("{} · {width}x{height} all-sky", named.name))?;
+    print!("{}", table(&rows));
+    print!("{}", summary(&rows, &plan, plan_error));
+    eprintln!("wrote {} and {}", csv_path.display(), plot_path.display());
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn bench_setting(
+    sky: &Sky,
+    camera: &Camera,
+    width: usize,
+    height: usize,
+    setting: &Setting,
+    pixels: &PixelSet,
+    reference: &[f64],
+    runs: usize,
+    budget_s: f64,
+    plan: &'static str,
+) -> Row {
+    let per_direction = !matches!(setting.value, Method::Fast(_));
+    if per_direction {
+        // Time the compared pixels first: if a whole frame would take longer than the budget, the
+        // frame time is extrapolated from them (the cost of a pixel does not depend on the others).
+        let start = Instant::now();
+        let values = render_pixels(sky, camera, width, height, &setting.value, pixels);
+        let seconds = start.elapsed().as_secs_f64();
+        let sky_pixels = PixelSet::stratified(camera, width, height, 1).indices.len();
+        let predicted = seconds * sky_pixels as f64 / pixels.indices.len().max(1) as f64;
+        if predicted > budget_s {
+            let evaluations: u64 = pixels
+                .indices
+                .iter()
+                .map(|&i| {
+                    camera
+                        .direction(i % width, i / width, width, height)
+                        .map(|d| sky.eval(d, &setting.value).evaluations)
+                        .unwrap_or(0)
+                })
+                .sum();
+            return Row {
+                measurement: Measurement {
+                    setting: setting.clone(),
+                    seconds: predicted,
+                    runs: 1,
+                    evaluations_per_pixel: evaluations as f64 / pixels.indices.len().max(1) as f64,
+                    errors: ErrorStats::compare(&values, reference, ERROR_FLOOR_CD_M2),
+                },
+                timing: "extrapolated",
+                plan,
+            };
+        }
+    }
+    Row {
+        measurement: measure(sky, camera, width, height, setting, pixels, reference, runs, budget_s / 4.0),
+        timing: "frame",
+        plan,
+    }
+}
+
+fn results_csv(rows: &[Row], scene: &str, width: usize, height: usize, reference: &Method) -> String {
+    let mut out = String::from(
+        "scene,method,setting,paper_setting,plan,seconds_per_frame,timing,runs,evaluations_per_pixel,max_rel_error,p99_rel_error,mean_rel_error,max_mag_error,pixels_compared,floor_cd_m2,width,height,reference\n",
+    );
+    let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+    for r in rows {
+        let m = &r.measurement;
+        let e = &m.errors;
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{:.6},{},{},{:.1},{:.4e},{:.4e},{:.4e},{:.4e},{},{:e},{width},{height},{}",
+            quote(scene),
+            m.setting.method,
+            quote(&m.setting.label),
+            m.setting.paper_setting,
+            quote(r.plan),
+            m.seconds,
+            r.timing,
+            m.runs,
+            m.evaluations_per_pixel,
+            e.max,
+            e.p99,
+            e.mean,
+            e.max_mag,
+            e.pixels,
+            ERROR_FLOOR_CD_M2,
+            quote(&reference.describe())
+        );
+    }
+    out
+}
+
+fn rows_for_plot(rows: &[Row]) -> Vec<crate::plot::Point> {
+    rows.iter()
+        .filter(|r| r.plan == "auto")
+        .map(|r| crate::plot::Point {
+            method: r.measurement.setting.method.to_string(),
+            seconds: r.measurement.seconds,
+            max_error: r.measurement.errors.max,
+            paper_setting: r.measurement.setting.paper_setting,
+            extrapolated: r.timing == "extrapolated",
+        })
+        .collect()
+}
+
+fn table(rows: &[Row]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:10} {:40} {:>11} {:>6} {:>10} {:>10} {:>10} {:>10} {:>9}",
+        "method", "setting", "s/frame", "runs", "evals/px", "max err", "p99 err", "mean err", "max mag"
+    );
+    for r in rows {
+        let m = &r.measurement;
+        let label = format!("{}{}", m.setting.label, if m.setting.paper_setting { " *" } else { "" });
+        let _ = writeln!(
+            out,
+            "{:10} {:40} {:>10.4}{} {:>6} {:>10.1} {:>10.2e} {:>10.2e} {:>10.2e} {:>9.4}",
+            m.setting.method,
+            label,
+            m.seconds,
+            if r.timing == "extrapolated" { "~" } else { " " },
+            m.runs,
+            m.evaluations_per_pixel,
+            m.errors.max,
+            m.errors.p99,
+            m.errors.mean,
+            m.errors.max_mag
+        );
+    }
+    let _ = writeln!(out, "(* the paper's own setting; ~ extrapolated from the compared pixels)");
+    out
+}
+
+fn summary(rows: &[Row], plan: &RenderPlan, plan_error: ErrorStats) -> String {
+    let mut out = String::new();
+    let auto: Vec<&Row> = rows.iter().filter(|r| r.plan == "auto").collect();
+    let paper = auto.iter().find(|r| r.measurement.setting.paper_setting && r.measurement.setting.method == "paper");
+    if let Some(p) = paper {
+        let _ = writeln!(
+            out,
+            "paper's published setting: {:.4} s per frame, max error {:.2e} (p99 {:.2e}, mean {:.2e}, {:.3} mag)",
+            p.measurement.seconds, p.measurement.errors.max, p.measurement.errors.p99, p.measurement.errors.mean, p.measurement.errors.max_mag
+        );
+        for bound in [0.01, 0.05] {
+            let best = auto
+                .iter()
+                .filter(|r| r.measurement.setting.method == "fast" && r.measurement.errors.max <= bound)
+                .min_by(|a, b| a.measurement.seconds.total_cmp(&b.measurement.seconds));
+            match best {
+                Some(f) => {
+                    let _ = writeln!(
+                        out,
+                        "fast at <= {:.0}% max error: {} in {:.4} s, {:.0}x faster than the paper's setting",
+                        bound * 100.0,
+                        f.measurement.setting.label,
+                        f.measurement.seconds,
+                        p.measurement.seconds / f.measurement.seconds
+                    );
+                }
+                None => {
+                    let _ = writeln!(out, "fast reached no setting at <= {:.0}% max error", bound * 100.0);
+                }
+            }
+        }
+    }
+    let on = rows.iter().find(|r| r.plan == "all effects on");
+    let auto_fast = auto.iter().find(|r| r.measurement.setting.method == "fast" && r.measurement.setting.label == "tolerance 0.01");
+    if let (Some(on), Some(a)) = (on, auto_fast) {
+        let _ = writeln!(
+            out,
+            "render plan: fast at 1% takes {:.4} s with the plan against {:.4} s with every effect on ({:.1}x); the plan's own error against everything on: max {:.2e}, within its tolerance {}",
+            a.measurement.seconds,
+            on.measurement.seconds,
+            on.measurement.seconds / a.measurement.seconds,
+            plan_error.max,
+            plan.tolerance
+        );
+    }
+    out
+}
