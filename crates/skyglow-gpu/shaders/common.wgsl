@@ -79,4 +79,5 @@ fn rem_euclid_tau(a: f32) -> f32 {
 struct LineResult {
     value: f32,
     evaluations: u32,
+    incomplete: u32,
 }

@@ -96,7 +96,11 @@ fn sight_line_distance_at_scattering_angle(line: SightLine, cot_omega: f32) -> f
 // Twin of SightLine::at with u - u* given exactly (twin::sight_line_at_offset).
 fn sight_line_at_offset(line: SightLine, u: f32, dx: f32) -> PointGeometry {
     let s = sqrt(line.miss_distance_km * line.miss_distance_km + dx * dx);
-    let s_cos_psi = line.plane_height_km + u * line.rise_per_km;
+    // Measured from u0 when the line starts below the element's horizon plane (see the twin).
+    var s_cos_psi = line.plane_height_km + u * line.rise_per_km;
+    if line.start_km > 0.0 {
+        s_cos_psi = line.rise_per_km * (u - line.start_km);
+    }
     let s_sin_psi = sqrt(max((s - s_cos_psi) * (s + s_cos_psi), 0.0));
     let psi = atan2(s_sin_psi, s_cos_psi);
     let cos_psi = select(1.0, s_cos_psi / s, s > 0.0);

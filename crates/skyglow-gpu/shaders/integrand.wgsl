@@ -18,11 +18,11 @@ fn optics_columns(o: GpuOptics, start_height_km: f32, length_km: f32, cos_zenith
         return vec2<f32>(m, a);
     }
     let m = curved_column_km(o.molecular_scale_per_km, o.sphere_radius_km, start_height_km,
-                             length_km, cos_zenith, o.column_nodes, o.column_max_efolds);
+                             length_km, cos_zenith, o.column_max_efolds);
     var a = 0.0;
     if aerosols {
         a = curved_column_km(o.aerosol_scale_per_km, o.sphere_radius_km, start_height_km,
-                             length_km, cos_zenith, o.column_nodes, o.column_max_efolds);
+                             length_km, cos_zenith, o.column_max_efolds);
     }
     return vec2<f32>(m, a);
 }

@@ -69,8 +69,8 @@ struct GpuFrame {
     y0: u32,
     width: u32,
     height: u32,
-    tile_row: u32,
-    tile_rows: u32,
+    tile_first_pixel: u32,
+    tile_pixels: u32,
 }
 
 // Twin of layout::RenderParams.
@@ -79,9 +79,17 @@ struct RenderParams {
     camera: GpuCamera,
     method: GpuMethod,
     city_count: u32,
+    items_per_pixel: u32,
     pad0: u32,
     pad1: u32,
-    pad2: u32,
+}
+
+// Twin of layout::GpuItem.
+struct GpuItem {
+    value: f32,
+    evaluations: u32,
+    incomplete: u32,
+    pad0: u32,
 }
 
 // Twin of layout::GpuPixel.
@@ -89,7 +97,7 @@ struct GpuPixel {
     luminance_cd_m2: f32,
     evaluations: u32,
     in_sky: u32,
-    pad0: u32,
+    incomplete: u32,
 }
 
 // Twin of layout::LeafParams.

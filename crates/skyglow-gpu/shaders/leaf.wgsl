@@ -8,13 +8,17 @@
 @group(0) @binding(3) var<storage, read> leaf_inputs: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> leaf_outputs: array<vec4<f32>>;
 
+// The function this pipeline evaluates (a harness::Leaf tag; leaf.function repeats it): one
+// pipeline per leaf keeps each compile small.
+override LEAF_FUNCTION: u32 = 0u;
+
 // Twin of harness::twin_leaf.
 fn leaf_eval(a: vec4<f32>, b: vec4<f32>) -> array<vec4<f32>, 4> {
     var out: array<vec4<f32>, 4>;
     let city_index = min(u32(b.w), max(leaf.city_count, 1u) - 1u);
     let city = cities[city_index];
     let o = city.optics;
-    switch leaf.function {
+    switch LEAF_FUNCTION {
         case LEAF_SCALARS: {
             let x = a.x;
             out[0] = vec4<f32>(sinh_f32(x), cosh_f32(x), asinh_f32(x), wrap_angle(x));
@@ -24,7 +28,7 @@ fn leaf_eval(a: vec4<f32>, b: vec4<f32>) -> array<vec4<f32>, 4> {
             out[0].x = flat_column_km(a.x, a.y, a.z, a.w);
         }
         case LEAF_CURVED_COLUMN: {
-            out[0].x = curved_column_km(a.x, a.y, a.z, a.w, b.x, u32(b.y), b.z);
+            out[0].x = curved_column_km(a.x, a.y, a.z, a.w, b.x, b.z);
             out[0].y = curved_path_height_km(a.z, a.y + a.z, clamp(b.x, 0.0, 1.0), a.w);
         }
         case LEAF_PHASE: {
@@ -72,12 +76,13 @@ fn leaf_eval(a: vec4<f32>, b: vec4<f32>) -> array<vec4<f32>, 4> {
             let r = method_line_integral(o, a.x, a.y, a.z, a.w, leaf.method);
             out[0] = vec4<f32>(r.value, f32(r.evaluations), paper_range_end(f, a.z, leaf.method),
                                fast_to_w(f, b.x));
+            out[1].x = f32(r.incomplete);
         }
         case LEAF_DISK: {
             let r = disk_integrate_fixed(city, a.x, a.y, leaf.method);
             let outer = disk_outer(city.distance_km, city.disk_radius_km, a.y);
             let chord = disk_chord(city.distance_km, city.disk_radius_km, outer.outside, a.z);
-            out[0] = vec4<f32>(r.value, f32(r.evaluations), 0.0, 0.0);
+            out[0] = vec4<f32>(r.value, f32(r.evaluations), f32(r.incomplete), 0.0);
             out[1] = vec4<f32>(f32(outer.count), outer.points[0], outer.points[1], outer.points[2]);
             out[2] = vec4<f32>(outer.points[3], outer.points[4], outer.points[5],
                                select(0.0, 1.0, outer.outside));
@@ -89,12 +94,13 @@ fn leaf_eval(a: vec4<f32>, b: vec4<f32>) -> array<vec4<f32>, 4> {
         }
         case LEAF_CITY: {
             let r = prepared_city_integral(city, a.x, a.y, leaf.method);
-            out[0] = vec4<f32>(r.value, f32(r.evaluations), 0.0, 0.0);
+            out[0] = vec4<f32>(r.value, f32(r.evaluations), f32(r.incomplete), 0.0);
         }
         case LEAF_PIXEL: {
             let p = render_pixel(leaf.camera, leaf.method, u32(a.x), u32(a.y), u32(a.z), u32(a.w),
                                  leaf.city_count);
-            out[0] = vec4<f32>(p.luminance_cd_m2, f32(p.evaluations), f32(p.in_sky), 0.0);
+            out[0] = vec4<f32>(p.luminance_cd_m2, f32(p.evaluations), f32(p.in_sky),
+                               f32(p.incomplete));
         }
         default: {}
     }

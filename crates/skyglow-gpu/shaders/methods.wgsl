@@ -4,16 +4,18 @@
 fn uniform_line_integral(o: GpuOptics, f: LineIntegrand, distance_km: f32, m: GpuMethod) -> LineResult {
     let line = f.line;
     if !line.visible || m.uniform_samples < 2u {
-        return LineResult(0.0, 0u);
+        return LineResult(0.0, 0u, 0u);
     }
     let step = max(distance_km, 1.0e-6) * m.uniform_spacing_fraction;
     let n = m.uniform_samples;
     var sum = KahanSum(0.0, 0.0);
-    for (var i = 0u; i < n; i++) {
+    var i = 0u;
+    while i < n {
         let weight = select(1.0, 0.5, i == 0u || i == n - 1u);
         kahan_add(&sum, weight * line_integrand_value(o, f, line.start_km + f32(i) * step));
+        i += 1u;
     }
-    return LineResult(sum.sum * step, n);
+    return LineResult(sum.sum * step, n, select(0u, 1u, i != n));
 }
 
 // Twin of the paper sampler's range_end (twin::paper_range_end).
@@ -55,60 +57,18 @@ struct PaperInterval {
     depth: u32,
 }
 
-// Twin of twin::PaperIntervalEnds.
-struct PaperIntervalEnds {
-    a: f32,
-    b: f32,
-    fa: f32,
-    fb: f32,
-}
-
-// Twin of the paper sampler's Sampler::interval (twin::paper_interval): the recursion as an
-// explicit stack, left halves first, so the samples are the core's, in the core's order.
-fn paper_interval(o: GpuOptics, f: LineIntegrand, m: GpuMethod, forced_min_length: f32,
-                  start: PaperIntervalEnds, total: ptr<function, KahanSum>) -> u32 {
-    let closest = f.line.closest_approach_km;
-    var stack: array<PaperInterval, PAPER_STACK_SIZE>;
-    stack[0] = PaperInterval(start.a, start.b, start.fa, start.fb, 0u);
-    var top = 1u;
-    var evaluations = 0u;
-    while top > 0u {
-        top -= 1u;
-        let iv = stack[top];
-        let trapezoid = 0.5 * (iv.b - iv.a) * (iv.fa + iv.fb);
-        if iv.depth >= m.paper_max_depth {
-            kahan_add(total, trapezoid);
-            continue;
-        }
-        let forced = forced_min_length >= 0.0 && iv.b - iv.a >= forced_min_length
-            && iv.a <= closest && closest <= iv.b;
-        let mid = 0.5 * (iv.a + iv.b);
-        let fm = line_integrand_value(o, f, mid);
-        evaluations += 1u;
-        let interpolation = 0.5 * (iv.fa + iv.fb);
-        let test = fm > 0.0 && fm - interpolation >= m.paper_threshold * interpolation;
-        if forced || test {
-            stack[top] = PaperInterval(mid, iv.b, fm, iv.fb, iv.depth + 1u);
-            stack[top + 1u] = PaperInterval(iv.a, mid, iv.fa, fm, iv.depth + 1u);
-            top += 2u;
-        } else {
-            kahan_add(total, trapezoid);
-        }
-    }
-    return evaluations;
-}
-
-// Twin of methods::paper::line_integral (twin::paper_line_integral).
+// Twin of methods::paper::line_integral (twin::paper_line_integral): one loop, an explicit stack
+// and one evaluation per step, the core's samples in the core's order.
 fn paper_line_integral(o: GpuOptics, f: LineIntegrand, zenith: f32, beta: f32, distance_km: f32,
                        m: GpuMethod) -> LineResult {
     let line = f.line;
     if !line.visible {
-        return LineResult(0.0, 0u);
+        return LineResult(0.0, 0u, 0u);
     }
     let start = line.start_km;
     let end = paper_range_end(f, distance_km, m);
     if end <= start {
-        return LineResult(0.0, 0u);
+        return LineResult(0.0, 0u, 0u);
     }
     let d = max(distance_km, 1.0e-6);
     let nominal = d * m.paper_interval_fraction;
@@ -118,23 +78,67 @@ fn paper_line_integral(o: GpuOptics, f: LineIntegrand, zenith: f32, beta: f32, d
     let horizon = m.paper_horizon_rule != 0u && zenith > m.paper_horizon_zenith_rad
         && abs(beta) < m.paper_horizon_beta_rad;
     let forced_min_length = select(-1.0, 0.5 * nominal, horizon);
+    let closest = line.closest_approach_km;
+    var stack: array<PaperInterval, PAPER_STACK_SIZE>;
+    var top = 0u;
     var total = KahanSum(0.0, 0.0);
-    var evaluations = 1u;
+    var evaluations = 0u;
+    var next_end = 0u;
     var a = start;
-    var fa = line_integrand_value(o, f, a);
-    for (var i = 1u; i <= count; i++) {
-        var b = end;
-        if i != count {
-            b = start + f32(i) * step;
+    var fa = 0.0;
+    var finished = false;
+    loop {
+        var u: f32;
+        let midpoint = top > 0u;
+        if midpoint {
+            let iv = stack[top - 1u];
+            if iv.depth >= m.paper_max_depth {
+                kahan_add(&total, 0.5 * (iv.b - iv.a) * (iv.fa + iv.fb));
+                top -= 1u;
+                continue;
+            }
+            u = 0.5 * (iv.a + iv.b);
+        } else if next_end <= count {
+            if next_end == 0u {
+                u = start;
+            } else if next_end == count {
+                u = end;
+            } else {
+                u = start + f32(next_end) * step;
+            }
+        } else {
+            finished = true;
+            break;
         }
-        let fb = line_integrand_value(o, f, b);
+        let fu = line_integrand_value(o, f, u);
         evaluations += 1u;
-        evaluations += paper_interval(o, f, m, forced_min_length, PaperIntervalEnds(a, b, fa, fb),
-                                      &total);
-        a = b;
-        fa = fb;
+        if midpoint {
+            top -= 1u;
+            let iv = stack[top];
+            let forced = forced_min_length >= 0.0 && iv.b - iv.a >= forced_min_length
+                && iv.a <= closest && closest <= iv.b;
+            let interpolation = 0.5 * (iv.fa + iv.fb);
+            let test = fu > 0.0 && fu - interpolation >= m.paper_threshold * interpolation;
+            if forced || test {
+                let left = PaperInterval(iv.a, u, iv.fa, fu, iv.depth + 1u);
+                let right = PaperInterval(u, iv.b, fu, iv.fb, iv.depth + 1u);
+                stack[top] = right;
+                stack[top + 1u] = left;
+                top += 2u;
+            } else {
+                kahan_add(&total, 0.5 * (iv.b - iv.a) * (iv.fa + iv.fb));
+            }
+        } else {
+            if next_end > 0u {
+                stack[0] = PaperInterval(a, u, fa, fu, 0u);
+                top = 1u;
+            }
+            a = u;
+            fa = fu;
+            next_end += 1u;
+        }
     }
-    return LineResult(total.sum, evaluations);
+    return LineResult(total.sum, evaluations, select(1u, 0u, finished));
 }
 
 // Twin of the panel closure of methods::fast::direct_line_integral (twin::fast_panel).
@@ -166,50 +170,66 @@ fn fast_to_w(f: LineIntegrand, u: f32) -> f32 {
     return asinh_f32((u - f.line.closest_approach_km) / f.line.miss_distance_km);
 }
 
-// Twin of methods::fast::direct_line_integral (twin::fast_direct_line_integral).
+// Twin of methods::fast::direct_line_integral (twin::fast_direct_line_integral): breakpoint
+// panels, the first far panel and the doublings through one loop with one panel call.
 fn fast_direct_line_integral(o: GpuOptics, f: LineIntegrand, m: GpuMethod) -> LineResult {
     let line = f.line;
     if !line.visible {
-        return LineResult(0.0, 0u);
+        return LineResult(0.0, 0u, 0u);
     }
     let points = line_integrand_breakpoints(o, f);
     var total = KahanSum(0.0, 0.0);
     var evaluations = 0u;
-    for (var i = 1u; i < points.count; i++) {
-        evaluations += fast_panel(o, f, m, fast_to_w(f, points.points[i - 1u]),
-                                  fast_to_w(f, points.points[i]), &total);
-    }
-    if f.end_bounded {
-        return LineResult(total.sum, evaluations);
-    }
+    var next_point = 1u;
+    var doublings = 0u;
     var upper = line.start_km;
-    if points.count > 0u {
-        upper = points.points[points.count - 1u];
-    }
-    let first = max(max(upper, line.start_km + 1.0), 2.0 * line.element_distance_km + 1.0);
-    if first > upper {
-        evaluations += fast_panel(o, f, m, fast_to_w(f, upper), fast_to_w(f, first), &total);
-        upper = first;
-    }
-    for (var k = 0u; k < FAST_MAX_DOUBLINGS; k++) {
-        if line_integrand_tail_bound(o, f, upper) <= m.fast_tail_fraction * abs(total.sum) {
+    var finished = false;
+    loop {
+        var ua: f32;
+        var ub: f32;
+        if next_point < points.count {
+            ua = points.points[next_point - 1u];
+            ub = points.points[next_point];
+            next_point += 1u;
+            upper = ub;
+        } else if f.end_bounded {
+            finished = true;
             break;
+        } else if doublings == 0u {
+            doublings = 1u;
+            let first = max(max(upper, line.start_km + 1.0), 2.0 * line.element_distance_km + 1.0);
+            if first <= upper {
+                continue;
+            }
+            ua = upper;
+            ub = first;
+            upper = first;
+        } else {
+            if doublings > FAST_MAX_DOUBLINGS
+                || line_integrand_tail_bound(o, f, upper) <= m.fast_tail_fraction * abs(total.sum) {
+                finished = true;
+                break;
+            }
+            doublings += 1u;
+            ua = upper;
+            ub = 2.0 * upper;
+            upper = ub;
         }
-        let next = 2.0 * upper;
-        evaluations += fast_panel(o, f, m, fast_to_w(f, upper), fast_to_w(f, next), &total);
-        upper = next;
+        evaluations += fast_panel(o, f, m, fast_to_w(f, ua), fast_to_w(f, ub), &total);
     }
-    return LineResult(total.sum, evaluations);
+    return LineResult(total.sum, evaluations, select(1u, 0u, finished));
 }
 
-// Twin of methods::line_integral for one element (twin::method_line_integral).
+// Twin of methods::line_integral for one element (twin::method_line_integral). The sampler is
+// chosen by the METHOD_KIND override constant (the host sets it to m.kind), so that a pipeline
+// compiles one sampler only.
 fn method_line_integral(o: GpuOptics, zenith: f32, beta: f32, distance_km: f32,
                         observer_height_km: f32, m: GpuMethod) -> LineResult {
     let f = line_integrand_new(o, zenith, beta, distance_km, observer_height_km);
-    if m.kind == METHOD_PAPER {
+    if METHOD_KIND == METHOD_PAPER {
         return paper_line_integral(o, f, zenith, beta, distance_km, m);
     }
-    if m.kind == METHOD_FAST {
+    if METHOD_KIND == METHOD_FAST {
         return fast_direct_line_integral(o, f, m);
     }
     return uniform_line_integral(o, f, distance_km, m);

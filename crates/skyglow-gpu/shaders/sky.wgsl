@@ -80,67 +80,114 @@ fn disk_chord(centre_distance_km: f32, radius_km: f32, outside: bool, t: f32) ->
     return vec4<f32>(t, 1.0, 0.0, edge);
 }
 
-// Twin of Disk::integrate_fixed with the method's element integral (twin::disk_integrate_fixed).
-fn disk_integrate_fixed(city: GpuCity, zenith: f32, beta: f32, m: GpuMethod) -> LineResult {
+// Twin of twin::CityElement: the element one item integrates, and its weight.
+struct CityElement {
+    in_use: bool,
+    distance_km: f32,
+    beta: f32,
+    weight: f32,
+}
+
+// Twin of twin::disk_element: element (piece p, azimuth node i, radial node j) of
+// Disk::integrate_fixed, with its whole weight (both rules, d alpha / dt, rho, 1 / (pi R^2)).
+fn disk_element(city: GpuCity, beta: f32, outer: DiskOuter, p: u32, i: u32, j: u32,
+                m: GpuMethod) -> CityElement {
+    let none = CityElement(false, 0.0, 0.0, 0.0);
+    if p + 1u >= outer.count {
+        return none;
+    }
     let d = city.distance_km;
     let r = city.disk_radius_km;
-    let outer = disk_outer(d, r, beta);
-    let no = m.disk_azimuth_nodes;
-    let ni = m.disk_radial_nodes;
-    var evaluations = 0u;
-    var total = KahanSum(0.0, 0.0);
-    for (var p = 1u; p < outer.count; p++) {
-        let t0 = outer.points[p - 1u];
-        let t1 = outer.points[p];
-        let half_t = 0.5 * (t1 - t0);
-        let mid_t = 0.5 * (t1 + t0);
-        var piece = KahanSum(0.0, 0.0);
-        for (var i = 0u; i < no; i++) {
-            let gt = gauss_legendre_node(no, i);
-            let t = mid_t + half_t * gt.x;
-            let chord = disk_chord(d, r, outer.outside, t);
-            let alpha = chord.x;
-            let dalpha = chord.y;
-            let rho1 = chord.z;
-            let rho2 = chord.w;
-            if dalpha == 0.0 || rho2 <= rho1 {
-                continue;
-            }
-            let half_r = 0.5 * (rho2 - rho1);
-            let mid_r = 0.5 * (rho2 + rho1);
-            let beta_el = wrap_angle(beta - alpha);
-            var inner = 0.0;
-            for (var j = 0u; j < ni; j++) {
-                let gr = gauss_legendre_node(ni, j);
-                let rho = mid_r + half_r * gr.x;
-                let line = method_line_integral(city.optics, zenith, beta_el, rho,
-                                                city.observer_height_km, m);
-                evaluations = saturating_add(evaluations, line.evaluations);
-                inner += gr.y * line.value * rho;
-            }
-            kahan_add(&piece, gt.y * inner * half_r * dalpha);
-        }
-        kahan_add(&total, piece.sum * half_t);
+    let t0 = outer.points[p];
+    let t1 = outer.points[p + 1u];
+    let half_t = 0.5 * (t1 - t0);
+    let mid_t = 0.5 * (t1 + t0);
+    let gt = gauss_legendre_node(m.disk_azimuth_nodes, i);
+    let t = mid_t + half_t * gt.x;
+    let chord = disk_chord(d, r, outer.outside, t);
+    let alpha = chord.x;
+    let dalpha = chord.y;
+    let rho1 = chord.z;
+    let rho2 = chord.w;
+    if dalpha == 0.0 || rho2 <= rho1 {
+        return none;
     }
-    return LineResult(total.sum / (PI * r * r), evaluations);
+    let half_r = 0.5 * (rho2 - rho1);
+    let mid_r = 0.5 * (rho2 + rho1);
+    let gr = gauss_legendre_node(m.disk_radial_nodes, j);
+    let rho = mid_r + half_r * gr.x;
+    let weight = gt.y * half_t * gr.y * half_r * dalpha * rho / (PI * r * r);
+    return CityElement(true, rho, wrap_angle(beta - alpha), weight);
+}
+
+// Twin of twin::city_item_count: 1 for a point city, every element slot for a disk city.
+fn city_item_count(city: GpuCity, m: GpuMethod) -> u32 {
+    if city.disk_radius_km > 0.0 {
+        return DISK_MAX_PIECES * m.disk_azimuth_nodes * m.disk_radial_nodes;
+    }
+    return 1u;
+}
+
+// Twin of twin::city_element: the element of item `item` of the city, at relative azimuth beta.
+fn city_element(city: GpuCity, beta: f32, item: u32, m: GpuMethod) -> CityElement {
+    if city.disk_radius_km <= 0.0 {
+        return CityElement(item == 0u, city.distance_km, beta, 1.0);
+    }
+    let per_piece = m.disk_azimuth_nodes * m.disk_radial_nodes;
+    let p = item / per_piece;
+    let i = (item % per_piece) / m.disk_radial_nodes;
+    let j = item % m.disk_radial_nodes;
+    let outer = disk_outer(city.distance_km, city.disk_radius_km, beta);
+    return disk_element(city, beta, outer, p, i, j, m);
+}
+
+// Twin of twin::city_item: item `item` of the city at (zenith, relative azimuth beta), its line
+// integral times its weight. The only place a line integral is started, so that each sampler is
+// compiled once.
+fn city_item(city: GpuCity, zenith: f32, beta: f32, item: u32, m: GpuMethod) -> LineResult {
+    let e = city_element(city, beta, item, m);
+    if !e.in_use || zenith > FRAC_PI_2 {
+        return LineResult(0.0, 0u, 0u);
+    }
+    let line = method_line_integral(city.optics, zenith, e.beta, e.distance_km,
+                                    city.observer_height_km, m);
+    return LineResult(line.value * e.weight, line.evaluations, line.incomplete);
+}
+
+// Twin of Disk::integrate_fixed with the method's element integral (twin::disk_integrate_fixed):
+// the sum of the disk's items in the render's order.
+fn disk_integrate_fixed(city: GpuCity, zenith: f32, beta: f32, m: GpuMethod) -> LineResult {
+    var total = KahanSum(0.0, 0.0);
+    var evaluations = 0u;
+    var incomplete = 0u;
+    for (var item = 0u; item < city_item_count(city, m); item++) {
+        let r = city_item(city, zenith, beta, item, m);
+        kahan_add(&total, r.value);
+        evaluations = saturating_add(evaluations, r.evaluations);
+        incomplete += r.incomplete;
+    }
+    return LineResult(total.sum, evaluations, incomplete);
+}
+
+// Twin of PreparedCity::integral for a direction (twin::prepared_city_integral): the sum of the
+// city's items in order (for a disk, Disk::integrate_fixed).
+fn prepared_city_integral(city: GpuCity, zenith: f32, azimuth: f32, m: GpuMethod) -> LineResult {
+    let beta = wrap_angle(azimuth - city.azimuth_rad);
+    var total = KahanSum(0.0, 0.0);
+    var evaluations = 0u;
+    var incomplete = 0u;
+    for (var item = 0u; item < city_item_count(city, m); item++) {
+        let r = city_item(city, zenith, beta, item, m);
+        kahan_add(&total, r.value);
+        evaluations = saturating_add(evaluations, r.evaluations);
+        incomplete += r.incomplete;
+    }
+    return LineResult(total.sum, evaluations, incomplete);
 }
 
 // Twin of twin::saturating_add: u32 addition that stops at the largest u32.
 fn saturating_add(a: u32, b: u32) -> u32 {
     return select(a + b, 0xffffffffu, b > 0xffffffffu - a);
-}
-
-// Twin of PreparedCity::integral for a direction (twin::prepared_city_integral).
-fn prepared_city_integral(city: GpuCity, zenith: f32, azimuth: f32, m: GpuMethod) -> LineResult {
-    if zenith > FRAC_PI_2 {
-        return LineResult(0.0, 0u);
-    }
-    let beta = wrap_angle(azimuth - city.azimuth_rad);
-    if city.disk_radius_km > 0.0 {
-        return disk_integrate_fixed(city, zenith, beta, m);
-    }
-    return method_line_integral(city.optics, zenith, beta, city.distance_km,
-                                city.observer_height_km, m);
 }
 
 // Twin of twin::PixelDirection (core: Option<sky::Direction>).
@@ -196,8 +243,9 @@ fn camera_direction(cam: GpuCamera, x: u32, y: u32, width: u32, height: u32) -> 
     return PixelDirection(true, acos(clamp(up_component, -1.0, 1.0)), rem_euclid_tau(atan2(d0, d1)));
 }
 
-// Twin of twin::render_pixel (core: the per-pixel body of render::render_with), over the
-// entry point's `cities` buffer.
+// Twin of twin::render_pixel (core: the per-pixel body of render::render_with) in one
+// invocation, over the entry point's `cities` buffer: the leaf harness's view of what the render
+// kernel's two passes compute.
 fn render_pixel(cam: GpuCamera, m: GpuMethod, x: u32, y: u32, width: u32, height: u32,
                 city_count: u32) -> GpuPixel {
     let dir = camera_direction(cam, x, y, width, height);
@@ -206,10 +254,12 @@ fn render_pixel(cam: GpuCamera, m: GpuMethod, x: u32, y: u32, width: u32, height
     }
     var total = KahanSum(0.0, 0.0);
     var evaluations = 0u;
-    for (var i = 0u; i < city_count; i++) {
-        let r = prepared_city_integral(cities[i], dir.zenith, dir.azimuth, m);
+    var incomplete = 0u;
+    for (var c = 0u; c < city_count; c++) {
+        let r = prepared_city_integral(cities[c], dir.zenith, dir.azimuth, m);
         kahan_add(&total, r.value);
         evaluations = saturating_add(evaluations, r.evaluations);
+        incomplete += r.incomplete;
     }
-    return GpuPixel(total.sum * CD_M2_PER_CD_KM2, evaluations, 1u, 0u);
+    return GpuPixel(total.sum * CD_M2_PER_CD_KM2, evaluations, 1u, incomplete);
 }

@@ -71,6 +71,18 @@ pub enum GpuError {
         /// What wgpu said.
         message: String,
     },
+    /// Some line integrals stopped before their sampler's end. Mesa's software drivers (lavapipe,
+    /// llvmpipe) stop every loop of a shader invocation after 65535 iterations in all, so a line
+    /// integral with thousands of evaluations comes back short: rather than a wrong image, this.
+    #[error(
+        "{pixels} pixels have line integrals that stopped early on {adapter} (software drivers stop          shader loops after 65535 iterations per invocation): render on the CPU (--backend cpu),          or with fewer evaluations per line (e.g. a smaller paper max_initial_intervals)"
+    )]
+    IncompleteLines {
+        /// Pixels affected.
+        pixels: usize,
+        /// The adapter.
+        adapter: String,
+    },
     /// Waiting for the GPU failed.
     #[error("waiting for the GPU failed: {0}")]
     Poll(String),

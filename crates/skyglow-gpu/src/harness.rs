@@ -9,7 +9,7 @@ use crate::layout::{GpuCamera, GpuCity, GpuMethod, LeafParams};
 use crate::plumbing::{
     BufferKind, build_pipeline, gauss_legendre_buffer, layout_entry, read_mapped, workgroups,
 };
-use crate::shader::leaf_module;
+use crate::shader::{LEAF_FUNCTION_OVERRIDE, METHOD_KIND_OVERRIDE, leaf_module};
 use crate::twin::*;
 use bytemuck::Zeroable;
 use wgpu::util::DeviceExt;
@@ -43,16 +43,17 @@ pub enum Leaf {
     /// (z, β, D, A) = a, city → count and up to 7 breakpoints.
     Breakpoints = 7,
     /// (z, β, D, A) = a, (u) = b, city → method_line_integral (value, evaluations),
-    /// paper_range_end, fast_to_w(u).
+    /// paper_range_end, fast_to_w(u); incomplete.
     LineIntegral = 8,
-    /// (z, β, t) = a, city (a disk) → disk_integrate_fixed (value, evaluations), disk_outer,
-    /// disk_chord(t).
+    /// (z, β, t) = a, city (a disk) → disk_integrate_fixed (value, evaluations, incomplete),
+    /// disk_outer, disk_chord(t).
     Disk = 9,
     /// (x, y, width, height) = a → camera_direction (in_sky, zenith, azimuth).
     Camera = 10,
-    /// (z, azimuth) = a, city → prepared_city_integral (value, evaluations).
+    /// (z, azimuth) = a, city → prepared_city_integral (value, evaluations, incomplete).
     City = 11,
-    /// (x, y, width, height) = a, all cities → render_pixel (luminance, evaluations, in_sky).
+    /// (x, y, width, height) = a, all cities → render_pixel (luminance, evaluations, in_sky,
+    /// incomplete).
     Pixel = 12,
 }
 
@@ -240,13 +241,14 @@ pub fn twin_leaf(
                     fast_to_w(&f, bx),
                 ],
             );
+            put(1, [r.incomplete as f32, 0.0, 0.0, 0.0]);
         }
         Leaf::Disk => {
             let r = disk_integrate_fixed(city, ax, ay, method);
             let outer = disk_outer(city.distance_km, city.disk_radius_km, ay);
             let chord = disk_chord(city.distance_km, city.disk_radius_km, outer.outside, az);
             let p = outer.points;
-            put(0, [r.value, r.evaluations as f32, 0.0, 0.0]);
+            put(0, [r.value, r.evaluations as f32, r.incomplete as f32, 0.0]);
             put(1, [outer.count as f32, p[0], p[1], p[2]]);
             put(2, [p[3], p[4], p[5], b(outer.outside)]);
             put(3, chord);
@@ -257,7 +259,7 @@ pub fn twin_leaf(
         }
         Leaf::City => {
             let r = prepared_city_integral(city, ax, ay, method);
-            put(0, [r.value, r.evaluations as f32, 0.0, 0.0]);
+            put(0, [r.value, r.evaluations as f32, r.incomplete as f32, 0.0]);
         }
         Leaf::Pixel => {
             let p = render_pixel(
@@ -277,11 +279,13 @@ pub fn twin_leaf(
     out
 }
 
-/// The GPU side of the harness: the leaf pipeline, built once.
+/// The GPU side of the harness: one pipeline per leaf and method (specialised by the
+/// `LEAF_FUNCTION` and `METHOD_KIND` override constants, so that each compiles only its own
+/// code), built on first use. Column rules are the shaders' defaults (core's reference rule).
 #[derive(Debug)]
 pub struct LeafHarness {
     ctx: GpuContext,
-    pipeline: wgpu::ComputePipeline,
+    pipelines: std::sync::Mutex<std::collections::HashMap<(u32, u32), wgpu::ComputePipeline>>,
     layout: wgpu::BindGroupLayout,
     gauss_legendre: wgpu::Buffer,
 }
@@ -301,10 +305,9 @@ impl LeafHarness {
                     layout_entry(4, BufferKind::ReadWrite),
                 ],
             });
-        let pipeline = build_pipeline(ctx, &leaf_module(), &layout, &[])?;
         Ok(LeafHarness {
             ctx: ctx.clone(),
-            pipeline,
+            pipelines: Default::default(),
             layout,
             gauss_legendre: gauss_legendre_buffer(ctx),
         })
@@ -335,6 +338,29 @@ impl LeafHarness {
                 limit,
             });
         }
+        let pipeline = {
+            let mut cache = self
+                .pipelines
+                .lock()
+                .map_err(|_| GpuError::Readback("the leaf pipeline cache is poisoned".into()))?;
+            let key = (leaf as u32, method.kind);
+            match cache.get(&key) {
+                Some(p) => p.clone(),
+                None => {
+                    let p = build_pipeline(
+                        ctx,
+                        &leaf_module(),
+                        &self.layout,
+                        &[
+                            (LEAF_FUNCTION_OVERRIDE, f64::from(key.0)),
+                            (METHOD_KIND_OVERRIDE, f64::from(key.1)),
+                        ],
+                    )?;
+                    cache.insert(key, p.clone());
+                    p
+                }
+            }
+        };
         let bytes = ctx.scoped("running the leaf harness", || {
             let params = LeafParams {
                 function: leaf as u32,
@@ -415,7 +441,7 @@ impl LeafHarness {
                     label: Some("leaf"),
                     timestamp_writes: None,
                 });
-                pass.set_pipeline(&self.pipeline);
+                pass.set_pipeline(&pipeline);
                 pass.set_bind_group(0, &bind_group, &[]);
                 pass.dispatch_workgroups(gx, gy, 1);
             }

@@ -26,6 +26,9 @@ pub const PAPER_STACK_SIZE: u32 = 16;
 /// Most breakpoints of one line integrand: the start, u*, two phase kinks, two scale heights and
 /// the end of a flat atmosphere.
 pub const MAX_BREAKPOINTS: u32 = 8;
+/// Most pieces of a disk city's outer variable (the observer inside: five, between −π, −π/2, 0,
+/// π/2, π and β).
+pub const DISK_MAX_PIECES: u32 = 5;
 /// Most doublings of the far range in the fast method's tail (core: `fast::MAX_DOUBLINGS`).
 pub const FAST_MAX_DOUBLINGS: u32 = 40;
 /// Stand-in for "no end" (an infinite upper limit): WGSL has no infinity and implementations may
@@ -79,6 +82,7 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         ("PAPER_STACK_SIZE", "u32", u(PAPER_STACK_SIZE)),
         ("MAX_BREAKPOINTS", "u32", u(MAX_BREAKPOINTS)),
         ("FAST_MAX_DOUBLINGS", "u32", u(FAST_MAX_DOUBLINGS)),
+        ("DISK_MAX_PIECES", "u32", u(DISK_MAX_PIECES)),
         ("UNBOUNDED_KM", "f32", wgsl_f32(UNBOUNDED_KM)),
         ("HUGE_BOUND", "f32", wgsl_f32(HUGE_BOUND)),
         ("EARTH_FLAT", "u32", u(tag::EARTH_FLAT)),
@@ -127,6 +131,33 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         ("KINK1_COT_1991", "f32", f(k91[0])),
         ("KINK2_COT_1991", "f32", f(k91[1])),
     ]
+}
+
+/// The override constant holding the Gauss–Legendre order of curved-Earth columns: a constant
+/// trip count lets drivers unroll the node loop.
+pub const COLUMN_NODES_OVERRIDE: &str = "COLUMN_NODES";
+/// The override constant holding the most panels of a curved-Earth column.
+pub const COLUMN_PANELS_OVERRIDE: &str = "COLUMN_PANELS";
+
+/// The override constants of a column rule: (nodes, panels), with the core's reference rule as
+/// the shaders' defaults.
+pub fn column_overrides(nodes: u32, max_efolds: f32) -> [(&'static str, f64); 2] {
+    [
+        (COLUMN_NODES_OVERRIDE, f64::from(nodes)),
+        (
+            COLUMN_PANELS_OVERRIDE,
+            f64::from(crate::twin::column_panels(max_efolds)),
+        ),
+    ]
+}
+
+/// The override declarations of the prelude, with their defaults (core's reference column rule).
+pub fn shader_overrides() -> Vec<(&'static str, &'static str, String)> {
+    let rule = skyglow_core::extinction::ColumnRule::REFERENCE;
+    column_overrides(rule.nodes as u32, rule.max_efolds as f32)
+        .into_iter()
+        .map(|(name, value)| (name, "u32", format!("{}u", value as u32)))
+        .collect()
 }
 
 /// The constants in the twin: the same values the WGSL gets (see [`shader_constants`]).
@@ -465,10 +496,10 @@ pub struct GpuFrame {
     pub width: u32,
     /// Height of the window, pixels.
     pub height: u32,
-    /// First row of the window in this tile.
-    pub tile_row: u32,
-    /// Rows in this tile.
-    pub tile_rows: u32,
+    /// First pixel of this tile (row-major in the window).
+    pub tile_first_pixel: u32,
+    /// Pixels in this tile.
+    pub tile_pixels: u32,
 }
 
 /// Everything one dispatch of the render kernel reads from its uniform buffer.
@@ -483,12 +514,27 @@ pub struct RenderParams {
     pub method: GpuMethod,
     /// Number of cities in the cities buffer.
     pub city_count: u32,
+    /// Items (weighted line integrals) per pixel: the sum of the cities' item counts.
+    pub items_per_pixel: u32,
     /// Padding to 16 bytes.
     pub pad0: u32,
     /// Padding to 16 bytes.
     pub pad1: u32,
+}
+
+/// One item of a pixel: a city's line integral, or one element of a disk city, with its weight
+/// applied (the first render pass writes them, the second sums them per pixel).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct GpuItem {
+    /// The weighted line integral, cd km⁻².
+    pub value: f32,
+    /// Integrand evaluations.
+    pub evaluations: u32,
+    /// 1 when the line integral stopped early (see `twin::LineResult::incomplete`).
+    pub incomplete: u32,
     /// Padding to 16 bytes.
-    pub pad2: u32,
+    pub pad0: u32,
 }
 
 /// One pixel of output.
@@ -501,8 +547,8 @@ pub struct GpuPixel {
     pub evaluations: u32,
     /// 1 when the pixel looks at the sky.
     pub in_sky: u32,
-    /// Padding to 16 bytes.
-    pub pad0: u32,
+    /// Line integrals of this pixel that stopped early (see `twin::LineResult::incomplete`).
+    pub incomplete: u32,
 }
 
 /// The uniform of the leaf-function harness: which function, over how many cases.

@@ -30,8 +30,10 @@ pub mod context;
 pub mod error;
 pub mod harness;
 pub mod layout;
+pub mod parity;
 mod plumbing;
 pub mod renderer;
+pub mod scenes;
 pub mod shader;
 pub mod twin;
 

@@ -113,7 +113,7 @@ pub(crate) fn build_pipeline(
                 label: Some(module.name),
                 layout: Some(&pipeline_layout),
                 module: &shader,
-                entry_point: Some(module.entry_point),
+                entry_point: module.entry_points.first().copied(),
                 compilation_options: wgpu::PipelineCompilationOptions {
                     constants,
                     ..Default::default()

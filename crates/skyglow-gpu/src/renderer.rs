@@ -1,20 +1,26 @@
-//! The GPU renderer: it holds its pipelines (one per method, specialised by an override
-//! constant) and its buffers; `prepare` uploads a sky once, and each frame is then a parameter
-//! write and a dispatch per tile. Tiles are whole rows, sized so that no binding exceeds the
-//! adapter's `max_storage_buffer_binding_size` (lavapipe: 128 MiB).
+//! The GPU renderer: it holds its pipelines (specialised by override constants to the method and
+//! the column rule) and its buffers; `prepare` uploads a sky once, and each frame is then a
+//! parameter write and two dispatches per tile (every item of every pixel, then the sums per
+//! pixel). Tiles are runs of pixels, sized so that no binding exceeds the adapter's
+//! `max_storage_buffer_binding_size` (lavapipe: 128 MiB).
 
 use crate::context::{AdapterSummary, GpuContext};
 use crate::error::GpuError;
 use crate::layout::{
-    GpuCamera, GpuCity, GpuFrame, GpuMethod, GpuPixel, RenderParams, UnsupportedMethod, tag,
+    GpuCamera, GpuCity, GpuFrame, GpuItem, GpuMethod, GpuPixel, RenderParams, UnsupportedMethod,
+    column_overrides,
 };
 use crate::plumbing::{
     BufferKind, build_pipeline, gauss_legendre_buffer, layout_entry, read_mapped, workgroups,
 };
-use crate::shader::{METHOD_KIND_OVERRIDE, render_module};
+use crate::shader::{
+    METHOD_KIND_OVERRIDE, RENDER_ITEMS_ENTRY, RENDER_PIXELS_ENTRY, ShaderModuleSource,
+    render_module,
+};
 use bytemuck::Zeroable;
 use skyglow_core::render::{Image, Rendered};
 use skyglow_core::{Camera, Method, Sky};
+use std::collections::HashMap;
 use std::time::Instant;
 
 /// Which part of which image to render: a window of a larger (virtual) image, so that a zoomed
@@ -80,8 +86,8 @@ impl Frame {
                 y0,
                 width: w,
                 height: h,
-                tile_row: 0,
-                tile_rows: 0,
+                tile_first_pixel: 0,
+                tile_pixels: 0,
             }),
             _ => bad(format!(
                 "{}x{} is too large for 32-bit pixel indices",
@@ -173,6 +179,18 @@ struct Timestamps {
 struct Prepared {
     method: GpuMethod,
     city_count: u32,
+    items_per_pixel: u32,
+    key: PipelineKey,
+}
+
+/// What a pipeline is specialised to: the method tag, the column rule's nodes and panels.
+type PipelineKey = (u32, u32, u32);
+
+/// The two passes of one specialisation.
+#[derive(Debug)]
+struct Passes {
+    items: wgpu::ComputePipeline,
+    pixels: wgpu::ComputePipeline,
 }
 
 /// The GPU renderer. Build it once per context; it keeps its pipelines and buffers.
@@ -180,11 +198,13 @@ struct Prepared {
 pub struct GpuRenderer {
     ctx: GpuContext,
     layout: wgpu::BindGroupLayout,
-    /// One pipeline per method tag, specialised by the `METHOD_KIND` override constant.
-    pipelines: [wgpu::ComputePipeline; 3],
+    module: ShaderModuleSource,
+    /// The pipelines built so far, by specialisation.
+    pipelines: HashMap<PipelineKey, Passes>,
     params: wgpu::Buffer,
     gauss_legendre: wgpu::Buffer,
     cities: Option<Grown>,
+    items: Option<Grown>,
     output: Option<Grown>,
     readback: Option<Grown>,
     bind_group: Option<wgpu::BindGroup>,
@@ -212,22 +232,9 @@ impl GpuRenderer {
                 layout_entry(1, BufferKind::Read),
                 layout_entry(2, BufferKind::Read),
                 layout_entry(3, BufferKind::ReadWrite),
+                layout_entry(4, BufferKind::ReadWrite),
             ],
         });
-        let module = render_module();
-        let pipeline = |kind: u32| {
-            build_pipeline(
-                ctx,
-                &module,
-                &layout,
-                &[(METHOD_KIND_OVERRIDE, f64::from(kind))],
-            )
-        };
-        let pipelines = [
-            pipeline(tag::METHOD_UNIFORM)?,
-            pipeline(tag::METHOD_PAPER)?,
-            pipeline(tag::METHOD_FAST)?,
-        ];
         let params = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("render params"),
             size: std::mem::size_of::<RenderParams>() as u64,
@@ -257,10 +264,12 @@ impl GpuRenderer {
         Ok(GpuRenderer {
             ctx: ctx.clone(),
             layout,
-            pipelines,
+            module: render_module(),
+            pipelines: HashMap::new(),
             params,
             gauss_legendre: gauss_legendre_buffer(ctx),
             cities: None,
+            items: None,
             output: None,
             readback: None,
             bind_group: None,
@@ -325,15 +334,61 @@ impl GpuRenderer {
             .filter(|(_, on)| **on)
             .map(|(c, _)| GpuCity::from(c))
             .collect();
-        let too_large_order = cities
+        // Curved columns are specialised to one rule (its loops then unroll): every curved city
+        // must share it. Flat cities do not use it.
+        let mut rule: Option<(u32, f32)> = None;
+        for c in cities
             .iter()
-            .map(|c| c.optics.column_nodes)
-            .find(|n| !(1..=crate::layout::GAUSS_LEGENDRE_MAX_ORDER).contains(n));
-        if let Some(n) = too_large_order {
+            .filter(|c| c.optics.earth == crate::layout::tag::EARTH_CURVED)
+        {
+            let this = (c.optics.column_nodes, c.optics.column_max_efolds);
+            match rule {
+                None => rule = Some(this),
+                Some(r) if r != this => {
+                    return Err(UnsupportedMethod::Setting(format!(
+                        "cities with different column rules ({} and {} nodes, {} and {} e-folds)",
+                        r.0, this.0, r.1, this.1
+                    ))
+                    .into());
+                }
+                Some(_) => {}
+            }
+        }
+        let reference = skyglow_core::extinction::ColumnRule::REFERENCE;
+        let (nodes, max_efolds) =
+            rule.unwrap_or((reference.nodes as u32, reference.max_efolds as f32));
+        if !(1..=crate::layout::GAUSS_LEGENDRE_MAX_ORDER).contains(&nodes) {
             return Err(UnsupportedMethod::Setting(format!(
-                "column rule with {n} nodes is outside the GPU's Gauss–Legendre table"
+                "column rule with {nodes} nodes is outside the GPU's Gauss–Legendre table"
             ))
             .into());
+        }
+        let panels = crate::twin::column_panels(max_efolds);
+        let key = (gpu_method.kind, nodes, panels);
+        let items_per_pixel = cities
+            .iter()
+            .map(|c| u64::from(crate::twin::city_item_count(c, &gpu_method)))
+            .sum::<u64>();
+        let items_per_pixel = u32::try_from(items_per_pixel).map_err(|_| {
+            GpuError::InvalidFrame(format!("{items_per_pixel} line integrals per pixel"))
+        })?;
+        if !self.pipelines.contains_key(&key) {
+            let [nodes_override, panels_override] = column_overrides(nodes, max_efolds);
+            let constants = [
+                (METHOD_KIND_OVERRIDE, f64::from(key.0)),
+                nodes_override,
+                panels_override,
+            ];
+            let build = |entry: &'static str| {
+                let mut module = self.module.clone();
+                module.entry_points = vec![entry];
+                build_pipeline(&self.ctx, &module, &self.layout, &constants)
+            };
+            let passes = Passes {
+                items: build(RENDER_ITEMS_ENTRY)?,
+                pixels: build(RENDER_PIXELS_ENTRY)?,
+            };
+            self.pipelines.insert(key, passes);
         }
         let bytes = (cities.len().max(1) * std::mem::size_of::<GpuCity>()) as u64;
         let limit = self.binding_limit();
@@ -369,6 +424,8 @@ impl GpuRenderer {
         self.prepared = Some(Prepared {
             method: gpu_method,
             city_count: cities.len() as u32,
+            items_per_pixel,
+            key,
         });
         Ok(())
     }
@@ -385,46 +442,61 @@ impl GpuRenderer {
         let prepared = self.prepared.ok_or(GpuError::NotPrepared)?;
         let mut gpu_frame = frame.to_gpu()?;
         let pixel_bytes = std::mem::size_of::<GpuPixel>() as u64;
-        let row_bytes = u64::from(gpu_frame.width) * pixel_bytes;
+        let item_bytes =
+            u64::from(prepared.items_per_pixel) * std::mem::size_of::<GpuItem>() as u64;
+        let per_pixel = pixel_bytes.max(item_bytes);
         let limit = self.binding_limit();
-        if row_bytes > limit {
+        if per_pixel > limit {
             return Err(GpuError::BufferTooLarge {
-                what: format!("one row of {} pixels", gpu_frame.width),
-                bytes: row_bytes,
+                what: format!(
+                    "the {} line integrals of one pixel",
+                    prepared.items_per_pixel
+                ),
+                bytes: per_pixel,
                 limit,
             });
         }
-        let rows_by_bytes = (limit / row_bytes).max(1);
-        let rows_by_pixels = u64::from((self.options.max_tile_pixels / gpu_frame.width).max(1));
-        let tile_rows = rows_by_bytes
-            .min(rows_by_pixels)
-            .min(u64::from(gpu_frame.height)) as u32;
-        let tile_bytes = u64::from(tile_rows) * row_bytes;
+        let total_pixels = gpu_frame.width * gpu_frame.height;
+        let by_items = u64::from(u32::MAX) / u64::from(prepared.items_per_pixel.max(1));
+        let tile_pixels = (limit / per_pixel)
+            .min(u64::from(self.options.max_tile_pixels.max(1)))
+            .min(u64::from(total_pixels))
+            .min(by_items)
+            .max(1) as u32;
+        let tile_item_bytes = (u64::from(tile_pixels) * item_bytes).max(8);
+        let tile_pixel_bytes = u64::from(tile_pixels) * pixel_bytes;
 
         let ctx = self.ctx.clone();
         let device = ctx.device().clone();
         ctx.scoped("allocating the frame's buffers", || {
-            let a = Self::grow(
+            let grew_items = Self::grow(
+                &device,
+                &mut self.items,
+                tile_item_bytes,
+                "items",
+                wgpu::BufferUsages::STORAGE,
+            );
+            let grew_pixels = Self::grow(
                 &device,
                 &mut self.output,
-                tile_bytes,
+                tile_pixel_bytes,
                 "pixels",
                 wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             );
             Self::grow(
                 &device,
                 &mut self.readback,
-                tile_bytes,
+                tile_pixel_bytes,
                 "pixels readback",
                 wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             );
-            if a {
+            if grew_items || grew_pixels {
                 self.bind_group = None;
             }
             Ok(())
         })?;
-        let (Some(cities), Some(output), Some(readback)) =
-            (&self.cities, &self.output, &self.readback)
+        let (Some(cities), Some(items), Some(output), Some(readback)) =
+            (&self.cities, &self.items, &self.output, &self.readback)
         else {
             return Err(GpuError::NotPrepared);
         };
@@ -433,6 +505,7 @@ impl GpuRenderer {
                 self.params.as_entire_binding(),
                 cities.buffer.as_entire_binding(),
                 self.gauss_legendre.as_entire_binding(),
+                items.buffer.as_entire_binding(),
                 output.buffer.as_entire_binding(),
             ];
             let entries: Vec<wgpu::BindGroupEntry> = entries
@@ -452,38 +525,41 @@ impl GpuRenderer {
         let Some(bind_group) = &self.bind_group else {
             return Err(GpuError::NotPrepared);
         };
-        let pipeline = &self.pipelines[prepared.method.kind as usize];
+        let Some(passes) = self.pipelines.get(&prepared.key) else {
+            return Err(GpuError::NotPrepared);
+        };
 
         let (w, h) = (gpu_frame.width as usize, gpu_frame.height as usize);
         let mut luminance = vec![0f32; w * h];
         let mut in_sky = vec![false; w * h];
         let mut evaluations = 0u64;
+        let mut incomplete_pixels = 0usize;
         let mut gpu_seconds = 0.0;
         let mut tiles = 0u32;
-        let mut row = 0u32;
-        while row < gpu_frame.height {
+        let mut first = 0u32;
+        while first < total_pixels {
             if cancelled() {
                 return Ok(None);
             }
-            let rows = tile_rows.min(gpu_frame.height - row);
-            gpu_frame.tile_row = row;
-            gpu_frame.tile_rows = rows;
+            let pixels = tile_pixels.min(total_pixels - first);
+            gpu_frame.tile_first_pixel = first;
+            gpu_frame.tile_pixels = pixels;
             let params = RenderParams {
                 frame: gpu_frame,
                 camera: GpuCamera::from(&frame.camera),
                 method: prepared.method,
                 city_count: prepared.city_count,
+                items_per_pixel: prepared.items_per_pixel,
                 pad0: 0,
                 pad1: 0,
-                pad2: 0,
             };
-            let pixels = gpu_frame.width * rows;
             let bytes = u64::from(pixels) * pixel_bytes;
             let tile_started = Instant::now();
             let (data, stamps) = ctx.scoped("rendering a tile", || {
                 ctx.queue()
                     .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
-                let (gx, gy) = workgroups(&ctx, pixels)?;
+                let item_groups = workgroups(&ctx, pixels * prepared.items_per_pixel)?;
+                let pixel_groups = workgroups(&ctx, pixels)?;
                 let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("render tile"),
                 });
@@ -498,9 +574,11 @@ impl GpuRenderer {
                             }
                         }),
                     });
-                    pass.set_pipeline(pipeline);
                     pass.set_bind_group(0, bind_group, &[]);
-                    pass.dispatch_workgroups(gx, gy, 1);
+                    pass.set_pipeline(&passes.items);
+                    pass.dispatch_workgroups(item_groups.0, item_groups.1, 1);
+                    pass.set_pipeline(&passes.pixels);
+                    pass.dispatch_workgroups(pixel_groups.0, pixel_groups.1, 1);
                 }
                 encoder.copy_buffer_to_buffer(&output.buffer, 0, &readback.buffer, 0, bytes);
                 if let Some(t) = &self.timestamps {
@@ -521,15 +599,22 @@ impl GpuRenderer {
             })?;
             gpu_seconds += stamps.unwrap_or_else(|| tile_started.elapsed().as_secs_f64());
             let out: Vec<GpuPixel> = bytemuck::pod_collect_to_vec(&data);
-            let first = row as usize * w;
+            let start = first as usize;
             for (i, p) in out.iter().enumerate() {
-                luminance[first + i] = p.luminance_cd_m2;
-                in_sky[first + i] = p.in_sky != 0;
+                luminance[start + i] = p.luminance_cd_m2;
+                in_sky[start + i] = p.in_sky != 0;
                 evaluations += u64::from(p.evaluations);
+                incomplete_pixels += usize::from(p.incomplete != 0);
             }
-            row += rows;
+            first += pixels;
             tiles += 1;
-            progress(row as usize, h);
+            progress((first as usize).div_ceil(w.max(1)).min(h), h);
+        }
+        if incomplete_pixels > 0 {
+            return Err(GpuError::IncompleteLines {
+                pixels: incomplete_pixels,
+                adapter: self.ctx.summary().label(),
+            });
         }
         let timing = GpuTiming {
             gpu_seconds,

@@ -29,10 +29,14 @@ const RENDER: &str = include_str!("../shaders/render.wgsl");
 /// The leaf-function harness's entry file.
 const LEAF: &str = include_str!("../shaders/leaf.wgsl");
 
-/// Name of the render kernel's entry point.
-pub const RENDER_ENTRY: &str = "render_main";
+/// The render kernel's first pass: one invocation per item of each pixel.
+pub const RENDER_ITEMS_ENTRY: &str = "render_items_main";
+/// The render kernel's second pass: one invocation per pixel, summing its items.
+pub const RENDER_PIXELS_ENTRY: &str = "render_pixels_main";
 /// Name of the leaf harness's entry point.
 pub const LEAF_ENTRY: &str = "leaf_main";
+/// The override constant that specialises the leaf harness to one function.
+pub const LEAF_FUNCTION_OVERRIDE: &str = "LEAF_FUNCTION";
 /// The override constant that specialises the render pipeline to one method.
 pub const METHOD_KIND_OVERRIDE: &str = "METHOD_KIND";
 
@@ -43,8 +47,8 @@ pub struct ShaderModuleSource {
     pub name: &'static str,
     /// The WGSL.
     pub source: String,
-    /// Its compute entry point.
-    pub entry_point: &'static str,
+    /// Its compute entry points.
+    pub entry_points: Vec<&'static str>,
     /// The override constants it declares, with a value that tests may give them.
     pub overrides: Vec<(&'static str, f64)>,
 }
@@ -54,6 +58,10 @@ pub fn prelude() -> String {
     let mut s = String::from("// Generated from src/layout.rs and src/harness.rs: do not edit.\n");
     for (name, ty, value) in shader_constants() {
         s.push_str(&format!("const {name}: {ty} = {value};\n"));
+    }
+    s.push_str(&format!("override {METHOD_KIND_OVERRIDE}: u32 = 0u;\n"));
+    for (name, ty, value) in crate::layout::shader_overrides() {
+        s.push_str(&format!("override {name}: {ty} = {value};\n"));
     }
     for leaf in Leaf::ALL {
         s.push_str(&format!(
@@ -76,12 +84,12 @@ fn assemble(entry_name: &str, entry: &str) -> String {
     s
 }
 
-/// The render kernel: one invocation per pixel of a tile.
+/// The render kernel: a pass over the items of a tile's pixels, and a pass summing them.
 pub fn render_module() -> ShaderModuleSource {
     ShaderModuleSource {
         name: "render",
         source: assemble("render.wgsl", RENDER),
-        entry_point: RENDER_ENTRY,
+        entry_points: vec![RENDER_ITEMS_ENTRY, RENDER_PIXELS_ENTRY],
         overrides: vec![(METHOD_KIND_OVERRIDE, 0.0)],
     }
 }
@@ -91,8 +99,8 @@ pub fn leaf_module() -> ShaderModuleSource {
     ShaderModuleSource {
         name: "leaf",
         source: assemble("leaf.wgsl", LEAF),
-        entry_point: LEAF_ENTRY,
-        overrides: Vec::new(),
+        entry_points: vec![LEAF_ENTRY],
+        overrides: vec![(LEAF_FUNCTION_OVERRIDE, 0.0), (METHOD_KIND_OVERRIDE, 0.0)],
     }
 }
 

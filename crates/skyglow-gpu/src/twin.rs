@@ -12,8 +12,8 @@
 
 use crate::layout::consts::*;
 use crate::layout::{
-    FAST_MAX_DOUBLINGS, GpuCamera, GpuCity, GpuMethod, GpuOptics, GpuPixel, HUGE_BOUND,
-    MAX_BREAKPOINTS, PAPER_STACK_SIZE, UNBOUNDED_KM, kink_cotangents_f64, tag,
+    DISK_MAX_PIECES, FAST_MAX_DOUBLINGS, GpuCamera, GpuCity, GpuMethod, GpuOptics, GpuPixel,
+    HUGE_BOUND, MAX_BREAKPOINTS, PAPER_STACK_SIZE, UNBOUNDED_KM, kink_cotangents_f64, tag,
 };
 use skyglow_core::atmosphere::AerosolPhase;
 
@@ -238,7 +238,14 @@ pub fn sight_line_distance_at_scattering_angle(line: &SightLine, cot_omega: f32)
 #[inline]
 pub fn sight_line_at_offset(line: &SightLine, u: f32, dx: f32) -> PointGeometry {
     let s = (line.miss_distance_km * line.miss_distance_km + dx * dx).sqrt();
-    let s_cos_psi = line.plane_height_km + u * line.rise_per_km;
+    // s cos ψ is linear in u and zero at u0 when the line starts below the element's horizon
+    // plane: measured from u0 it has no cancellation there, and the sample at u0 is exactly on
+    // the horizontal (the core computes plane + u·rise, whose sign at u0 is a rounding accident).
+    let s_cos_psi = if line.start_km > 0.0 {
+        line.rise_per_km * (u - line.start_km)
+    } else {
+        line.plane_height_km + u * line.rise_per_km
+    };
     let s_sin_psi = ((s - s_cos_psi) * (s + s_cos_psi)).max(0.0).sqrt();
     let psi = s_sin_psi.atan2(s_cos_psi);
     let cos_psi = if s > 0.0 { s_cos_psi / s } else { 1.0 };
@@ -321,7 +328,8 @@ pub fn curved_column_km(
     let mut total = KahanSum::default();
     let mut t_lo = 0.0f32;
     let mut efolds = 1.0f32;
-    loop {
+    // At most `column_panels` passes (the WGSL's loop bound), stopping when done.
+    for _ in 0..column_panels(max_efolds) {
         let dh = efolds / k.max(1.0e-30);
         let last = h0 + dh >= h_end || efolds > max_efolds;
         let t_hi = if last {
@@ -349,6 +357,18 @@ pub fn curved_column_km(
         efolds = 2.0 * efolds + 1.0;
     }
     total.sum
+}
+
+/// How many panels a curved column can have: panel k spans e-folds up to 2^(k+1) − 1, and the
+/// first beyond `max_efolds` is the last.
+pub fn column_panels(max_efolds: f32) -> u32 {
+    let mut panels = 1u32;
+    let mut efolds = 1.0f32;
+    while efolds <= max_efolds && panels < 64 {
+        efolds = 2.0 * efolds + 1.0;
+        panels += 1;
+    }
+    panels
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -692,6 +712,10 @@ pub struct LineResult {
     pub value: f32,
     /// Integrand evaluations.
     pub evaluations: u32,
+    /// How many line integrals in this result stopped before their sampler's natural end: on
+    /// lavapipe, whose shaders stop every loop after 65535 iterations per invocation, a sign that
+    /// the result is wrong. Always 0 on the CPU.
+    pub incomplete: u32,
 }
 
 /// Twin of `methods::uniform::line_integral`; `distance_km` is the element's D.
@@ -708,16 +732,19 @@ pub fn uniform_line_integral(
     let step = distance_km.max(1.0e-6) * m.uniform_spacing_fraction;
     let n = m.uniform_samples;
     let mut sum = KahanSum::default();
-    for i in 0..n {
+    let mut i = 0u32;
+    while i < n {
         let weight = if i == 0 || i == n - 1 { 0.5 } else { 1.0 };
         kahan_add(
             &mut sum,
             weight * line_integrand_value(o, f, line.start_km + i as f32 * step),
         );
+        i += 1;
     }
     LineResult {
         value: sum.sum * step,
         evaluations: n,
+        incomplete: u32::from(i != n),
     }
 }
 
@@ -752,81 +779,7 @@ pub fn paper_range_end(f: &LineIntegrand, distance_km: f32, m: &GpuMethod) -> f3
 
 /// One pending interval of the paper sampler: [a, b] with its end values and depth.
 #[derive(Debug, Clone, Copy, Default)]
-struct PaperInterval {
-    a: f32,
-    b: f32,
-    fa: f32,
-    fb: f32,
-    depth: u32,
-}
-
-/// Twin of the paper sampler's `Sampler::interval`: the recursion as an explicit stack, left
-/// halves first, so the samples are the core's, in the core's order. Adds the trapezoids of the
-/// leaves to `total` and returns the evaluations spent.
-#[allow(clippy::too_many_arguments)]
-pub fn paper_interval(
-    o: &GpuOptics,
-    f: &LineIntegrand,
-    m: &GpuMethod,
-    forced_min_length: f32,
-    start: PaperIntervalEnds,
-    total: &mut KahanSum,
-) -> u32 {
-    let closest = f.line.closest_approach_km;
-    let mut stack = [PaperInterval::default(); PAPER_STACK_SIZE as usize];
-    stack[0] = PaperInterval {
-        a: start.a,
-        b: start.b,
-        fa: start.fa,
-        fb: start.fb,
-        depth: 0,
-    };
-    let mut top = 1usize;
-    let mut evaluations = 0u32;
-    while top > 0 {
-        top -= 1;
-        let iv = stack[top];
-        let trapezoid = 0.5 * (iv.b - iv.a) * (iv.fa + iv.fb);
-        if iv.depth >= m.paper_max_depth {
-            kahan_add(total, trapezoid);
-            continue;
-        }
-        let forced = forced_min_length >= 0.0
-            && iv.b - iv.a >= forced_min_length
-            && iv.a <= closest
-            && closest <= iv.b;
-        let mid = 0.5 * (iv.a + iv.b);
-        let fm = line_integrand_value(o, f, mid);
-        evaluations += 1;
-        let interpolation = 0.5 * (iv.fa + iv.fb);
-        let test = fm > 0.0 && fm - interpolation >= m.paper_threshold * interpolation;
-        if forced || test {
-            // Right half below the left, so that the left half is taken next.
-            stack[top] = PaperInterval {
-                a: mid,
-                b: iv.b,
-                fa: fm,
-                fb: iv.fb,
-                depth: iv.depth + 1,
-            };
-            stack[top + 1] = PaperInterval {
-                a: iv.a,
-                b: mid,
-                fa: iv.fa,
-                fb: fm,
-                depth: iv.depth + 1,
-            };
-            top += 2;
-        } else {
-            kahan_add(total, trapezoid);
-        }
-    }
-    evaluations
-}
-
-/// The ends of one initial interval of the paper sampler and their sampled values.
-#[derive(Debug, Clone, Copy)]
-pub struct PaperIntervalEnds {
+pub struct PaperInterval {
     /// Left end, km.
     pub a: f32,
     /// Right end, km.
@@ -835,9 +788,16 @@ pub struct PaperIntervalEnds {
     pub fa: f32,
     /// F(b).
     pub fb: f32,
+    /// Halvings from the initial interval.
+    pub depth: u32,
 }
 
-/// Twin of `methods::paper::line_integral`.
+/// Twin of `methods::paper::line_integral`. The core's loop over initial intervals and its
+/// recursion (`Sampler::interval`) become one loop with an explicit stack and one evaluation per
+/// step: the end of the next initial interval when the stack is empty, else the midpoint of the
+/// interval on top (left halves first). The samples are the core's, in the core's order, and the
+/// sum is the core's trapezoids, left to right; one call site of the integrand keeps the shader
+/// small.
 pub fn paper_line_integral(
     o: &GpuOptics,
     f: &LineIntegrand,
@@ -865,32 +825,91 @@ pub fn paper_line_integral(
         && zenith > m.paper_horizon_zenith_rad
         && beta.abs() < m.paper_horizon_beta_rad;
     let forced_min_length = if horizon { 0.5 * nominal } else { -1.0 };
+    let closest = line.closest_approach_km;
+    let mut stack = [PaperInterval::default(); PAPER_STACK_SIZE as usize];
+    let mut top = 0usize;
     let mut total = KahanSum::default();
-    let mut evaluations = 1u32;
+    let mut evaluations = 0u32;
+    // The next initial point to evaluate (0 = the start), and the last one evaluated.
+    let mut next_end = 0u32;
     let mut a = start;
-    let mut fa = line_integrand_value(o, f, a);
-    for i in 1..=count {
-        let b = if i == count {
-            end
+    let mut fa = 0.0f32;
+    // The WGSL sets its `finished` where this loop breaks: a loop cut short by a driver's budget
+    // ends without it.
+    let finished = loop {
+        let u;
+        let midpoint = top > 0;
+        if midpoint {
+            let iv = stack[top - 1];
+            if iv.depth >= m.paper_max_depth {
+                kahan_add(&mut total, 0.5 * (iv.b - iv.a) * (iv.fa + iv.fb));
+                top -= 1;
+                continue;
+            }
+            u = 0.5 * (iv.a + iv.b);
+        } else if next_end <= count {
+            u = if next_end == 0 {
+                start
+            } else if next_end == count {
+                end
+            } else {
+                start + next_end as f32 * step
+            };
         } else {
-            start + i as f32 * step
-        };
-        let fb = line_integrand_value(o, f, b);
+            break true;
+        }
+        let fu = line_integrand_value(o, f, u);
         evaluations += 1;
-        evaluations += paper_interval(
-            o,
-            f,
-            m,
-            forced_min_length,
-            PaperIntervalEnds { a, b, fa, fb },
-            &mut total,
-        );
-        a = b;
-        fa = fb;
-    }
+        if midpoint {
+            top -= 1;
+            let iv = stack[top];
+            let forced = forced_min_length >= 0.0
+                && iv.b - iv.a >= forced_min_length
+                && iv.a <= closest
+                && closest <= iv.b;
+            let interpolation = 0.5 * (iv.fa + iv.fb);
+            let test = fu > 0.0 && fu - interpolation >= m.paper_threshold * interpolation;
+            if forced || test {
+                // Right half below the left, so that the left half is taken next.
+                stack[top] = PaperInterval {
+                    a: u,
+                    b: iv.b,
+                    fa: fu,
+                    fb: iv.fb,
+                    depth: iv.depth + 1,
+                };
+                stack[top + 1] = PaperInterval {
+                    a: iv.a,
+                    b: u,
+                    fa: iv.fa,
+                    fb: fu,
+                    depth: iv.depth + 1,
+                };
+                top += 2;
+            } else {
+                // The midpoint was looked at but the paper keeps the trapezoid of the ends.
+                kahan_add(&mut total, 0.5 * (iv.b - iv.a) * (iv.fa + iv.fb));
+            }
+        } else {
+            if next_end > 0 {
+                stack[0] = PaperInterval {
+                    a,
+                    b: u,
+                    fa,
+                    fb: fu,
+                    depth: 0,
+                };
+                top = 1;
+            }
+            a = u;
+            fa = fu;
+            next_end += 1;
+        }
+    };
     LineResult {
         value: total.sum,
         evaluations,
+        incomplete: u32::from(!finished),
     }
 }
 
@@ -932,7 +951,9 @@ pub fn fast_to_w(f: &LineIntegrand, u: f32) -> f32 {
     asinh_f32((u - f.line.closest_approach_km) / f.line.miss_distance_km)
 }
 
-/// Twin of `methods::fast::direct_line_integral`.
+/// Twin of `methods::fast::direct_line_integral`: the panels between breakpoints, then (for an
+/// unbounded atmosphere) the first far panel and the doublings until the tail bound is met, all
+/// through one loop with one panel call, so that the shader has one copy of the integrand.
 pub fn fast_direct_line_integral(o: &GpuOptics, f: &LineIntegrand, m: &GpuMethod) -> LineResult {
     let line = &f.line;
     if !line.visible {
@@ -941,52 +962,47 @@ pub fn fast_direct_line_integral(o: &GpuOptics, f: &LineIntegrand, m: &GpuMethod
     let points = line_integrand_breakpoints(o, f);
     let mut total = KahanSum::default();
     let mut evaluations = 0u32;
-    for i in 1..points.count as usize {
-        evaluations += fast_panel(
-            o,
-            f,
-            m,
-            fast_to_w(f, points.points[i - 1]),
-            fast_to_w(f, points.points[i]),
-            &mut total,
-        );
-    }
-    if f.end_bounded {
-        return LineResult {
-            value: total.sum,
-            evaluations,
-        };
-    }
-    let mut upper = if points.count > 0 {
-        points.points[points.count as usize - 1]
-    } else {
-        line.start_km
-    };
-    let first = upper
-        .max(line.start_km + 1.0)
-        .max(2.0 * line.element_distance_km + 1.0);
-    if first > upper {
-        evaluations += fast_panel(
-            o,
-            f,
-            m,
-            fast_to_w(f, upper),
-            fast_to_w(f, first),
-            &mut total,
-        );
-        upper = first;
-    }
-    for _ in 0..FAST_MAX_DOUBLINGS {
-        if line_integrand_tail_bound(o, f, upper) <= m.fast_tail_fraction * total.sum.abs() {
-            break;
+    let mut next_point = 1u32;
+    // Beyond the breakpoints: 0 = the first far panel is next, then doublings 1, 2, ...
+    let mut doublings = 0u32;
+    let mut upper = line.start_km;
+    let finished = loop {
+        let (ua, ub);
+        if next_point < points.count {
+            ua = points.points[next_point as usize - 1];
+            ub = points.points[next_point as usize];
+            next_point += 1;
+            upper = ub;
+        } else if f.end_bounded {
+            break true;
+        } else if doublings == 0 {
+            doublings = 1;
+            let first = upper
+                .max(line.start_km + 1.0)
+                .max(2.0 * line.element_distance_km + 1.0);
+            if first <= upper {
+                continue;
+            }
+            ua = upper;
+            ub = first;
+            upper = first;
+        } else {
+            if doublings > FAST_MAX_DOUBLINGS
+                || line_integrand_tail_bound(o, f, upper) <= m.fast_tail_fraction * total.sum.abs()
+            {
+                break true;
+            }
+            doublings += 1;
+            ua = upper;
+            ub = 2.0 * upper;
+            upper = ub;
         }
-        let next = 2.0 * upper;
-        evaluations += fast_panel(o, f, m, fast_to_w(f, upper), fast_to_w(f, next), &mut total);
-        upper = next;
-    }
+        evaluations += fast_panel(o, f, m, fast_to_w(f, ua), fast_to_w(f, ub), &mut total);
+    };
     LineResult {
         value: total.sum,
         evaluations,
+        incomplete: u32::from(!finished),
     }
 }
 
@@ -1095,79 +1111,158 @@ pub fn disk_chord(centre_distance_km: f32, radius_km: f32, outside: bool, t: f32
     }
 }
 
-/// Twin of `Disk::integrate_fixed` with the element integral of the city's method.
-pub fn disk_integrate_fixed(city: &GpuCity, zenith: f32, beta: f32, m: &GpuMethod) -> LineResult {
+/// The element one item integrates (a point city's centre, or one element of a disk city), and
+/// its weight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CityElement {
+    /// Whether the item has an element (unused disk slots have none).
+    pub in_use: bool,
+    /// Ground distance of the element, km.
+    pub distance_km: f32,
+    /// Relative azimuth of the line of sight against the element, radians.
+    pub beta: f32,
+    /// The element's weight in the city's integral.
+    pub weight: f32,
+}
+
+/// One element of `Disk::integrate_fixed`: piece `p` of the outer variable, its azimuth node `i`
+/// and radial node `j`, with its whole weight (both rules, dα/dt, ρ and 1/(π R_c²)), so that the
+/// disk integral is the plain sum of its weighted elements.
+#[allow(clippy::too_many_arguments)]
+pub fn disk_element(
+    city: &GpuCity,
+    beta: f32,
+    outer: &DiskOuter,
+    p: u32,
+    i: u32,
+    j: u32,
+    m: &GpuMethod,
+) -> CityElement {
+    let none = CityElement {
+        in_use: false,
+        distance_km: 0.0,
+        beta: 0.0,
+        weight: 0.0,
+    };
+    if p + 1 >= outer.count {
+        return none;
+    }
     let (d, r) = (city.distance_km, city.disk_radius_km);
-    let outer = disk_outer(d, r, beta);
-    let no = m.disk_azimuth_nodes;
-    let ni = m.disk_radial_nodes;
-    let mut evaluations = 0u32;
+    let (t0, t1) = (outer.points[p as usize], outer.points[p as usize + 1]);
+    let half_t = 0.5 * (t1 - t0);
+    let mid_t = 0.5 * (t1 + t0);
+    let [xt, wt] = gauss_legendre_node(m.disk_azimuth_nodes, i);
+    let t = mid_t + half_t * xt;
+    let [alpha, dalpha, rho1, rho2] = disk_chord(d, r, outer.outside, t);
+    if dalpha == 0.0 || rho2 <= rho1 {
+        return none;
+    }
+    let half_r = 0.5 * (rho2 - rho1);
+    let mid_r = 0.5 * (rho2 + rho1);
+    let [xr, wr] = gauss_legendre_node(m.disk_radial_nodes, j);
+    let rho = mid_r + half_r * xr;
+    CityElement {
+        in_use: true,
+        distance_km: rho,
+        beta: wrap_angle(beta - alpha),
+        weight: wt * half_t * wr * half_r * dalpha * rho / (PI * r * r),
+    }
+}
+
+/// How many items (line integrals) a city takes per pixel: 1 for a point, and for a disk every
+/// element of [`DISK_MAX_PIECES`] pieces, used or not, so that items have fixed slots.
+pub fn city_item_count(city: &GpuCity, m: &GpuMethod) -> u32 {
+    if city.disk_radius_km > 0.0 {
+        DISK_MAX_PIECES * m.disk_azimuth_nodes * m.disk_radial_nodes
+    } else {
+        1
+    }
+}
+
+/// The element of item `item` of `city`, at relative azimuth `beta`.
+pub fn city_element(city: &GpuCity, beta: f32, item: u32, m: &GpuMethod) -> CityElement {
+    if city.disk_radius_km <= 0.0 {
+        return CityElement {
+            in_use: item == 0,
+            distance_km: city.distance_km,
+            beta,
+            weight: 1.0,
+        };
+    }
+    let per_piece = m.disk_azimuth_nodes * m.disk_radial_nodes;
+    let p = item / per_piece;
+    let i = (item % per_piece) / m.disk_radial_nodes;
+    let j = item % m.disk_radial_nodes;
+    let outer = disk_outer(city.distance_km, city.disk_radius_km, beta);
+    disk_element(city, beta, &outer, p, i, j, m)
+}
+
+/// Item `item` of `city` at (zenith, relative azimuth `beta`): its line integral times its
+/// weight. The city's integral is the sum of its items in order.
+pub fn city_item(city: &GpuCity, zenith: f32, beta: f32, item: u32, m: &GpuMethod) -> LineResult {
+    let e = city_element(city, beta, item, m);
+    if !e.in_use || zenith > FRAC_PI_2 {
+        return LineResult::default();
+    }
+    let line = method_line_integral(
+        &city.optics,
+        zenith,
+        e.beta,
+        e.distance_km,
+        city.observer_height_km,
+        m,
+    );
+    LineResult {
+        value: line.value * e.weight,
+        evaluations: line.evaluations,
+        incomplete: line.incomplete,
+    }
+}
+
+/// Twin of `Disk::integrate_fixed` with the element integral of the city's method: the sum of
+/// its elements, in the render's order.
+pub fn disk_integrate_fixed(city: &GpuCity, zenith: f32, beta: f32, m: &GpuMethod) -> LineResult {
     let mut total = KahanSum::default();
-    for p in 1..outer.count as usize {
-        let (t0, t1) = (outer.points[p - 1], outer.points[p]);
-        let half_t = 0.5 * (t1 - t0);
-        let mid_t = 0.5 * (t1 + t0);
-        let mut piece = KahanSum::default();
-        for i in 0..no {
-            let [xt, wt] = gauss_legendre_node(no, i);
-            let t = mid_t + half_t * xt;
-            let [alpha, dalpha, rho1, rho2] = disk_chord(d, r, outer.outside, t);
-            if dalpha == 0.0 || rho2 <= rho1 {
-                continue;
-            }
-            let half_r = 0.5 * (rho2 - rho1);
-            let mid_r = 0.5 * (rho2 + rho1);
-            let beta_el = wrap_angle(beta - alpha);
-            let mut inner = 0.0f32;
-            for j in 0..ni {
-                let [xr, wr] = gauss_legendre_node(ni, j);
-                let rho = mid_r + half_r * xr;
-                let line = method_line_integral(
-                    &city.optics,
-                    zenith,
-                    beta_el,
-                    rho,
-                    city.observer_height_km,
-                    m,
-                );
-                evaluations = saturating_add(evaluations, line.evaluations);
-                inner += wr * line.value * rho;
-            }
-            kahan_add(&mut piece, wt * inner * half_r * dalpha);
-        }
-        kahan_add(&mut total, piece.sum * half_t);
+    let mut evaluations = 0u32;
+    let mut incomplete = 0u32;
+    for item in 0..city_item_count(city, m) {
+        let e = city_item(city, zenith, beta, item, m);
+        kahan_add(&mut total, e.value);
+        evaluations = saturating_add(evaluations, e.evaluations);
+        incomplete += e.incomplete;
     }
     LineResult {
-        value: total.sum / (PI * r * r),
+        value: total.sum,
         evaluations,
+        incomplete,
     }
 }
 
 // ---------------------------------------------------------------------------------------------
 // sky.rs and camera.rs
 
-/// Twin of `PreparedCity::integral`, for a direction above the horizon.
+/// Twin of `PreparedCity::integral`, for a direction above the horizon: the sum of the city's
+/// items in order (for a disk, `Disk::integrate_fixed`).
 pub fn prepared_city_integral(
     city: &GpuCity,
     zenith: f32,
     azimuth: f32,
     m: &GpuMethod,
 ) -> LineResult {
-    if zenith > FRAC_PI_2 {
-        return LineResult::default();
-    }
     let beta = wrap_angle(azimuth - city.azimuth_rad);
-    if city.disk_radius_km > 0.0 {
-        disk_integrate_fixed(city, zenith, beta, m)
-    } else {
-        method_line_integral(
-            &city.optics,
-            zenith,
-            beta,
-            city.distance_km,
-            city.observer_height_km,
-            m,
-        )
+    let mut total = KahanSum::default();
+    let mut evaluations = 0u32;
+    let mut incomplete = 0u32;
+    for item in 0..city_item_count(city, m) {
+        let r = city_item(city, zenith, beta, item, m);
+        kahan_add(&mut total, r.value);
+        evaluations = saturating_add(evaluations, r.evaluations);
+        incomplete += r.incomplete;
+    }
+    LineResult {
+        value: total.sum,
+        evaluations,
+        incomplete,
     }
 }
 
@@ -1255,14 +1350,24 @@ pub fn camera_direction(
     }
 }
 
+/// The pixel (x, y) of the virtual image that pixel `pixel` of a tile is.
+pub fn render_tile_pixel(frame: &crate::layout::GpuFrame, pixel: u32) -> [u32; 2] {
+    let index = frame.tile_first_pixel + pixel;
+    [
+        frame.x0 + index % frame.width,
+        frame.y0 + index / frame.width,
+    ]
+}
+
 /// u32 addition that stops at the largest u32.
 #[inline]
 pub fn saturating_add(a: u32, b: u32) -> u32 {
     a.saturating_add(b)
 }
 
-/// One pixel: its direction, luminance (cd/m²) and evaluations, over `cities` (core: the
-/// per-pixel body of `render::render_with`).
+/// One pixel: its direction, luminance (cd/m²) and evaluations, over `cities`, as the render
+/// kernel's two passes compute it: every item, then per city and over cities the sums in order
+/// (core: the per-pixel body of `render::render_with`).
 pub fn render_pixel(
     cam: &GpuCamera,
     m: &GpuMethod,
@@ -1278,20 +1383,22 @@ pub fn render_pixel(
             luminance_cd_m2: 0.0,
             evaluations: 0,
             in_sky: 0,
-            pad0: 0,
+            incomplete: 0,
         };
     }
     let mut total = KahanSum::default();
     let mut evaluations = 0u32;
+    let mut incomplete = 0u32;
     for city in cities {
         let r = prepared_city_integral(city, dir.zenith, dir.azimuth, m);
         kahan_add(&mut total, r.value);
         evaluations = saturating_add(evaluations, r.evaluations);
+        incomplete += r.incomplete;
     }
     GpuPixel {
         luminance_cd_m2: total.sum * CD_M2_PER_CD_KM2,
         evaluations,
         in_sky: 1,
-        pad0: 0,
+        incomplete,
     }
 }

@@ -117,23 +117,29 @@ fn rust_layouts() -> Vec<(&'static str, Vec<(&'static str, usize)>, usize)> {
             y0,
             width,
             height,
-            tile_row,
-            tile_rows
+            tile_first_pixel,
+            tile_pixels
         }),
         members!(RenderParams {
             frame,
             camera,
             method,
             city_count,
+            items_per_pixel,
             pad0,
-            pad1,
-            pad2
+            pad1
+        }),
+        members!(GpuItem {
+            value,
+            evaluations,
+            incomplete,
+            pad0
         }),
         members!(GpuPixel {
             luminance_cd_m2,
             evaluations,
             in_sky,
-            pad0
+            incomplete
         }),
         members!(LeafParams {
             function,
@@ -178,9 +184,10 @@ fn the_layout_check_catches_a_swapped_member() {
 
 #[test]
 fn the_layout_check_catches_a_missing_padding_member() {
-    let source = skyglow_gpu::shader::render_module()
-        .source
-        .replace("    in_sky: u32,\n    pad0: u32,\n}", "    in_sky: u32,\n}");
+    let source = skyglow_gpu::shader::render_module().source.replace(
+        "    in_sky: u32,\n    incomplete: u32,\n}",
+        "    in_sky: u32,\n}",
+    );
     let module = parsed(&source);
     let (name, members, size) = rust_layouts()
         .into_iter()

@@ -21,15 +21,16 @@ fn parse_validate(m: &ShaderModuleSource) -> (naga::Module, naga::valid::ModuleI
 fn every_shader_module_parses_and_validates_without_capabilities() {
     for m in shader::all_modules() {
         let (module, _) = parse_validate(&m);
-        assert!(
-            module
-                .entry_points
-                .iter()
-                .any(|e| e.name == m.entry_point && e.stage == naga::ShaderStage::Compute),
-            "{} has no compute entry point {}",
-            m.name,
-            m.entry_point
-        );
+        for entry in &m.entry_points {
+            assert!(
+                module
+                    .entry_points
+                    .iter()
+                    .any(|e| e.name == *entry && e.stage == naga::ShaderStage::Compute),
+                "{} has no compute entry point {entry}",
+                m.name,
+            );
+        }
     }
 }
 
@@ -38,16 +39,23 @@ fn the_render_shader_validates_for_every_method_specialisation() {
     let m = shader::render_module();
     let (module, info) = parse_validate(&m);
     for kind in [tag::METHOD_UNIFORM, tag::METHOD_PAPER, tag::METHOD_FAST] {
-        let mut constants = naga::back::PipelineConstants::default();
-        constants.insert(shader::METHOD_KIND_OVERRIDE.to_string(), f64::from(kind));
-        let (specialised, _) = naga::back::pipeline_constants::process_overrides(
-            &module,
-            &info,
-            Some((naga::ShaderStage::Compute, m.entry_point)),
-            &constants,
-        )
-        .unwrap_or_else(|e| panic!("METHOD_KIND = {kind}: {e}"));
-        assert!(specialised.overrides.iter().all(|(_, o)| o.init.is_some()));
+        for (nodes, efolds) in [(12, 40.0), (4, 10.0), (32, 60.0)] {
+            let mut constants = naga::back::PipelineConstants::default();
+            constants.insert(shader::METHOD_KIND_OVERRIDE.to_string(), f64::from(kind));
+            for (name, value) in skyglow_gpu::layout::column_overrides(nodes, efolds) {
+                constants.insert(name.to_string(), value);
+            }
+            for entry in &m.entry_points {
+                let (specialised, _) = naga::back::pipeline_constants::process_overrides(
+                    &module,
+                    &info,
+                    Some((naga::ShaderStage::Compute, entry)),
+                    &constants,
+                )
+                .unwrap_or_else(|e| panic!("{entry} METHOD_KIND = {kind}, {nodes} nodes: {e}"));
+                assert!(specialised.overrides.iter().all(|(_, o)| o.init.is_some()));
+            }
+        }
     }
 }
 
@@ -94,7 +102,13 @@ fn every_wgsl_function_has_a_rust_twin_of_the_same_name_and_points_to_it() {
     for (file, text) in shader::library_files() {
         let lines: Vec<&str> = text.lines().collect();
         for (i, name) in wgsl_functions(text) {
-            if name == shader::RENDER_ENTRY || name == shader::LEAF_ENTRY {
+            if [
+                shader::RENDER_ITEMS_ENTRY,
+                shader::RENDER_PIXELS_ENTRY,
+                shader::LEAF_ENTRY,
+            ]
+            .contains(&name.as_str())
+            {
                 // Entry points: their twins are the host's tile loop and `render_pixel`.
                 continue;
             }
