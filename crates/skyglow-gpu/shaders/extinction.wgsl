@@ -15,54 +15,30 @@ fn flat_column_km(k: f32, start_height_km: f32, length_km: f32, cos_zenith: f32)
     return exp(-k * start_height_km) * length_km * one_minus_exp_ratio(k * length_km * cos_zenith);
 }
 
-// Twin of twin::curved_path_height_km (core: the height_at closure of curved_column_km).
-fn curved_path_height_km(h0: f32, r0: f32, mu: f32, t: f32) -> f32 {
-    let rise = t * t + 2.0 * t * r0 * mu;
-    return h0 + rise / (sqrt(r0 * r0 + rise) + r0);
-}
-
-// Twin of extinction::curved_column_km (twin::curved_column_km), with the Gauss-Legendre order
-// as an override constant (COLUMN_NODES): the node loop then has a constant trip count and
-// drivers unroll it (lavapipe counts every iteration of a loop it does not unroll against a
-// budget of 65535 per invocation). The panel loop stays a loop, so that it stops when done.
+// Twin of extinction::curved_column_km (twin::curved_column_km): the column integrated over
+// height (w^2 = k (h - h0)) with one Gauss-Legendre rule of COLUMN_NODES points, an override
+// constant: a constant trip count lets drivers unroll the loop (lavapipe counts every iteration
+// of a loop it does not unroll against a budget of 65535 per invocation).
 fn curved_column_km(k: f32, sphere_radius_km: f32, start_height_km: f32, length_km: f32,
                     cos_zenith: f32, max_efolds: f32) -> f32 {
     if length_km <= 0.0 {
         return 0.0;
     }
-    let r = sphere_radius_km;
-    let h0 = start_height_km;
-    let r0 = r + h0;
+    let r0 = sphere_radius_km + start_height_km;
     let mu = clamp(cos_zenith, 0.0, 1.0);
-    let h_end = curved_path_height_km(h0, r0, mu, length_km);
-    var total = KahanSum(0.0, 0.0);
-    var t_lo = 0.0;
-    var efolds = 1.0;
-    for (var p = 0u; p < COLUMN_PANELS; p++) {
-        let dh = efolds / max(k, 1.0e-30);
-        let last = h0 + dh >= h_end || efolds > max_efolds;
-        var t_hi = length_km;
-        if !last {
-            let r2_minus_r02 = dh * (2.0 * r + 2.0 * h0 + dh);
-            t_hi = min(r2_minus_r02 / (r0 * mu + sqrt(r0 * r0 * mu * mu + r2_minus_r02)),
-                       length_km);
-        }
-        if t_hi > t_lo {
-            let half_width = 0.5 * (t_hi - t_lo);
-            let mid = 0.5 * (t_hi + t_lo);
-            var panel = 0.0;
-            for (var i = 0u; i < COLUMN_NODES; i++) {
-                let g = gauss_legendre_node(COLUMN_NODES, i);
-                let t = mid + half_width * g.x;
-                panel += g.y * exp(-k * curved_path_height_km(h0, r0, mu, t));
-            }
-            kahan_add(&total, panel * half_width);
-        }
-        if last || t_hi >= length_km {
-            break;
-        }
-        t_lo = t_hi;
-        efolds = 2.0 * efolds + 1.0;
+    let l = length_km;
+    let q2 = r0 * r0 + l * l + 2.0 * l * r0 * mu;
+    let rise = (l * l + 2.0 * l * r0 * mu) / (sqrt(q2) + r0);
+    let w_end = sqrt(min(k * rise, max_efolds));
+    let r0mu2 = r0 * r0 * mu * mu;
+    let half_width = 0.5 * w_end;
+    var sum = 0.0;
+    for (var i = 0u; i < COLUMN_NODES; i++) {
+        let g = gauss_legendre_node(COLUMN_NODES, i);
+        let w = half_width + half_width * g.x;
+        let y = w * w;
+        let dr = y / k;
+        sum += g.y * exp(-y) * 2.0 * w * (r0 + dr) / sqrt(r0mu2 + 2.0 * r0 * dr + dr * dr);
     }
-    return total.sum;
+    return exp(-k * start_height_km) * sum * half_width / k;
 }

@@ -57,8 +57,8 @@ struct GpuMethod {
     fast_nodes: u32,
     fast_max_panel_width: f32,
     fast_tail_fraction: f32,
+    uniform_spread: u32,
     pad0: u32,
-    pad1: u32,
 }
 
 // Twin of layout::GpuFrame.

@@ -29,7 +29,6 @@ fn leaf_eval(a: vec4<f32>, b: vec4<f32>) -> array<vec4<f32>, 4> {
         }
         case LEAF_CURVED_COLUMN: {
             out[0].x = curved_column_km(a.x, a.y, a.z, a.w, b.x, b.z);
-            out[0].y = curved_path_height_km(a.z, a.y + a.z, clamp(b.x, 0.0, 1.0), a.w);
         }
         case LEAF_PHASE: {
             let phase = u32(a.y);

@@ -6,8 +6,15 @@ fn uniform_line_integral(o: GpuOptics, f: LineIntegrand, distance_km: f32, m: Gp
     if !line.visible || m.uniform_samples < 2u {
         return LineResult(0.0, 0u, 0u);
     }
-    let step = max(distance_km, 1.0e-6) * m.uniform_spacing_fraction;
     let n = m.uniform_samples;
+    var step = max(distance_km, 1.0e-6) * m.uniform_spacing_fraction;
+    if m.uniform_spread != 0u {
+        let u_end = paper_range_end(f, distance_km, m);
+        if u_end <= line.start_km {
+            return LineResult(0.0, 0u, 0u);
+        }
+        step = (u_end - line.start_km) / f32(n - 1u);
+    }
     var sum = KahanSum(0.0, 0.0);
     var i = 0u;
     while i < n {
@@ -118,7 +125,8 @@ fn paper_line_integral(o: GpuOptics, f: LineIntegrand, zenith: f32, beta: f32, d
             let forced = forced_min_length >= 0.0 && iv.b - iv.a >= forced_min_length
                 && iv.a <= closest && closest <= iv.b;
             let interpolation = 0.5 * (iv.fa + iv.fb);
-            let test = fu > 0.0 && fu - interpolation >= m.paper_threshold * interpolation;
+            let test = fu > PAPER_MIN_VALUE
+                && fu - interpolation >= m.paper_threshold * interpolation;
             if forced || test {
                 let left = PaperInterval(iv.a, u, iv.fa, fu, iv.depth + 1u);
                 let right = PaperInterval(u, iv.b, fu, iv.fb, iv.depth + 1u);

@@ -88,6 +88,15 @@ struct CityElement {
     weight: f32,
 }
 
+// Twin of twin::disk_clustered_node (core: disk::clustered): node i of the n-point rule on
+// [a, b] after the map x = a + (b - a)(3s^2 - 2s^3), and its weight with the map's derivative.
+fn disk_clustered_node(a: f32, b: f32, n: u32, i: u32) -> vec2<f32> {
+    let g = gauss_legendre_node(n, i);
+    let span = b - a;
+    let s = 0.5 + 0.5 * g.x;
+    return vec2<f32>(a + span * s * s * (3.0 - 2.0 * s), 0.5 * g.y * span * 6.0 * s * (1.0 - s));
+}
+
 // Twin of twin::disk_element: element (piece p, azimuth node i, radial node j) of
 // Disk::integrate_fixed, with its whole weight (both rules, d alpha / dt, rho, 1 / (pi R^2)).
 fn disk_element(city: GpuCity, beta: f32, outer: DiskOuter, p: u32, i: u32, j: u32,
@@ -98,13 +107,8 @@ fn disk_element(city: GpuCity, beta: f32, outer: DiskOuter, p: u32, i: u32, j: u
     }
     let d = city.distance_km;
     let r = city.disk_radius_km;
-    let t0 = outer.points[p];
-    let t1 = outer.points[p + 1u];
-    let half_t = 0.5 * (t1 - t0);
-    let mid_t = 0.5 * (t1 + t0);
-    let gt = gauss_legendre_node(m.disk_azimuth_nodes, i);
-    let t = mid_t + half_t * gt.x;
-    let chord = disk_chord(d, r, outer.outside, t);
+    let nt = disk_clustered_node(outer.points[p], outer.points[p + 1u], m.disk_azimuth_nodes, i);
+    let chord = disk_chord(d, r, outer.outside, nt.x);
     let alpha = chord.x;
     let dalpha = chord.y;
     let rho1 = chord.z;
@@ -112,11 +116,9 @@ fn disk_element(city: GpuCity, beta: f32, outer: DiskOuter, p: u32, i: u32, j: u
     if dalpha == 0.0 || rho2 <= rho1 {
         return none;
     }
-    let half_r = 0.5 * (rho2 - rho1);
-    let mid_r = 0.5 * (rho2 + rho1);
-    let gr = gauss_legendre_node(m.disk_radial_nodes, j);
-    let rho = mid_r + half_r * gr.x;
-    let weight = gt.y * half_t * gr.y * half_r * dalpha * rho / (PI * r * r);
+    let nr = disk_clustered_node(rho1, rho2, m.disk_radial_nodes, j);
+    let rho = nr.x;
+    let weight = nt.y * nr.y * dalpha * rho / (PI * r * r);
     return CityElement(true, rho, wrap_angle(beta - alpha), weight);
 }
 
@@ -214,7 +216,7 @@ fn camera_direction(cam: GpuCamera, x: u32, y: u32, width: u32, height: u32) -> 
         let dx = ox / radius;
         let dy = oy / radius;
         let r = min(sqrt(dx * dx + dy * dy), 1.0);
-        return PixelDirection(true, r * FRAC_PI_2, rem_euclid_tau(atan2(-dx, dy)));
+        return PixelDirection(true, min(r * FRAC_PI_2, HORIZON_ZENITH), rem_euclid_tau(atan2(-dx, dy)));
     }
     if cam.kind == CAMERA_PANORAMA {
         let azimuth = px / w * TAU;
@@ -240,7 +242,8 @@ fn camera_direction(cam: GpuCamera, x: u32, y: u32, width: u32, height: u32) -> 
     if up_component < 0.0 {
         return none;
     }
-    return PixelDirection(true, acos(clamp(up_component, -1.0, 1.0)), rem_euclid_tau(atan2(d0, d1)));
+    return PixelDirection(true, min(acos(clamp(up_component, -1.0, 1.0)), HORIZON_ZENITH),
+                          rem_euclid_tau(atan2(d0, d1)));
 }
 
 // Twin of twin::render_pixel (core: the per-pixel body of render::render_with) in one

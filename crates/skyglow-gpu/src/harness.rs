@@ -28,7 +28,8 @@ pub enum Leaf {
     Scalars = 0,
     /// (k, h0, L, μ) = a → flat_column_km.
     FlatColumn = 1,
-    /// (k, R, h0, L) = a, (μ, nodes, max_efolds) = b → curved_column_km, curved_path_height_km(L).
+    /// (k, R, h0, L) = a, (μ, nodes, max_efolds) = b → curved_column_km (the GPU uses its
+    /// COLUMN_NODES, the core's reference rule).
     CurvedColumn = 2,
     /// (ω rad, phase tag, ω deg) = a → aerosol_phase_value, _sup_beyond, _value_deg.
     Phase = 3,
@@ -138,7 +139,7 @@ pub fn twin_leaf(
             0,
             [
                 curved_column_km(ax, ay, az, aw, bx, by as u32, bz),
-                curved_path_height_km(az, ay + az, bx.clamp(0.0, 1.0), aw),
+                0.0,
                 0.0,
                 0.0,
             ],

@@ -85,6 +85,11 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         ("DISK_MAX_PIECES", "u32", u(DISK_MAX_PIECES)),
         ("UNBOUNDED_KM", "f32", wgsl_f32(UNBOUNDED_KM)),
         ("HUGE_BOUND", "f32", wgsl_f32(HUGE_BOUND)),
+        (
+            "PAPER_MIN_VALUE",
+            "f32",
+            wgsl_f32(crate::twin::PAPER_MIN_VALUE),
+        ),
         ("EARTH_FLAT", "u32", u(tag::EARTH_FLAT)),
         ("EARTH_CURVED", "u32", u(tag::EARTH_CURVED)),
         ("PHASE_GARSTANG1986", "u32", u(tag::PHASE_GARSTANG1986)),
@@ -100,6 +105,11 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         ("PI", "f32", f(std::f64::consts::PI)),
         ("TAU", "f32", f(std::f64::consts::TAU)),
         ("FRAC_PI_2", "f32", f(std::f64::consts::FRAC_PI_2)),
+        (
+            "HORIZON_ZENITH",
+            "f32",
+            wgsl_f32(crate::twin::HORIZON_ZENITH),
+        ),
         ("DEGREES_PER_RADIAN", "f32", f(180.0 / std::f64::consts::PI)),
         (
             "MIN_MISS_DISTANCE_KM",
@@ -136,25 +146,15 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
 /// The override constant holding the Gauss–Legendre order of curved-Earth columns: a constant
 /// trip count lets drivers unroll the node loop.
 pub const COLUMN_NODES_OVERRIDE: &str = "COLUMN_NODES";
-/// The override constant holding the most panels of a curved-Earth column.
-pub const COLUMN_PANELS_OVERRIDE: &str = "COLUMN_PANELS";
-
-/// The override constants of a column rule: (nodes, panels), with the core's reference rule as
-/// the shaders' defaults.
-pub fn column_overrides(nodes: u32, max_efolds: f32) -> [(&'static str, f64); 2] {
-    [
-        (COLUMN_NODES_OVERRIDE, f64::from(nodes)),
-        (
-            COLUMN_PANELS_OVERRIDE,
-            f64::from(crate::twin::column_panels(max_efolds)),
-        ),
-    ]
+/// The override constant of a column rule: its node count.
+pub fn column_overrides(nodes: u32) -> [(&'static str, f64); 1] {
+    [(COLUMN_NODES_OVERRIDE, f64::from(nodes))]
 }
 
 /// The override declarations of the prelude, with their defaults (core's reference column rule).
 pub fn shader_overrides() -> Vec<(&'static str, &'static str, String)> {
     let rule = skyglow_core::extinction::ColumnRule::REFERENCE;
-    column_overrides(rule.nodes as u32, rule.max_efolds as f32)
+    column_overrides(rule.nodes as u32)
         .into_iter()
         .map(|(name, value)| (name, "u32", format!("{}u", value as u32)))
         .collect()
@@ -376,10 +376,11 @@ pub struct GpuMethod {
     pub fast_max_panel_width: f32,
     /// `DirectRule::tail_fraction`.
     pub fast_tail_fraction: f32,
+    /// `UniformParams::spread_to` is set: the samples spread to the end that the `paper_*`
+    /// fields describe (1), or keep the spacing D · fraction (0).
+    pub uniform_spread: u32,
     /// Padding to 16 bytes.
     pub pad0: u32,
-    /// Padding to 16 bytes.
-    pub pad1: u32,
 }
 
 /// Why a method cannot run on the GPU.
@@ -404,10 +405,22 @@ impl GpuMethod {
     }
 
     fn uniform(p: &UniformParams) -> GpuMethod {
+        // Spread samples end where the paper sampler's default range (with this end) ends.
+        let range = match p.spread_to {
+            Some(end) => GpuMethod::paper(&PaperParams {
+                upper_end: end,
+                ..PaperParams::default()
+            }),
+            None => GpuMethod::zeroed(),
+        };
         GpuMethod {
+            kind: tag::METHOD_UNIFORM,
+            disk_azimuth_nodes: p.disk.azimuth_nodes as u32,
+            disk_radial_nodes: p.disk.radial_nodes as u32,
             uniform_samples: p.samples.min(u32::MAX as usize) as u32,
             uniform_spacing_fraction: p.spacing_fraction_of_distance as f32,
-            ..GpuMethod::base(tag::METHOD_UNIFORM, p.disk)
+            uniform_spread: u32::from(p.spread_to.is_some()),
+            ..range
         }
     }
 

@@ -183,8 +183,8 @@ struct Prepared {
     key: PipelineKey,
 }
 
-/// What a pipeline is specialised to: the method tag, the column rule's nodes and panels.
-type PipelineKey = (u32, u32, u32);
+/// What a pipeline is specialised to: the method tag and the column rule's node count.
+type PipelineKey = (u32, u32);
 
 /// The two passes of one specialisation.
 #[derive(Debug)]
@@ -363,8 +363,8 @@ impl GpuRenderer {
             ))
             .into());
         }
-        let panels = crate::twin::column_panels(max_efolds);
-        let key = (gpu_method.kind, nodes, panels);
+        let _ = max_efolds; // a runtime value of the optics; only the node count is specialised
+        let key = (gpu_method.kind, nodes);
         let items_per_pixel = cities
             .iter()
             .map(|c| u64::from(crate::twin::city_item_count(c, &gpu_method)))
@@ -373,12 +373,8 @@ impl GpuRenderer {
             GpuError::InvalidFrame(format!("{items_per_pixel} line integrals per pixel"))
         })?;
         if !self.pipelines.contains_key(&key) {
-            let [nodes_override, panels_override] = column_overrides(nodes, max_efolds);
-            let constants = [
-                (METHOD_KIND_OVERRIDE, f64::from(key.0)),
-                nodes_override,
-                panels_override,
-            ];
+            let [nodes_override] = column_overrides(nodes);
+            let constants = [(METHOD_KIND_OVERRIDE, f64::from(key.0)), nodes_override];
             let build = |entry: &'static str| {
                 let mut module = self.module.clone();
                 module.entry_points = vec![entry];

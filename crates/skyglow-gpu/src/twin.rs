@@ -299,15 +299,9 @@ pub fn flat_column_km(k: f32, start_height_km: f32, length_km: f32, cos_zenith: 
     (-k * start_height_km).exp() * length_km * one_minus_exp_ratio(k * length_km * cos_zenith)
 }
 
-/// Height along a straight path from height h0 (radius r0 = R + h0) at cos ζ = mu (core: the
-/// `height_at` closure of `curved_column_km`).
-#[inline]
-pub fn curved_path_height_km(h0: f32, r0: f32, mu: f32, t: f32) -> f32 {
-    let rise = t * t + 2.0 * t * r0 * mu;
-    h0 + rise / ((r0 * r0 + rise).sqrt() + r0)
-}
-
-/// Twin of `extinction::curved_column_km`, panels at e¹, e³, e⁷, … and `nodes`-point rules.
+/// Twin of `extinction::curved_column_km`: the column integrated over height, by the substitution
+/// w² = k (h − h0), which makes it ∫ e^{−w²} 2w (dt/dh) dw/k with dt/dh = (r0 + Δh)/√(r0²μ² +
+/// 2 r0 Δh + Δh²), one `nodes`-point Gauss–Legendre rule up to `max_efolds` e-folds.
 pub fn curved_column_km(
     k: f32,
     sphere_radius_km: f32,
@@ -320,55 +314,24 @@ pub fn curved_column_km(
     if length_km <= 0.0 {
         return 0.0;
     }
-    let r = sphere_radius_km;
-    let h0 = start_height_km;
-    let r0 = r + h0;
+    let r0 = sphere_radius_km + start_height_km;
     let mu = cos_zenith.clamp(0.0, 1.0);
-    let h_end = curved_path_height_km(h0, r0, mu, length_km);
-    let mut total = KahanSum::default();
-    let mut t_lo = 0.0f32;
-    let mut efolds = 1.0f32;
-    // At most `column_panels` passes (the WGSL's loop bound), stopping when done.
-    for _ in 0..column_panels(max_efolds) {
-        let dh = efolds / k.max(1.0e-30);
-        let last = h0 + dh >= h_end || efolds > max_efolds;
-        let t_hi = if last {
-            length_km
-        } else {
-            // Distance at which the height is h0 + dh (core: `distance_at_rise`).
-            let r2_minus_r02 = dh * (2.0 * r + 2.0 * h0 + dh);
-            (r2_minus_r02 / (r0 * mu + (r0 * r0 * mu * mu + r2_minus_r02).sqrt())).min(length_km)
-        };
-        if t_hi > t_lo {
-            let half = 0.5 * (t_hi - t_lo);
-            let mid = 0.5 * (t_hi + t_lo);
-            let mut panel = 0.0f32;
-            for i in 0..nodes {
-                let [x, w] = gauss_legendre_node(nodes, i);
-                let t = mid + half * x;
-                panel += w * (-k * curved_path_height_km(h0, r0, mu, t)).exp();
-            }
-            kahan_add(&mut total, panel * half);
-        }
-        if last || t_hi >= length_km {
-            break;
-        }
-        t_lo = t_hi;
-        efolds = 2.0 * efolds + 1.0;
+    let l = length_km;
+    // Height gained over the path, without cancellation.
+    let q2 = r0 * r0 + l * l + 2.0 * l * r0 * mu;
+    let rise = (l * l + 2.0 * l * r0 * mu) / (q2.sqrt() + r0);
+    let w_end = (k * rise).min(max_efolds).sqrt();
+    let r0mu2 = r0 * r0 * mu * mu;
+    let half = 0.5 * w_end;
+    let mut sum = 0.0f32;
+    for i in 0..nodes {
+        let [x, wt] = gauss_legendre_node(nodes, i);
+        let w = half + half * x;
+        let y = w * w;
+        let dr = y / k;
+        sum += wt * (-y).exp() * 2.0 * w * (r0 + dr) / (r0mu2 + 2.0 * r0 * dr + dr * dr).sqrt();
     }
-    total.sum
-}
-
-/// How many panels a curved column can have: panel k spans e-folds up to 2^(k+1) − 1, and the
-/// first beyond `max_efolds` is the last.
-pub fn column_panels(max_efolds: f32) -> u32 {
-    let mut panels = 1u32;
-    let mut efolds = 1.0f32;
-    while efolds <= max_efolds && panels < 64 {
-        efolds = 2.0 * efolds + 1.0;
-        panels += 1;
-    }
-    panels
+    (-k * start_height_km).exp() * sum * half / k
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -729,8 +692,17 @@ pub fn uniform_line_integral(
     if !line.visible || m.uniform_samples < 2 {
         return LineResult::default();
     }
-    let step = distance_km.max(1.0e-6) * m.uniform_spacing_fraction;
     let n = m.uniform_samples;
+    let step = if m.uniform_spread != 0 {
+        // Spread evenly to the paper sampler's end (its fields hold that rule for `uniform`).
+        let u_end = paper_range_end(f, distance_km, m);
+        if u_end <= line.start_km {
+            return LineResult::default();
+        }
+        (u_end - line.start_km) / (n - 1) as f32
+    } else {
+        distance_km.max(1.0e-6) * m.uniform_spacing_fraction
+    };
     let mut sum = KahanSum::default();
     let mut i = 0u32;
     while i < n {
@@ -776,6 +748,9 @@ pub fn paper_range_end(f: &LineIntegrand, distance_km: f32, m: &GpuMethod) -> f3
     };
     end.min(m.paper_max_path_km)
 }
+
+/// The smallest midpoint value the paper sampler refines on (cd km⁻³): see `paper_line_integral`.
+pub const PAPER_MIN_VALUE: f32 = 1.0e-30;
 
 /// One pending interval of the paper sampler: [a, b] with its end values and depth.
 #[derive(Debug, Clone, Copy, Default)]
@@ -868,7 +843,11 @@ pub fn paper_line_integral(
                 && iv.a <= closest
                 && closest <= iv.b;
             let interpolation = 0.5 * (iv.fa + iv.fb);
-            let test = fu > 0.0 && fu - interpolation >= m.paper_threshold * interpolation;
+            // The core tests fm > 0; in f32 a line dimmed below 1e-30 cd km⁻³ (far below anything
+            // visible) reaches the end of the f32 range, where zeros at the ends and a tiny
+            // midpoint would split every interval to the last depth.
+            let test =
+                fu > PAPER_MIN_VALUE && fu - interpolation >= m.paper_threshold * interpolation;
             if forced || test {
                 // Right half below the left, so that the left half is taken next.
                 stack[top] = PaperInterval {
@@ -1125,8 +1104,20 @@ pub struct CityElement {
     pub weight: f32,
 }
 
+/// Node `i` of the n-point rule on [a, b] after core's clustering map x = a + (b − a)(3s² − 2s³)
+/// (core: `disk::clustered`): the point and its weight, the map's derivative included.
+pub fn disk_clustered_node(a: f32, b: f32, n: u32, i: u32) -> [f32; 2] {
+    let [x, w] = gauss_legendre_node(n, i);
+    let span = b - a;
+    let s = 0.5 + 0.5 * x;
+    [
+        a + span * s * s * (3.0 - 2.0 * s),
+        0.5 * w * span * 6.0 * s * (1.0 - s),
+    ]
+}
+
 /// One element of `Disk::integrate_fixed`: piece `p` of the outer variable, its azimuth node `i`
-/// and radial node `j`, with its whole weight (both rules, dα/dt, ρ and 1/(π R_c²)), so that the
+/// and radial node `j`, with its whole weight (both clustered rules, dα/dt, ρ and 1/(π R_c²)), so that the
 /// disk integral is the plain sum of its weighted elements.
 #[allow(clippy::too_many_arguments)]
 pub fn disk_element(
@@ -1149,23 +1140,17 @@ pub fn disk_element(
     }
     let (d, r) = (city.distance_km, city.disk_radius_km);
     let (t0, t1) = (outer.points[p as usize], outer.points[p as usize + 1]);
-    let half_t = 0.5 * (t1 - t0);
-    let mid_t = 0.5 * (t1 + t0);
-    let [xt, wt] = gauss_legendre_node(m.disk_azimuth_nodes, i);
-    let t = mid_t + half_t * xt;
+    let [t, weight_t] = disk_clustered_node(t0, t1, m.disk_azimuth_nodes, i);
     let [alpha, dalpha, rho1, rho2] = disk_chord(d, r, outer.outside, t);
     if dalpha == 0.0 || rho2 <= rho1 {
         return none;
     }
-    let half_r = 0.5 * (rho2 - rho1);
-    let mid_r = 0.5 * (rho2 + rho1);
-    let [xr, wr] = gauss_legendre_node(m.disk_radial_nodes, j);
-    let rho = mid_r + half_r * xr;
+    let [rho, weight_rho] = disk_clustered_node(rho1, rho2, m.disk_radial_nodes, j);
     CityElement {
         in_use: true,
         distance_km: rho,
         beta: wrap_angle(beta - alpha),
-        weight: wt * half_t * wr * half_r * dalpha * rho / (PI * r * r),
+        weight: weight_t * weight_rho * dalpha * rho / (PI * r * r),
     }
 }
 
@@ -1277,6 +1262,10 @@ pub struct PixelDirection {
     pub azimuth: f32,
 }
 
+/// The largest f32 zenith angle below π/2 (f32's π/2 is above it, and its cosine negative): a
+/// pixel on the horizon looks along it, so that cos z ≥ 0 as in the core.
+pub const HORIZON_ZENITH: f32 = 1.570_796_2;
+
 /// a mod 2π into [0, 2π) (core: `rem_euclid(TAU)`).
 #[inline]
 pub fn rem_euclid_tau(a: f32) -> f32 {
@@ -1314,7 +1303,7 @@ pub fn camera_direction(
         let r = (dx * dx + dy * dy).sqrt().min(1.0);
         PixelDirection {
             in_sky: true,
-            zenith: r * FRAC_PI_2,
+            zenith: (r * FRAC_PI_2).min(HORIZON_ZENITH),
             azimuth: rem_euclid_tau((-dx).atan2(dy)),
         }
     } else if cam.kind == tag::CAMERA_PANORAMA {
@@ -1344,7 +1333,7 @@ pub fn camera_direction(
         }
         PixelDirection {
             in_sky: true,
-            zenith: up_component.clamp(-1.0, 1.0).acos(),
+            zenith: up_component.clamp(-1.0, 1.0).acos().min(HORIZON_ZENITH),
             azimuth: rem_euclid_tau(d0.atan2(d1)),
         }
     }

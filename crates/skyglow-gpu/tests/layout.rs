@@ -107,8 +107,8 @@ fn rust_layouts() -> Vec<(&'static str, Vec<(&'static str, usize)>, usize)> {
             fast_nodes,
             fast_max_panel_width,
             fast_tail_fraction,
-            pad0,
-            pad1
+            uniform_spread,
+            pad0
         }),
         members!(GpuFrame {
             virtual_width,

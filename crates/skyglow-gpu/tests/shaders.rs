@@ -39,10 +39,10 @@ fn the_render_shader_validates_for_every_method_specialisation() {
     let m = shader::render_module();
     let (module, info) = parse_validate(&m);
     for kind in [tag::METHOD_UNIFORM, tag::METHOD_PAPER, tag::METHOD_FAST] {
-        for (nodes, efolds) in [(12, 40.0), (4, 10.0), (32, 60.0)] {
+        for nodes in [20, 8, 32] {
             let mut constants = naga::back::PipelineConstants::default();
             constants.insert(shader::METHOD_KIND_OVERRIDE.to_string(), f64::from(kind));
-            for (name, value) in skyglow_gpu::layout::column_overrides(nodes, efolds) {
+            for (name, value) in skyglow_gpu::layout::column_overrides(nodes) {
                 constants.insert(name.to_string(), value);
             }
             for entry in &m.entry_points {
