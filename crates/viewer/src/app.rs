@@ -83,6 +83,37 @@ struct Paths {
     png: String,
 }
 
+/// How smoothly the window runs: the longest `ui` call and the longest gap between frames.
+#[derive(Debug, Clone, Copy, Default)]
+struct UiTiming {
+    frames: u64,
+    last_start: Option<Instant>,
+    longest_ui: Duration,
+    longest_gap: Duration,
+}
+
+impl UiTiming {
+    fn start(&mut self) -> Instant {
+        let now = Instant::now();
+        if let Some(last) = self.last_start {
+            let gap = now - last;
+            // The first frames include the window's creation.
+            if self.frames > 3 {
+                self.longest_gap = self.longest_gap.max(gap);
+            }
+        }
+        self.last_start = Some(now);
+        self.frames += 1;
+        now
+    }
+
+    fn end(&mut self, started: Instant) {
+        if self.frames > 3 {
+            self.longest_ui = self.longest_ui.max(started.elapsed());
+        }
+    }
+}
+
 /// The app.
 pub struct ViewerApp {
     state: ViewerState,
@@ -102,6 +133,7 @@ pub struct ViewerApp {
     options: AppOptions,
     shot: Option<ShotJob>,
     title: String,
+    timing: UiTiming,
 }
 
 impl ViewerApp {
@@ -162,6 +194,7 @@ impl ViewerApp {
             options,
             shot,
             title: String::new(),
+            timing: UiTiming::default(),
         }
     }
 
@@ -631,6 +664,16 @@ impl ViewerApp {
             ui.label(RichText::new(format!("Backend: {}", worker.backend_name())).weak());
         }
         ui.label(RichText::new(format!("Window: {}", self.options.renderer)).weak());
+        let t = &self.timing;
+        ui.label(
+            RichText::new(format!(
+                "UI: longest frame {:.1} ms, longest gap {:.0} ms",
+                t.longest_ui.as_secs_f64() * 1e3,
+                t.longest_gap.as_secs_f64() * 1e3
+            ))
+            .weak(),
+        )
+        .on_hover_text("the window's own work per frame; renders run on the worker thread");
     }
 
     // ---------------------------------------------------------------- right panel
@@ -1160,6 +1203,9 @@ impl ViewerApp {
             bright_city,
             toward,
             away,
+            ui_frames: self.timing.frames,
+            ui_longest_frame_ms: self.timing.longest_ui.as_secs_f64() * 1e3,
+            ui_longest_gap_ms: self.timing.longest_gap.as_secs_f64() * 1e3,
         })
     }
 }
@@ -1195,6 +1241,7 @@ fn format_duration(d: Duration) -> String {
 
 impl eframe::App for ViewerApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let started = self.timing.start();
         let ctx = ui.ctx().clone();
         self.poll(&ctx);
         egui::Panel::left("controls")
@@ -1212,6 +1259,7 @@ impl eframe::App for ViewerApp {
         egui::CentralPanel::default().show(ui, |ui| self.sky_view(ui));
         self.screenshot_step(&ctx);
         self.update_title(&ctx);
+        self.timing.end(started);
     }
 }
 

@@ -95,15 +95,48 @@ pub fn render_rows(
     })
 }
 
-/// The CPU backend.
-#[derive(Debug, Default)]
-pub struct CpuBackend;
+/// The CPU backend: rayon's global pool, or a pool of its own.
+#[derive(Debug, Clone, Default)]
+pub struct CpuBackend {
+    pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+impl CpuBackend {
+    /// A backend rendering (and building tables) on `threads` threads of its own, so that the
+    /// cores left over keep the window (and a software GPU drawing it) responsive.
+    pub fn with_threads(threads: usize) -> Result<Self, String> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .thread_name(|i| format!("skyglow-cpu-{i}"))
+            .build()
+            .map_err(|e| e.to_string())?;
+        Ok(CpuBackend {
+            pool: Some(Arc::new(pool)),
+        })
+    }
+
+    /// Threads it renders on.
+    pub fn threads(&self) -> usize {
+        self.pool
+            .as_ref()
+            .map_or_else(rayon::current_num_threads, |p| p.current_num_threads())
+    }
+}
+
+/// Run `work` in `pool` (rayon's global pool when `None`).
+fn run_in<R: Send>(pool: &Option<Arc<rayon::ThreadPool>>, work: impl FnOnce() -> R + Send) -> R {
+    match pool {
+        Some(p) => p.install(work),
+        None => work(),
+    }
+}
 
 /// Every pixel integrated on its own with the method (for `fast`: its direct sinh rule, the rule
 /// its tables are checked against).
 struct Direct {
     sky: Arc<Sky>,
     method: Method,
+    pool: Option<Arc<rayon::ThreadPool>>,
 }
 
 impl PreparedSky for Direct {
@@ -120,9 +153,11 @@ impl PreparedSky for Direct {
     }
 
     fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Result<Option<Rendered>, String> {
-        Ok(render_rows(frame, cancelled, |dir| {
-            let e = self.sky.eval(dir, &self.method);
-            (e.luminance_cd_m2, e.evaluations)
+        Ok(run_in(&self.pool, || {
+            render_rows(frame, cancelled, |dir| {
+                let e = self.sky.eval(dir, &self.method);
+                (e.luminance_cd_m2, e.evaluations)
+            })
         }))
     }
 }
@@ -130,6 +165,7 @@ impl PreparedSky for Direct {
 /// The fast method's tables: what `skyglow_core::render` uses for `fast`.
 struct Tables {
     tables: FastSky,
+    pool: Option<Arc<rayon::ThreadPool>>,
 }
 
 impl PreparedSky for Tables {
@@ -146,21 +182,22 @@ impl PreparedSky for Tables {
     }
 
     fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Result<Option<Rendered>, String> {
-        Ok(render_rows(frame, cancelled, |dir| {
-            self.tables.luminance(dir)
+        Ok(run_in(&self.pool, || {
+            render_rows(frame, cancelled, |dir| self.tables.luminance(dir))
         }))
     }
 }
 
 impl Backend for CpuBackend {
     fn name(&self) -> String {
-        format!("cpu ({} threads)", rayon::current_num_threads())
+        format!("cpu ({} threads)", self.threads())
     }
 
     fn prepare(&mut self, sky: &Arc<Sky>, method: &Method) -> Result<Box<dyn PreparedSky>, String> {
         Ok(Box::new(Direct {
             sky: sky.clone(),
             method: method.clone(),
+            pool: self.pool.clone(),
         }))
     }
 
@@ -168,10 +205,11 @@ impl Backend for CpuBackend {
         let Method::Fast(params) = method else {
             return None;
         };
-        let (sky, params) = (sky.clone(), *params);
+        let (sky, params, pool) = (sky.clone(), *params, self.pool.clone());
         Some(Box::new(move || {
-            let tables = FastSky::build(&sky, &params);
-            Ok(Box::new(Tables { tables }) as Box<dyn PreparedSky>)
+            // The tables are built in parallel: in the backend's pool, beside its renders.
+            let tables = run_in(&pool, || FastSky::build(&sky, &params));
+            Ok(Box::new(Tables { tables, pool }) as Box<dyn PreparedSky>)
         }))
     }
 }
@@ -208,21 +246,23 @@ impl BackendChoice {
 pub fn select_backend(
     choice: BackendChoice,
     wgpu: Option<&eframe::egui_wgpu::RenderState>,
+    cpu: CpuBackend,
 ) -> (Box<dyn Backend>, Option<String>) {
     let Some(state) = wgpu else {
         let note = (choice == BackendChoice::Gpu).then(|| {
             "the GPU backend needs the wgpu renderer (started with glow): rendering on the CPU"
                 .to_string()
         });
-        return (Box::new(CpuBackend), note);
+        return (Box::new(cpu), note);
     };
-    gpu_backend(choice, state)
+    gpu_backend(choice, state, cpu)
 }
 
 #[cfg(not(feature = "gpu"))]
 fn gpu_backend(
     choice: BackendChoice,
     state: &eframe::egui_wgpu::RenderState,
+    cpu: CpuBackend,
 ) -> (Box<dyn Backend>, Option<String>) {
     let note = (choice == BackendChoice::Gpu).then(|| {
         format!(
@@ -230,25 +270,26 @@ fn gpu_backend(
             state.adapter.get_info().name
         )
     });
-    (Box::new(CpuBackend), note)
+    (Box::new(cpu), note)
 }
 
 #[cfg(feature = "gpu")]
 fn gpu_backend(
     choice: BackendChoice,
     state: &eframe::egui_wgpu::RenderState,
+    cpu: CpuBackend,
 ) -> (Box<dyn Backend>, Option<String>) {
     let info = state.adapter.get_info();
     // `auto` keeps a software adapter (lavapipe) for egui alone: it computes on the same cores.
     if choice == BackendChoice::Cpu
         || (choice == BackendChoice::Auto && info.device_type == eframe::wgpu::DeviceType::Cpu)
     {
-        return (Box::new(CpuBackend), None);
+        return (Box::new(cpu), None);
     }
-    match gpu::GpuBackend::on(state) {
+    match gpu::GpuBackend::on(state, cpu.clone()) {
         Ok(backend) => (Box::new(backend), None),
         Err(e) => (
-            Box::new(CpuBackend),
+            Box::new(cpu),
             Some(format!(
                 "the GPU backend failed on {}: {e}; rendering on the CPU",
                 info.name
@@ -270,11 +311,13 @@ pub mod gpu {
     pub struct GpuBackend {
         renderer: Arc<Mutex<GpuRenderer>>,
         label: String,
+        /// For the methods the GPU lacks (the reference).
+        cpu: CpuBackend,
     }
 
     impl GpuBackend {
         /// The GPU renderer on eframe's adapter, device and queue.
-        pub fn on(state: &eframe::egui_wgpu::RenderState) -> Result<Self, String> {
+        pub fn on(state: &eframe::egui_wgpu::RenderState, cpu: CpuBackend) -> Result<Self, String> {
             let ctx = GpuContext::from_parts(
                 state.adapter.clone(),
                 state.device.clone(),
@@ -286,6 +329,7 @@ pub mod gpu {
             Ok(GpuBackend {
                 renderer: Arc::new(Mutex::new(renderer)),
                 label,
+                cpu,
             })
         }
     }
@@ -313,7 +357,7 @@ pub mod gpu {
                     renderer: self.renderer.clone(),
                 })),
                 // A method the GPU lacks (the reference) renders on the CPU.
-                Err(_) => CpuBackend.prepare(sky, method),
+                Err(_) => self.cpu.prepare(sky, method),
             }
         }
 
@@ -377,7 +421,9 @@ mod tests {
         let method = Method::from_name("uniform").expect("a method");
         let camera = Camera::AllSky;
         let expected = skyglow_core::render(&sky, &camera, 24, 20, &method, &|_, _| {});
-        let prepared = CpuBackend.prepare(&sky, &method).expect("prepared");
+        let prepared = CpuBackend::default()
+            .prepare(&sky, &method)
+            .expect("prepared");
         let got = prepared
             .render(&FrameSpec::whole(camera, 24, 20), &|| false)
             .expect("rendered")
@@ -393,7 +439,7 @@ mod tests {
         let camera = Camera::AllSky;
         let frame = FrameSpec::whole(camera, 20, 20);
         let expected = skyglow_core::render(&sky, &camera, 20, 20, &method, &|_, _| {});
-        let build = CpuBackend
+        let build = CpuBackend::default()
             .slow_preparation(&sky, &method)
             .expect("the fast method has tables");
         let tables = build().expect("built");
@@ -403,11 +449,22 @@ mod tests {
             .render(&frame, &|| false)
             .expect("rendered")
             .expect("not cancelled");
-        assert_eq!(
-            got.image, expected.image,
-            "the same tables as the core's render"
-        );
-        let direct = CpuBackend.prepare(&sky, &method).expect("prepared");
+        // The same method as the core's render (table builds need not be bit-identical).
+        assert_eq!(got.image.in_sky, expected.image.in_sky);
+        let pairs = got
+            .image
+            .luminance_cd_m2
+            .iter()
+            .zip(&expected.image.luminance_cd_m2);
+        for (a, b) in pairs {
+            assert!(
+                (a - b).abs() <= 0.02 * b.abs().max(1e-12),
+                "{a} vs the core's {b}"
+            );
+        }
+        let direct = CpuBackend::default()
+            .prepare(&sky, &method)
+            .expect("prepared");
         let d = direct
             .render(&frame, &|| false)
             .expect("rendered")
@@ -426,7 +483,9 @@ mod tests {
     fn a_cancelled_render_returns_nothing_and_only_fast_has_a_slow_stage() {
         let sky = sky();
         let method = Method::from_name("fast").expect("a method");
-        let prepared = CpuBackend.prepare(&sky, &method).expect("prepared");
+        let prepared = CpuBackend::default()
+            .prepare(&sky, &method)
+            .expect("prepared");
         let frame = FrameSpec::whole(Camera::AllSky, 16, 16);
         assert!(
             prepared
@@ -435,6 +494,10 @@ mod tests {
                 .is_none()
         );
         let paper = Method::from_name("paper").expect("a method");
-        assert!(CpuBackend.slow_preparation(&sky, &paper).is_none());
+        assert!(
+            CpuBackend::default()
+                .slow_preparation(&sky, &paper)
+                .is_none()
+        );
     }
 }

@@ -6,7 +6,7 @@ use clap::Parser;
 use eframe::egui;
 use skyglow_core::methods::METHOD_NAMES;
 use skyglow_viewer::app::{AppOptions, Outcome, ViewerApp};
-use skyglow_viewer::backend::{BackendChoice, select_backend};
+use skyglow_viewer::backend::{BackendChoice, CpuBackend, select_backend};
 use skyglow_viewer::display::DisplayMode;
 use skyglow_viewer::screenshot::ScreenshotPlan;
 use skyglow_viewer::state::ViewerState;
@@ -51,6 +51,10 @@ struct Args {
     /// The display to start with.
     #[arg(long, default_value = "false-colour", value_parser = ["false-colour", "tone-mapped"])]
     display: String,
+    /// Threads that render and build tables (default: all cores but one, which is left to the
+    /// window).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
     /// Window size in points, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x800", value_parser = parse_size)]
     window: (f32, f32),
@@ -108,6 +112,10 @@ fn run(args: Args) -> anyhow::Result<Option<String>> {
         .set_method(&args.method)
         .map_err(|e| anyhow!("--method: {e}"))?;
     let choice = BackendChoice::from_name(&args.backend).ok_or_else(|| anyhow!("backend"))?;
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
+    });
+    let cpu = CpuBackend::with_threads(threads).map_err(|e| anyhow!("--threads: {e}"))?;
     let screenshot = args.screenshot.map(|path| ScreenshotPlan {
         sidecar_path: args
             .sidecar
@@ -147,7 +155,7 @@ fn run(args: Args) -> anyhow::Result<Option<String>> {
                 }
                 None => "glow".to_string(),
             };
-            let (backend, note) = select_backend(choice, wgpu);
+            let (backend, note) = select_backend(choice, wgpu, cpu);
             let app_options = AppOptions {
                 screenshot,
                 exit_after_render,

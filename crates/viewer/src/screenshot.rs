@@ -67,6 +67,12 @@ pub struct Sidecar {
     pub toward: Option<SidecarPoint>,
     /// The opposite azimuth.
     pub away: Option<SidecarPoint>,
+    /// Frames the window drew before the screenshot.
+    pub ui_frames: u64,
+    /// The longest time the window spent drawing one frame, ms (renders run elsewhere).
+    pub ui_longest_frame_ms: f64,
+    /// The longest gap between two frames, ms (how long the window was ever unresponsive).
+    pub ui_longest_gap_ms: f64,
 }
 
 /// The luminance of `frame`'s image in `dir` and where `dir` lies in its window (u, v in [0, 1]).
@@ -191,7 +197,7 @@ mod tests {
         let sky = std::sync::Arc::new(Sky::new(&scene));
         let method = Method::from_name("fast").expect("a method");
         let spec = SkyView::default().frame(64, 64);
-        let mut backend = CpuBackend;
+        let mut backend = CpuBackend::default();
         let backend_name = backend.name();
         // The direct rule: no tables to build.
         let prepared = backend.prepare(&sky, &method).expect("prepared");

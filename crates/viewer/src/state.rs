@@ -801,7 +801,9 @@ mod tests {
         );
         let request = state.render_request(frame);
         let sky = std::sync::Arc::new(Sky::new(&request.scene));
-        let prepared = CpuBackend.prepare(&sky, &request.method).expect("prepared");
+        let prepared = CpuBackend::default()
+            .prepare(&sky, &request.method)
+            .expect("prepared");
         prepared
             .render(&request.frame, &|| false)
             .expect("rendered")

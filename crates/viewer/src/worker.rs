@@ -658,7 +658,7 @@ mod tests {
     }
 
     fn spawn() -> RenderWorker {
-        RenderWorker::spawn(Box::new(CpuBackend), Box::new(|| {})).expect("thread")
+        RenderWorker::spawn(Box::new(CpuBackend::default()), Box::new(|| {})).expect("thread")
     }
 
     /// Events until `done` says so (or a generous time has passed: a failure, not a timing).

@@ -269,6 +269,9 @@ fn the_glow_comparator_fails_when_the_city_is_on_the_dark_side() {
         bright_city: Some("X".into()),
         toward: Some(point(20.0)),
         away: Some(point(80.0)),
+        ui_frames: 0,
+        ui_longest_frame_ms: 0.0,
+        ui_longest_gap_ms: 0.0,
     };
     assert!(glow_points_toward_the_city(&image, &sidecar, 25.0).is_ok());
     std::mem::swap(&mut sidecar.toward, &mut sidecar.away);
