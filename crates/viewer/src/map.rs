@@ -62,6 +62,8 @@ pub struct MapState {
     pub zoom: f32,
     /// The city being dragged and the projection frozen for the drag.
     dragging: Option<(usize, MapProjection)>,
+    /// The projection of the last frame drawn.
+    pub last: Option<MapProjection>,
 }
 
 impl MapState {
@@ -70,6 +72,7 @@ impl MapState {
         MapState {
             zoom: 1.0,
             dragging: None,
+            last: None,
         }
     }
 }
@@ -108,6 +111,7 @@ pub fn show(ui: &mut egui::Ui, state: &mut ViewerState, map: &mut MapState) {
         points_per_km: 0.5 * rect.width().min(rect.height()) / extent as f32 * map.zoom,
     };
     let projection = map.dragging.map_or(fitted, |(_, p)| p);
+    map.last = Some(projection);
     let screen: Vec<Pos2> = cities
         .iter()
         .map(|([e, n], _)| projection.to_screen(*e, *n))
