@@ -178,6 +178,7 @@ impl RenderWorker {
             current: None,
             building: false,
             queued_build: None,
+            finest_sent: None,
         };
         std::thread::Builder::new()
             .name("skyglow-render".into())
@@ -268,6 +269,9 @@ struct Worker {
     building: bool,
     /// The newest slow preparation waiting for the running one to end.
     queued_build: Option<(u64, Method, Preparation)>,
+    /// The finest level sent for a generation: a render of it again (with the tables) starts
+    /// finer, never showing a coarser image than the one on screen.
+    finest_sent: Option<(u64, usize)>,
 }
 
 /// The pixels checked against the reference: the brightest and the faintest sky pixel and a 3×3
@@ -532,7 +536,12 @@ impl Worker {
         let latest = self.latest.clone();
         let cancelled = move || latest.load(Ordering::SeqCst) != generation;
         let (events, notify) = (&self.events, &self.notify);
-        let scales = progressive_scales(request.frame.pixels(), current.pace);
+        let mut scales = progressive_scales(request.frame.pixels(), current.pace);
+        if let Some((g, finest)) = self.finest_sent
+            && g == generation
+        {
+            scales.retain(|&s| s < finest);
+        }
         for (level, scale) in scales.into_iter().enumerate() {
             if cancelled() {
                 return None;
@@ -587,6 +596,7 @@ impl Worker {
                 return None;
             }
             notify();
+            self.finest_sent = Some((generation, scale));
             if final_image.is_some() {
                 return final_image;
             }
@@ -752,23 +762,36 @@ mod tests {
         let g = worker.submit(request(frame, 1, "fast"));
         let events = wait_until(
             &worker,
-            |e| matches!(e, WorkerEvent::Frame(f) if f.is_final && f.method.ends_with("tables")),
+            |e| matches!(e, WorkerEvent::Prepared(p) if p.stage == "tables"),
         );
-        let stages: Vec<(&str, Option<f64>)> = events
+        let stages: Vec<(&str, Option<f64>, bool)> = events
             .iter()
             .filter_map(|e| match e {
-                WorkerEvent::Prepared(p) => Some((p.stage.as_str(), p.estimated_error)),
+                WorkerEvent::Prepared(p) => {
+                    Some((p.stage.as_str(), p.estimated_error, p.more_to_come))
+                }
                 _ => None,
             })
             .collect();
-        assert_eq!(stages.first().map(|s| s.0), Some("direct"));
+        assert_eq!(stages.first(), Some(&("direct", None, true)), "{stages:?}");
         assert!(
-            stages.iter().any(|(s, e)| *s == "tables" && e.is_some()),
+            stages
+                .last()
+                .is_some_and(|(s, e, more)| *s == "tables" && e.is_some() && !more),
             "{stages:?}"
         );
         let f = frames(&events);
         assert!(f.iter().all(|f| f.generation == g));
         assert!(f.first().is_some_and(|f| f.method.ends_with("direct")));
+        // Never a coarser image for the same request once a finer one was shown.
+        let scales: Vec<usize> = f.iter().map(|f| f.scale).collect();
+        assert!(scales.windows(2).all(|w| w[1] < w[0]), "{scales:?}");
+        // The next view of the same sky renders from the tables.
+        let moved = FrameSpec::whole(Camera::from_name("perspective").expect("camera"), 32, 32);
+        let g2 = worker.submit(request(moved, 1, "fast"));
+        let events = wait_until(&worker, is_final_of(g2));
+        let last = frames(&events).pop().expect("a frame").clone();
+        assert!(last.method.ends_with("tables"), "{}", last.method);
     }
 
     #[test]
