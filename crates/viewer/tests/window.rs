@@ -7,6 +7,7 @@
 //! SKYGLOW_REQUIRE_DISPLAY or SKYGLOW_REQUIRE_GPU is set: then they fail.
 
 use skyglow_viewer::screenshot::Sidecar;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -30,7 +31,9 @@ fn xvfb_run() -> Option<PathBuf> {
         "xvfb-run is not installed but SKYGLOW_REQUIRE_DISPLAY / SKYGLOW_REQUIRE_GPU is set: \
          apt-get install xvfb xauth"
     );
-    eprintln!(
+    // Straight to the process's stderr: the test harness captures `eprintln!` of passing tests.
+    let _ = writeln!(
+        std::io::stderr(),
         "\n*** SKIPPED: the window test needs xvfb-run (apt-get install xvfb xauth); \
          set SKYGLOW_REQUIRE_DISPLAY=1 to make this a failure ***\n"
     );
