@@ -152,13 +152,39 @@ pub fn auto_exposure(image: &Image) -> f64 {
     0.18 / (sum / n as f64).exp()
 }
 
+/// Pixels sampled for the automatic range: the core sorts every sky pixel, which takes the
+/// window tens of milliseconds on a large view; a regular sample of this many finds the same
+/// whole-magnitude range.
+const RANGE_SAMPLES: usize = 20_000;
+
+/// The core's `MagnitudeRange::covering` of a regular sample of `image` (all of a small one).
+pub fn covering_range(image: &Image) -> MagnitudeRange {
+    let n = image.luminance_cd_m2.len();
+    let step = n.div_ceil(RANGE_SAMPLES).max(1);
+    if step == 1 {
+        return MagnitudeRange::covering(image);
+    }
+    let sample = Image {
+        width: n.div_ceil(step),
+        height: 1,
+        luminance_cd_m2: image
+            .luminance_cd_m2
+            .iter()
+            .step_by(step)
+            .copied()
+            .collect(),
+        in_sky: image.in_sky.iter().step_by(step).copied().collect(),
+    };
+    MagnitudeRange::covering(&sample)
+}
+
 /// The image as RGBA pixels (row-major, top-left first) and the scale used.
 pub fn colourize(image: &Image, settings: &DisplaySettings, palette: &Palette) -> (Vec<u8>, Scale) {
     let mut rgba = Vec::with_capacity(image.luminance_cd_m2.len() * 4);
     match settings.mode {
         DisplayMode::FalseColour => {
             let range = if settings.auto_range {
-                MagnitudeRange::covering(image)
+                covering_range(image)
             } else {
                 settings.range
             };
@@ -241,6 +267,24 @@ mod tests {
             assert!(l[0] < l[1] && l[1] < l[2], "{mode:?}: {l:?}");
             assert_eq!(&rgba[12..16], &OFF_SKY, "below the horizon is transparent");
         }
+    }
+
+    #[test]
+    fn the_sampled_range_matches_the_cores_on_a_large_image() {
+        let (w, h) = (400, 300);
+        let luminance: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                1e-5 * (1.0 + 0.05 * x + 0.02 * y).powi(2)
+            })
+            .collect();
+        let image = Image {
+            width: w,
+            height: h,
+            luminance_cd_m2: luminance,
+            in_sky: vec![true; w * h],
+        };
+        assert_eq!(covering_range(&image), MagnitudeRange::covering(&image));
     }
 
     #[test]
