@@ -216,7 +216,11 @@ fn camera_direction(cam: GpuCamera, x: u32, y: u32, width: u32, height: u32) -> 
         let dx = ox / radius;
         let dy = oy / radius;
         let r = min(sqrt(dx * dx + dy * dy), 1.0);
-        return PixelDirection(true, min(r * FRAC_PI_2, HORIZON_ZENITH), rem_euclid_tau(atan2(-dx, dy)));
+        var azimuth = 0.0;
+        if dx != 0.0 || dy != 0.0 {
+            azimuth = rem_euclid_tau(atan2(-dx, dy));
+        }
+        return PixelDirection(true, min(r * FRAC_PI_2, HORIZON_ZENITH), azimuth);
     }
     if cam.kind == CAMERA_PANORAMA {
         let azimuth = px / w * TAU;
@@ -237,12 +241,10 @@ fn camera_direction(cam: GpuCamera, x: u32, y: u32, width: u32, height: u32) -> 
     let d0 = focal * forward.x + sx * right.x + sy * up.x;
     let d1 = focal * forward.y + sx * right.y + sy * up.y;
     let d2 = focal * forward.z + sx * right.z + sy * up.z;
-    let norm = sqrt(d0 * d0 + d1 * d1 + d2 * d2);
-    let up_component = d2 / norm;
-    if up_component < 0.0 {
+    if d2 < 0.0 {
         return none;
     }
-    return PixelDirection(true, min(acos(clamp(up_component, -1.0, 1.0)), HORIZON_ZENITH),
+    return PixelDirection(true, min(atan2(sqrt(d0 * d0 + d1 * d1), d2), HORIZON_ZENITH),
                           rem_euclid_tau(atan2(d0, d1)));
 }
 

@@ -9,14 +9,15 @@ use skyglow_core::{Camera, Method, Scene};
 /// city, 1 km from its centre. Standard atmosphere, every effect on (curved Earth, double
 /// scattering, aerosols, disks).
 pub fn hard_scene() -> Scene {
-    let mut scene = Scene::default();
-    scene.cities = vec![
-        City::point("far", 120.0, 90.0, 2.0e6),
-        City::point("horizon", -38.0, 12.0, 3.0e5),
-        City::point("near", 0.9, -1.2, 2.0e4),
-        City::point("home", 1.0, 0.0, 5.0e4).with_radius(3.0),
-    ];
-    scene
+    Scene {
+        cities: vec![
+            City::point("far", 120.0, 90.0, 2.0e6),
+            City::point("horizon", -38.0, 12.0, 3.0e5),
+            City::point("near", 0.9, -1.2, 2.0e4),
+            City::point("home", 1.0, 0.0, 5.0e4).with_radius(3.0),
+        ],
+        ..Scene::default()
+    }
 }
 
 /// The hard scene seen from a hill 2 km above the cities, on a flat Earth without double
@@ -40,15 +41,22 @@ pub fn horizon_camera() -> Camera {
 }
 
 /// The method called `name` with a coarse disk rule (4 × 3 nodes per piece, or the fast method's
-/// coarsest, tolerance 0.05): the hard scenes' disk city would otherwise cost the CPU reference
-/// minutes per image. Both backends get the same rule, so parity is unaffected.
+/// coarsest, tolerance 0.05) and, for `paper`, at most 256 initial intervals per line: the hard
+/// scenes' disk city (elements a few hundred metres from the observer, each with thousands of
+/// D/4 intervals out to the horizon) would otherwise cost the CPU reference minutes per image,
+/// and lavapipe more loop iterations per invocation than it allows. Both backends get the same
+/// settings, so parity is unaffected.
 pub fn hard_method(name: &str) -> Option<Method> {
     let disk = DiskRule {
         azimuth_nodes: 4,
         radial_nodes: 3,
     };
     match Method::from_name(name)? {
-        Method::Paper(p) => Some(Method::Paper(PaperParams { disk, ..p })),
+        Method::Paper(p) => Some(Method::Paper(PaperParams {
+            disk,
+            max_initial_intervals: 256,
+            ..p
+        })),
         Method::Uniform(p) => Some(Method::Uniform(UniformParams { disk, ..p })),
         Method::Fast(_) => Some(Method::Fast(FastParams { tolerance: 0.05 })),
         other => Some(other),

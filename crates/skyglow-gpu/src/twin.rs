@@ -1301,10 +1301,17 @@ pub fn camera_direction(
         }
         let (dx, dy) = (ox / radius, oy / radius);
         let r = (dx * dx + dy * dy).sqrt().min(1.0);
+        // The centre pixel of an odd image looks at the zenith, where atan2(0, 0) is the
+        // driver's choice: the core's is 0.
+        let azimuth = if dx == 0.0 && dy == 0.0 {
+            0.0
+        } else {
+            rem_euclid_tau((-dx).atan2(dy))
+        };
         PixelDirection {
             in_sky: true,
             zenith: (r * FRAC_PI_2).min(HORIZON_ZENITH),
-            azimuth: rem_euclid_tau((-dx).atan2(dy)),
+            azimuth,
         }
     } else if cam.kind == tag::CAMERA_PANORAMA {
         let azimuth = px / w * TAU;
@@ -1326,14 +1333,14 @@ pub fn camera_direction(
         let d0 = focal * forward[0] + sx * right[0] + sy * up[0];
         let d1 = focal * forward[1] + sx * right[1] + sy * up[1];
         let d2 = focal * forward[2] + sx * right[2] + sy * up[2];
-        let norm = (d0 * d0 + d1 * d1 + d2 * d2).sqrt();
-        let up_component = d2 / norm;
-        if up_component < 0.0 {
+        if d2 < 0.0 {
             return none;
         }
+        // The core's acos(d2/|d|) as atan2, which keeps f32 accuracy near the zenith (and does
+        // not depend on a driver's acos).
         PixelDirection {
             in_sky: true,
-            zenith: up_component.clamp(-1.0, 1.0).acos().min(HORIZON_ZENITH),
+            zenith: (d0 * d0 + d1 * d1).sqrt().atan2(d2).min(HORIZON_ZENITH),
             azimuth: rem_euclid_tau(d0.atan2(d1)),
         }
     }

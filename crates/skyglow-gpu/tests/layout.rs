@@ -55,7 +55,10 @@ macro_rules! members {
     };
 }
 
-fn rust_layouts() -> Vec<(&'static str, Vec<(&'static str, usize)>, usize)> {
+/// A Rust struct's name, its (member, offset) list and its size.
+type RustLayout = (&'static str, Vec<(&'static str, usize)>, usize);
+
+fn rust_layouts() -> Vec<RustLayout> {
     vec![
         members!(GpuOptics {
             lambertian_cd,

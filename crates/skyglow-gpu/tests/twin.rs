@@ -90,7 +90,7 @@ fn scalar_tables() -> Vec<(Table, f64, f64, &'static str)> {
         0.0, 1.0, 5.0, 9.999, 10.001, 30.0, 60.0, 89.999, 90.001, 110.0, 123.999, 124.001, 150.0,
         179.0, 180.0,
     ] {
-        let r = r32((w as f64).to_radians());
+        let r = r32(f64::to_radians(w));
         phase.push(
             rel(
                 f64::from(twin::rayleigh_phase(r.cos() as f32)),

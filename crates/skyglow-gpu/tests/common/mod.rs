@@ -114,3 +114,111 @@ impl Table {
 }
 
 pub const TABLE_HEADER: &str = "| what                               | cases  |   mean    |    p99    |    max    | worst case";
+
+/// The core's luminance of `dir` exactly as `Sky::eval` computes it, except that each line's first
+/// sample at u0 is taken at the right limit: where the core's s cos ψ = plane + u0·rise rounds to
+/// a tiny negative number (a coin flip of f64 rounding), its `uniform` and `paper` samplers drop
+/// the sample at u0; u0 is moved up by an ulp or a few until the integrand there is the limit from
+/// above, as the GPU (which measures s cos ψ from u0) always takes it. Only that sample changes.
+pub fn core_luminance_right_limit(
+    sky: &skyglow_core::Sky,
+    dir: skyglow_core::Direction,
+    method: &skyglow_core::Method,
+) -> (f64, u64) {
+    use skyglow_core::disk::Disk;
+    use skyglow_core::geometry::ElementPosition;
+    use skyglow_core::integrand::LineIntegrand;
+    use skyglow_core::methods::{LineContext, line_integral};
+    use skyglow_core::sky::wrap_angle;
+    let mut total = 0.0;
+    let mut evaluations = 0;
+    if !dir.is_above_horizon() {
+        return (0.0, 0);
+    }
+    for (city, &on) in sky.cities.iter().zip(&sky.simulated) {
+        if !on {
+            continue;
+        }
+        let zenith = dir.zenith_rad;
+        let beta = wrap_angle(dir.azimuth_rad - city.azimuth_rad);
+        let element = |rho: f64, alpha: f64| {
+            let beta_el = wrap_angle(beta - alpha);
+            let position = ElementPosition {
+                distance_km: rho,
+                observer_height_km: city.observer_height_km,
+            };
+            let mut integrand = LineIntegrand::new(&city.optics, zenith, beta_el, position);
+            let line = &mut integrand.line;
+            if line.visible && line.start_km > 0.0 {
+                for _ in 0..8 {
+                    let s = line.start_km;
+                    let p = line.at(s);
+                    if p.cos_psi >= 0.0 {
+                        break;
+                    }
+                    line.start_km = s.next_up();
+                }
+            }
+            let context = LineContext {
+                zenith,
+                beta: beta_el,
+                position,
+            };
+            line_integral(method, &integrand, &context)
+        };
+        let r = match city.disk_radius_km {
+            None => element(city.distance_km, 0.0),
+            Some(radius_km) => Disk {
+                centre_distance_km: city.distance_km,
+                radius_km,
+            }
+            .integrate_fixed(beta, method.disk_rule(), &element),
+        };
+        total += r.value * skyglow_core::units::CD_M2_PER_CD_KM2;
+        evaluations += r.evaluations;
+    }
+    (total, evaluations)
+}
+
+/// The image of [`core_luminance_right_limit`], rows in parallel.
+pub fn core_render_right_limit(
+    sky: &skyglow_core::Sky,
+    method: &skyglow_core::Method,
+    camera: &skyglow_core::Camera,
+    width: usize,
+    height: usize,
+) -> skyglow_core::Rendered {
+    use rayon::prelude::*;
+    let rows: Vec<(Vec<f32>, Vec<bool>, u64)> = (0..height)
+        .into_par_iter()
+        .map(|y| {
+            let mut lum = vec![0f32; width];
+            let mut sky_row = vec![false; width];
+            let mut n = 0;
+            for x in 0..width {
+                if let Some(dir) = camera.direction(x, y, width, height)
+                    && dir.is_above_horizon()
+                {
+                    let (v, e) = core_luminance_right_limit(sky, dir, method);
+                    lum[x] = v as f32;
+                    sky_row[x] = true;
+                    n += e;
+                }
+            }
+            (lum, sky_row, n)
+        })
+        .collect();
+    let mut image = skyglow_core::Image {
+        width,
+        height,
+        luminance_cd_m2: Vec::with_capacity(width * height),
+        in_sky: Vec::with_capacity(width * height),
+    };
+    let mut evaluations = 0;
+    for (l, s, n) in rows {
+        image.luminance_cd_m2.extend(l);
+        image.in_sky.extend(s);
+        evaluations += n;
+    }
+    skyglow_core::Rendered { image, evaluations }
+}

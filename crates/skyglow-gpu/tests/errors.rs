@@ -1,0 +1,198 @@
+//! What goes wrong goes wrong as a typed error, never a panic or a silent black image: methods
+//! without a GPU version, frames that make no sense, buffers larger than the adapter allows, a
+//! lost device. Also the `--backend` library call.
+
+mod common;
+
+use common::gpu;
+use skyglow_core::{Camera, Method, Scene, Sky};
+use skyglow_gpu::layout::UnsupportedMethod;
+use skyglow_gpu::{
+    Backend, Frame, GpuContext, GpuError, GpuRenderer, RendererOptions, TimingSource, UsedBackend,
+    render_with_backend,
+};
+
+#[test]
+fn the_reference_method_is_a_typed_error_on_the_gpu_and_runs_on_the_cpu_under_auto() {
+    let sky = Sky::new(&Scene::default());
+    let reference = Method::from_name("reference").expect("reference");
+    let auto = render_with_backend(
+        Backend::Auto,
+        &sky,
+        &Camera::AllSky,
+        8,
+        8,
+        &reference,
+        &|_, _| {},
+    )
+    .expect("auto falls back");
+    assert_eq!(auto.backend, UsedBackend::Cpu);
+    assert!(auto.note.is_some_and(|n| n.contains("reference")));
+    let Some(ctx) = gpu() else { return };
+    let mut r = GpuRenderer::new(ctx).expect("a renderer");
+    let e = r
+        .render(&sky, &Camera::AllSky, 8, 8, &reference)
+        .expect_err("no GPU reference");
+    assert_eq!(e, GpuError::UnsupportedMethod(UnsupportedMethod::Reference));
+    let e = render_with_backend(
+        Backend::Gpu,
+        &sky,
+        &Camera::AllSky,
+        8,
+        8,
+        &reference,
+        &|_, _| {},
+    )
+    .expect_err("no GPU reference");
+    assert!(matches!(e, GpuError::UnsupportedMethod(_)));
+}
+
+#[test]
+fn the_backend_call_gives_the_same_image_on_both_backends() {
+    let sky = Sky::new(&Scene::default());
+    let uniform = Method::from_name("uniform").expect("uniform");
+    let cpu = render_with_backend(
+        Backend::Cpu,
+        &sky,
+        &Camera::AllSky,
+        12,
+        12,
+        &uniform,
+        &|_, _| {},
+    )
+    .expect("cpu");
+    assert_eq!(cpu.backend, UsedBackend::Cpu);
+    assert_eq!(
+        cpu.rendered,
+        skyglow_core::render(&sky, &Camera::AllSky, 12, 12, &uniform, &|_, _| {})
+    );
+    let Some(_) = gpu() else { return };
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let on_gpu = render_with_backend(
+        Backend::Gpu,
+        &sky,
+        &Camera::AllSky,
+        12,
+        12,
+        &uniform,
+        &|d, n| {
+            assert!(d <= n);
+            done.store(d, std::sync::atomic::Ordering::Relaxed);
+        },
+    )
+    .expect("gpu");
+    assert_eq!(done.into_inner(), 12, "progress reaches the last row");
+    assert!(matches!(on_gpu.backend, UsedBackend::Gpu(_)));
+    assert_eq!(on_gpu.rendered.image.in_sky, cpu.rendered.image.in_sky);
+    let stats =
+        skyglow_gpu::parity::compare_images(&on_gpu.rendered.image, &cpu.rendered.image, 1e-6);
+    assert!(stats.max < 1e-3, "{}", stats.describe());
+    let timing = on_gpu.timing.expect("a GPU render is timed");
+    assert!(timing.gpu_seconds > 0.0);
+    if timing.adapter.timestamp_queries {
+        assert_eq!(timing.source, TimingSource::GpuTimestamps);
+    }
+    if timing.adapter.is_software {
+        assert!(
+            timing.adapter.label().contains("software"),
+            "{}",
+            timing.adapter.label()
+        );
+    }
+    assert_eq!(Backend::from_name("auto"), Some(Backend::Auto));
+    assert_eq!(Backend::from_name("vulkan"), None);
+}
+
+#[test]
+fn frames_that_make_no_sense_are_errors() {
+    let Some(ctx) = gpu() else { return };
+    let sky = Sky::new(&Scene::default());
+    let fast = Method::from_name("fast").expect("fast");
+    let mut r = GpuRenderer::new(ctx).expect("a renderer");
+    let frame = Frame::whole(Camera::AllSky, 8, 8);
+    assert_eq!(
+        r.render_frame(&frame, &|_, _| {}, &|| false)
+            .expect_err("not prepared"),
+        GpuError::NotPrepared
+    );
+    assert!(matches!(
+        r.render(&sky, &Camera::AllSky, 0, 8, &fast),
+        Err(GpuError::InvalidFrame(_))
+    ));
+    r.prepare(&sky, &fast).expect("prepares");
+    let outside = Frame {
+        x0: 5,
+        width: 4,
+        ..frame
+    };
+    assert!(matches!(
+        r.render_frame(&outside, &|_, _| {}, &|| false),
+        Err(GpuError::InvalidFrame(_))
+    ));
+    // A cancelled frame is `None`, not an image.
+    assert!(
+        r.render_frame(&frame, &|_, _| {}, &|| true)
+            .expect("no error")
+            .is_none()
+    );
+}
+
+#[test]
+fn buffers_beyond_the_adapters_binding_limit_are_typed_errors() {
+    let Some(ctx) = gpu() else { return };
+    let sky = Sky::new(&skyglow_gpu::scenes::hard_scene());
+    let uniform = skyglow_gpu::scenes::hard_method("uniform").expect("uniform");
+    // An adapter that allowed 256 bytes per binding cannot hold the four cities (320 bytes); one
+    // that allowed 512 holds them, but not the 63 items of one pixel (1008 bytes).
+    let tiny = |bytes| {
+        GpuRenderer::with_options(
+            ctx,
+            RendererOptions {
+                max_tile_bytes: Some(bytes),
+                ..RendererOptions::default()
+            },
+        )
+        .expect("a renderer")
+    };
+    let e = tiny(256)
+        .render(&sky, &Camera::AllSky, 4, 4, &uniform)
+        .expect_err("too large");
+    assert!(matches!(e, GpuError::BufferTooLarge { .. }), "{e}");
+    let mut r = tiny(512);
+    let e = r
+        .render(&sky, &Camera::AllSky, 4, 4, &uniform)
+        .expect_err("too large");
+    assert!(
+        matches!(&e, GpuError::BufferTooLarge { what, .. } if what.contains("line integrals")),
+        "{e}"
+    );
+    // The real limit: a frame too wide for 32-bit pixel indices is refused before anything is
+    // allocated.
+    let mut r = GpuRenderer::new(ctx).expect("a renderer");
+    let huge = r.render(&sky, &Camera::AllSky, 1 << 17, 1 << 16, &uniform);
+    assert!(matches!(huge, Err(GpuError::InvalidFrame(_))), "{huge:?}");
+}
+
+#[test]
+fn a_lost_device_is_an_error_not_a_panic() {
+    let Some(_) = gpu() else { return };
+    // A device of its own, so that losing it harms no other test.
+    let ctx = GpuContext::new().expect("a second device");
+    let sky = Sky::new(&Scene::default());
+    let fast = Method::from_name("fast").expect("fast");
+    let mut r = GpuRenderer::new(&ctx).expect("a renderer");
+    r.render(&sky, &Camera::AllSky, 4, 4, &fast)
+        .expect("renders before");
+    ctx.device().destroy();
+    let e = r
+        .render(&sky, &Camera::AllSky, 4, 4, &fast)
+        .expect_err("the device is gone");
+    assert!(
+        matches!(
+            e,
+            GpuError::DeviceLost { .. } | GpuError::Wgpu { .. } | GpuError::Poll(_)
+        ),
+        "{e}"
+    );
+    eprintln!("after destroy: {e}");
+}
