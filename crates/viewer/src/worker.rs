@@ -112,17 +112,27 @@ pub enum WorkerEvent {
 const FIRST_LEVEL_BUDGET_S: f64 = 0.04;
 
 /// While a slow preparation is on its way, no level estimated to take longer is started.
-const LEVEL_BUDGET_WHILE_PREPARING_S: f64 = 1.5;
+const LEVEL_BUDGET_WHILE_PREPARING_S: f64 = 0.3;
 
 /// The resolution divisors tried for the first level, coarsest first.
-const SCALES: [usize; 5] = [16, 8, 4, 2, 1];
+const SCALES: [usize; 6] = [32, 16, 8, 4, 2, 1];
+
+/// The first level while the speed is unknown: 1/8, or the coarsest when the renderer is known
+/// to be slow per pixel (a sky rendered directly while its tables are built).
+fn unknown_pace_scale(slow: bool) -> usize {
+    if slow { SCALES[0] } else { 8 }
+}
 
 /// The levels of a progressive render of `pixels` (at full resolution), coarsest first, ending at
-/// full resolution: the first is the finest whose estimated time fits the budget (1/8 while the
-/// speed is unknown), then each halves the divisor.
-pub fn progressive_scales(pixels: usize, seconds_per_pixel: Option<f64>) -> Vec<usize> {
+/// full resolution: the first is the finest whose estimated time fits the budget (`first` while
+/// the speed is unknown), then each halves the divisor.
+pub fn progressive_scales(
+    pixels: usize,
+    seconds_per_pixel: Option<f64>,
+    first: usize,
+) -> Vec<usize> {
     let first = match seconds_per_pixel {
-        None => 8,
+        None => first,
         Some(s) => SCALES
             .iter()
             .rev()
@@ -130,7 +140,7 @@ pub fn progressive_scales(pixels: usize, seconds_per_pixel: Option<f64>) -> Vec<
             .find(|&k| (pixels / (k * k)) as f64 * s <= FIRST_LEVEL_BUDGET_S)
             .unwrap_or(SCALES[0]),
     };
-    let mut scales = vec![first];
+    let mut scales = vec![first.max(1)];
     while let Some(&last) = scales.last()
         && last > 1
     {
@@ -536,7 +546,8 @@ impl Worker {
         let latest = self.latest.clone();
         let cancelled = move || latest.load(Ordering::SeqCst) != generation;
         let (events, notify) = (&self.events, &self.notify);
-        let mut scales = progressive_scales(request.frame.pixels(), current.pace);
+        let first = unknown_pace_scale(current.slow_pending);
+        let mut scales = progressive_scales(request.frame.pixels(), current.pace, first);
         if let Some((g, finest)) = self.finest_sent
             && g == generation
         {
@@ -644,13 +655,17 @@ mod tests {
 
     #[test]
     fn progressive_scales_start_coarse_and_end_at_full_resolution() {
-        assert_eq!(progressive_scales(640 * 480, None), vec![8, 4, 2, 1]);
+        assert_eq!(progressive_scales(640 * 480, None, 8), vec![8, 4, 2, 1]);
+        assert_eq!(
+            progressive_scales(640 * 480, None, unknown_pace_scale(true)),
+            vec![32, 16, 8, 4, 2, 1]
+        );
         // Fast enough to render everything at once within the budget.
-        assert_eq!(progressive_scales(100 * 100, Some(1e-7)), vec![1]);
+        assert_eq!(progressive_scales(100 * 100, Some(1e-7), 8), vec![1]);
         // Very slow: start at the coarsest level.
         assert_eq!(
-            progressive_scales(640 * 480, Some(1e-2)),
-            vec![16, 8, 4, 2, 1]
+            progressive_scales(640 * 480, Some(1e-2), 8),
+            vec![32, 16, 8, 4, 2, 1]
         );
     }
 
