@@ -7,7 +7,9 @@ use crate::render::parse_size;
 use crate::scene_arg;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use skyglow_core::bench::{ladder, measure, render_pixels, ErrorStats, Measurement, PixelSet, Setting, ERROR_FLOOR_CD_M2};
+use skyglow_core::bench::{
+    ERROR_FLOOR_CD_M2, ErrorStats, Measurement, PixelSet, Setting, ladder, measure, render_pixels,
+};
 use skyglow_core::methods::{FastParams, ReferenceParams};
 use skyglow_core::plan::{CityModel, Views};
 use skyglow_core::{Camera, Method, RenderPlan, Sky};
@@ -41,10 +43,18 @@ pub fn run(args: BenchArgs) -> Result<()> {
     // The compared pixels: all of them unless the reference is expensive (disks), then a stratified
     // grid of about 2000 (200 for --quick).
     let target = if args.quick { 200.0 } else { 2000.0 };
-    let total_sky = PixelSet::stratified(&camera, width, height, 1).indices.len();
-    let stride = if disks { ((total_sky as f64 / target).sqrt().ceil() as usize).max(1) } else { 1 };
+    let total_sky = PixelSet::stratified(&camera, width, height, 1)
+        .indices
+        .len();
+    let stride = if disks {
+        ((total_sky as f64 / target).sqrt().ceil() as usize).max(1)
+    } else {
+        1
+    };
     let pixels = PixelSet::stratified(&camera, width, height, stride);
-    let reference_method = Method::Reference(ReferenceParams { rel_tol: if args.quick { 1e-5 } else { 1e-7 } });
+    let reference_method = Method::Reference(ReferenceParams {
+        rel_tol: if args.quick { 1e-5 } else { 1e-7 },
+    });
     eprintln!(
         "bench: {} at {width}x{height} all-sky; reference ({}) at {} of {total_sky} sky pixels (every {stride}th in x and y)",
         named.name,
@@ -53,7 +63,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
     );
     let t0 = Instant::now();
     let reference = render_pixels(&sky, &camera, width, height, &reference_method, &pixels);
-    let reference_all_on = render_pixels(&all_on, &camera, width, height, &reference_method, &pixels);
+    let reference_all_on =
+        render_pixels(&all_on, &camera, width, height, &reference_method, &pixels);
     eprintln!("reference computed in {:.1} s", t0.elapsed().as_secs_f64());
 
     let settings = ladder(args.quick);
@@ -66,7 +77,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let mut rows = Vec::new();
     for setting in &settings {
         bar.set_message(format!("{} {}", setting.method, setting.label));
-        rows.push(bench_setting(&sky, &camera, width, height, setting, &pixels, &reference, runs, budget, "auto"));
+        rows.push(bench_setting(
+            &sky, &camera, width, height, setting, &pixels, &reference, runs, budget, "auto",
+        ));
         bar.inc(1);
     }
     // What the plan saves: the fast method at 1 % with every effect on, against the auto plan.
@@ -77,7 +90,18 @@ pub fn run(args: BenchArgs) -> Result<()> {
         paper_setting: false,
     };
     bar.set_message("fast with every effect on");
-    rows.push(bench_setting(&all_on, &camera, width, height, &fast_1, &pixels, &reference_all_on, runs, budget, "all effects on"));
+    rows.push(bench_setting(
+        &all_on,
+        &camera,
+        width,
+        height,
+        &fast_1,
+        &pixels,
+        &reference_all_on,
+        runs,
+        budget,
+        "all effects on",
+    ));
     bar.finish_and_clear();
 
     let plan_error = ErrorStats::compare(&reference, &reference_all_on, ERROR_FLOOR_CD_M2);
@@ -88,7 +112,11 @@ pub fn run(args: BenchArgs) -> Result<()> {
         w.write_all(csv.as_bytes()).map_err(|e| e.to_string())
     })?;
     let plot_path = out_dir.join("accuracy_vs_time.png");
-    crate::plot::accuracy_vs_time(&plot_path, &rows_for_plot(&rows), &format!("{} · {width}x{height} all-sky", named.name))?;
+    crate::plot::accuracy_vs_time(
+        &plot_path,
+        &rows_for_plot(&rows),
+        &format!("{} · {width}x{height} all-sky", named.name),
+    )?;
     print!("{}", table(&rows));
     print!("{}", summary(&rows, &plan, plan_error));
     eprintln!("wrote {} and {}", csv_path.display(), plot_path.display());
@@ -142,13 +170,29 @@ fn bench_setting(
         }
     }
     Row {
-        measurement: measure(sky, camera, width, height, setting, pixels, reference, runs, budget_s / 4.0),
+        measurement: measure(
+            sky,
+            camera,
+            width,
+            height,
+            setting,
+            pixels,
+            reference,
+            runs,
+            budget_s / 4.0,
+        ),
         timing: "frame",
         plan,
     }
 }
 
-fn results_csv(rows: &[Row], scene: &str, width: usize, height: usize, reference: &Method) -> String {
+fn results_csv(
+    rows: &[Row],
+    scene: &str,
+    width: usize,
+    height: usize,
+    reference: &Method,
+) -> String {
     let mut out = String::from(
         "scene,method,setting,paper_setting,plan,seconds_per_frame,timing,runs,evaluations_per_pixel,max_rel_error,p99_rel_error,mean_rel_error,max_mag_error,pixels_compared,floor_cd_m2,width,height,reference\n",
     );
@@ -198,11 +242,23 @@ fn table(rows: &[Row]) -> String {
     let _ = writeln!(
         out,
         "{:10} {:40} {:>11} {:>6} {:>10} {:>10} {:>10} {:>10} {:>9}",
-        "method", "setting", "s/frame", "runs", "evals/px", "max err", "p99 err", "mean err", "max mag"
+        "method",
+        "setting",
+        "s/frame",
+        "runs",
+        "evals/px",
+        "max err",
+        "p99 err",
+        "mean err",
+        "max mag"
     );
     for r in rows {
         let m = &r.measurement;
-        let label = format!("{}{}", m.setting.label, if m.setting.paper_setting { " *" } else { "" });
+        let label = format!(
+            "{}{}",
+            m.setting.label,
+            if m.setting.paper_setting { " *" } else { "" }
+        );
         let _ = writeln!(
             out,
             "{:10} {:40} {:>10.4}{} {:>6} {:>10.1} {:>10.2e} {:>10.2e} {:>10.2e} {:>9.4}",
@@ -218,24 +274,35 @@ fn table(rows: &[Row]) -> String {
             m.errors.max_mag
         );
     }
-    let _ = writeln!(out, "(* the paper's own setting; ~ extrapolated from the compared pixels)");
+    let _ = writeln!(
+        out,
+        "(* the paper's own setting; ~ extrapolated from the compared pixels)"
+    );
     out
 }
 
 fn summary(rows: &[Row], plan: &RenderPlan, plan_error: ErrorStats) -> String {
     let mut out = String::new();
     let auto: Vec<&Row> = rows.iter().filter(|r| r.plan == "auto").collect();
-    let paper = auto.iter().find(|r| r.measurement.setting.paper_setting && r.measurement.setting.method == "paper");
+    let paper = auto
+        .iter()
+        .find(|r| r.measurement.setting.paper_setting && r.measurement.setting.method == "paper");
     if let Some(p) = paper {
         let _ = writeln!(
             out,
             "paper's published setting: {:.4} s per frame, max error {:.2e} (p99 {:.2e}, mean {:.2e}, {:.3} mag)",
-            p.measurement.seconds, p.measurement.errors.max, p.measurement.errors.p99, p.measurement.errors.mean, p.measurement.errors.max_mag
+            p.measurement.seconds,
+            p.measurement.errors.max,
+            p.measurement.errors.p99,
+            p.measurement.errors.mean,
+            p.measurement.errors.max_mag
         );
         for bound in [0.01, 0.05] {
             let best = auto
                 .iter()
-                .filter(|r| r.measurement.setting.method == "fast" && r.measurement.errors.max <= bound)
+                .filter(|r| {
+                    r.measurement.setting.method == "fast" && r.measurement.errors.max <= bound
+                })
                 .min_by(|a, b| a.measurement.seconds.total_cmp(&b.measurement.seconds));
             match best {
                 Some(f) => {
@@ -249,13 +316,19 @@ fn summary(rows: &[Row], plan: &RenderPlan, plan_error: ErrorStats) -> String {
                     );
                 }
                 None => {
-                    let _ = writeln!(out, "fast reached no setting at <= {:.0}% max error", bound * 100.0);
+                    let _ = writeln!(
+                        out,
+                        "fast reached no setting at <= {:.0}% max error",
+                        bound * 100.0
+                    );
                 }
             }
         }
     }
     let on = rows.iter().find(|r| r.plan == "all effects on");
-    let auto_fast = auto.iter().find(|r| r.measurement.setting.method == "fast" && r.measurement.setting.label == "tolerance 0.01");
+    let auto_fast = auto.iter().find(|r| {
+        r.measurement.setting.method == "fast" && r.measurement.setting.label == "tolerance 0.01"
+    });
     if let (Some(on), Some(a)) = (on, auto_fast) {
         let _ = writeln!(
             out,

@@ -1,7 +1,7 @@
 //! The accuracy-against-time plot of the bench: log-log, one curve per method, the paper's own
 //! setting marked.
 
-use anyhow::{anyhow, Result};
+use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -46,12 +46,19 @@ pub fn accuracy_vs_time(path: &Path, points: &[Point], title: &str) -> Result<()
         t_max = 1.0;
     }
     let x_range = (t_min / 2.0).max(1e-6)..(t_max * 2.0);
-    let y_max = points.iter().map(|p| clamp(p.max_error)).fold(1e-3, f64::max) * 3.0;
+    let y_max = points
+        .iter()
+        .map(|p| clamp(p.max_error))
+        .fold(1e-3, f64::max)
+        * 3.0;
     {
         let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(format!("Accuracy against time: {title}"), ("sans-serif", 20))
+            .caption(
+                format!("Accuracy against time: {title}"),
+                ("sans-serif", 20),
+            )
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(72)
@@ -75,17 +82,29 @@ pub fn accuracy_vs_time(path: &Path, points: &[Point], title: &str) -> Result<()
             }
             seen.push(m);
             let c = colour(m);
-            let mut series: Vec<(f64, f64)> = points.iter().filter(|p| p.method == m).map(|p| (p.seconds, clamp(p.max_error))).collect();
+            let mut series: Vec<(f64, f64)> = points
+                .iter()
+                .filter(|p| p.method == m)
+                .map(|p| (p.seconds, clamp(p.max_error)))
+                .collect();
             series.sort_by(|a, b| a.0.total_cmp(&b.0));
             chart
                 .draw_series(LineSeries::new(series.clone(), c.stroke_width(2)))
                 .map_err(|e| anyhow!("plot: {e}"))?
                 .label(m.to_string())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                });
             for p in points.iter().filter(|p| p.method == m) {
                 let at = (p.seconds, clamp(p.max_error));
-                let style = if p.extrapolated { c.stroke_width(2) } else { c.filled() };
-                chart.draw_series(std::iter::once(Circle::new(at, 5, style))).map_err(|e| anyhow!("plot: {e}"))?;
+                let style = if p.extrapolated {
+                    c.stroke_width(2)
+                } else {
+                    c.filled()
+                };
+                chart
+                    .draw_series(std::iter::once(Circle::new(at, 5, style)))
+                    .map_err(|e| anyhow!("plot: {e}"))?;
             }
         }
         for p in points.iter().filter(|p| p.paper_setting) {
@@ -95,7 +114,11 @@ pub fn accuracy_vs_time(path: &Path, points: &[Point], title: &str) -> Result<()
                 .draw_series(std::iter::once(TriangleMarker::new(at, 12, c.filled())))
                 .map_err(|e| anyhow!("plot: {e}"))?;
             chart
-                .draw_series(std::iter::once(Text::new(format!("{} (published setting)", p.method), at, ("sans-serif", 14).into_font())))
+                .draw_series(std::iter::once(Text::new(
+                    format!("{} (published setting)", p.method),
+                    at,
+                    ("sans-serif", 14).into_font(),
+                )))
                 .map_err(|e| anyhow!("plot: {e}"))?;
         }
         chart

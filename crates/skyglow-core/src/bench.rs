@@ -3,7 +3,7 @@
 
 use crate::camera::Camera;
 use crate::methods::{FastParams, Method, PaperParams, ReferenceParams, UniformParams, UpperEnd};
-use crate::render::{render_with, Evaluator, Image};
+use crate::render::{Evaluator, Image, render_with};
 use crate::sky::Sky;
 use crate::units::cd_m2_to_mag_arcsec2;
 use rayon::prelude::*;
@@ -45,7 +45,10 @@ impl PixelSet {
         let mut indices = Vec::new();
         for y in (offset..height).step_by(stride) {
             for x in (offset..width).step_by(stride) {
-                if camera.direction(x, y, width, height).is_some_and(|d| d.is_above_horizon()) {
+                if camera
+                    .direction(x, y, width, height)
+                    .is_some_and(|d| d.is_above_horizon())
+                {
                     indices.push(y * width + x);
                 }
             }
@@ -64,7 +67,11 @@ impl ErrorStats {
             if r.is_nan() || r <= floor_cd_m2 {
                 continue;
             }
-            let e = if t.is_finite() { (t - r).abs() / r } else { f64::INFINITY };
+            let e = if t.is_finite() {
+                (t - r).abs() / r
+            } else {
+                f64::INFINITY
+            };
             rel.push(e);
             let dm = match (cd_m2_to_mag_arcsec2(t), cd_m2_to_mag_arcsec2(r)) {
                 (Some(a), Some(b)) => (a - b).abs(),
@@ -73,12 +80,24 @@ impl ErrorStats {
             max_mag = max_mag.max(dm);
         }
         if rel.is_empty() {
-            return ErrorStats { max: 0.0, p99: 0.0, mean: 0.0, max_mag: 0.0, pixels: 0 };
+            return ErrorStats {
+                max: 0.0,
+                p99: 0.0,
+                mean: 0.0,
+                max_mag: 0.0,
+                pixels: 0,
+            };
         }
         let mean = rel.iter().sum::<f64>() / rel.len() as f64;
         rel.sort_by(f64::total_cmp);
         let p99 = rel[((rel.len() as f64 * 0.99).ceil() as usize).clamp(1, rel.len()) - 1];
-        ErrorStats { max: rel[rel.len() - 1], p99, mean, max_mag, pixels: rel.len() }
+        ErrorStats {
+            max: rel[rel.len() - 1],
+            p99,
+            mean,
+            max_mag,
+            pixels: rel.len(),
+        }
     }
 }
 
@@ -98,12 +117,19 @@ pub struct Setting {
 /// The ladder of settings for every method (`quick`: a short one for CI).
 pub fn ladder(quick: bool) -> Vec<Setting> {
     let mut out = Vec::new();
-    let uniform_counts: &[usize] = if quick { &[30, 120] } else { &[10, 30, 100, 300, 1000] };
+    let uniform_counts: &[usize] = if quick {
+        &[30, 120]
+    } else {
+        &[10, 30, 100, 300, 1000]
+    };
     for &n in uniform_counts {
         out.push(Setting {
             method: "uniform",
             label: format!("{n} samples, D/20"),
-            value: Method::Uniform(UniformParams { samples: n, ..UniformParams::default() }),
+            value: Method::Uniform(UniformParams {
+                samples: n,
+                ..UniformParams::default()
+            }),
             paper_setting: n == 30,
         });
     }
@@ -122,7 +148,11 @@ pub fn ladder(quick: bool) -> Vec<Setting> {
             });
         }
     }
-    let thresholds: &[f64] = if quick { &[0.30] } else { &[0.50, 0.30, 0.10, 0.03] };
+    let thresholds: &[f64] = if quick {
+        &[0.30]
+    } else {
+        &[0.50, 0.30, 0.10, 0.03]
+    };
     for &t in thresholds {
         for horizon in [true, false] {
             if quick && !horizon {
@@ -130,8 +160,16 @@ pub fn ladder(quick: bool) -> Vec<Setting> {
             }
             out.push(Setting {
                 method: "paper",
-                label: format!("{:.0}% test, horizon rule {}", t * 100.0, if horizon { "on" } else { "off" }),
-                value: Method::Paper(PaperParams { threshold: t, horizon_rule: horizon, ..PaperParams::default() }),
+                label: format!(
+                    "{:.0}% test, horizon rule {}",
+                    t * 100.0,
+                    if horizon { "on" } else { "off" }
+                ),
+                value: Method::Paper(PaperParams {
+                    threshold: t,
+                    horizon_rule: horizon,
+                    ..PaperParams::default()
+                }),
                 paper_setting: horizon && (t - 0.30).abs() < 1e-9,
             });
         }
@@ -140,7 +178,10 @@ pub fn ladder(quick: bool) -> Vec<Setting> {
         out.push(Setting {
             method: "paper",
             label: "30% test, range 1.45 D (the baseline's)".into(),
-            value: Method::Paper(PaperParams { upper_end: UpperEnd::DistanceMultiple(1.45), ..PaperParams::default() }),
+            value: Method::Paper(PaperParams {
+                upper_end: UpperEnd::DistanceMultiple(1.45),
+                ..PaperParams::default()
+            }),
             paper_setting: false,
         });
     }
@@ -153,7 +194,11 @@ pub fn ladder(quick: bool) -> Vec<Setting> {
             paper_setting: false,
         });
     }
-    let fast_tols: &[f64] = if quick { &[0.05, 0.01] } else { &[0.1, 0.05, 0.02, 0.01, 0.003, 0.001, 3e-4] };
+    let fast_tols: &[f64] = if quick {
+        &[0.05, 0.01]
+    } else {
+        &[0.1, 0.05, 0.02, 0.01, 0.003, 0.001, 3e-4]
+    };
     for &t in fast_tols {
         out.push(Setting {
             method: "fast",
@@ -181,22 +226,46 @@ pub struct Measurement {
 }
 
 /// Render one frame with `method`, timed, tables built inside the timing.
-pub fn timed_frame(sky: &Sky, camera: &Camera, width: usize, height: usize, method: &Method) -> (Image, u64, f64) {
+pub fn timed_frame(
+    sky: &Sky,
+    camera: &Camera,
+    width: usize,
+    height: usize,
+    method: &Method,
+) -> (Image, u64, f64) {
     let start = Instant::now();
     let sky_pixels = PixelSet::stratified(camera, width, height, 1).indices.len();
     let evaluator = Evaluator::for_pixels(sky, method, sky_pixels);
-    let rendered = render_with(&evaluator, camera, width, height, &crate::render::no_progress);
-    (rendered.image, rendered.evaluations, start.elapsed().as_secs_f64())
+    let rendered = render_with(
+        &evaluator,
+        camera,
+        width,
+        height,
+        &crate::render::no_progress,
+    );
+    (
+        rendered.image,
+        rendered.evaluations,
+        start.elapsed().as_secs_f64(),
+    )
 }
 
 /// The luminance of `pixels` of a width × height `camera` image with `method`, in parallel.
-pub fn render_pixels(sky: &Sky, camera: &Camera, width: usize, height: usize, method: &Method, pixels: &PixelSet) -> Vec<f64> {
+pub fn render_pixels(
+    sky: &Sky,
+    camera: &Camera,
+    width: usize,
+    height: usize,
+    method: &Method,
+    pixels: &PixelSet,
+) -> Vec<f64> {
     pixels
         .indices
         .par_iter()
         .map(|&i| {
             let dir = camera.direction(i % width, i / width, width, height);
-            dir.map(|d| sky.eval(d, method).luminance_cd_m2).unwrap_or(0.0)
+            dir.map(|d| sky.eval(d, method).luminance_cd_m2)
+                .unwrap_or(0.0)
         })
         .collect()
 }
@@ -225,7 +294,11 @@ pub fn measure(
         times.push(first);
     }
     times.sort_by(f64::total_cmp);
-    let test: Vec<f64> = pixels.indices.iter().map(|&i| image.luminance_cd_m2[i] as f64).collect();
+    let test: Vec<f64> = pixels
+        .indices
+        .iter()
+        .map(|&i| image.luminance_cd_m2[i] as f64)
+        .collect();
     let sky_pixels = image.in_sky.iter().filter(|&&s| s).count().max(1);
     Measurement {
         setting: setting.clone(),
@@ -249,12 +322,20 @@ mod tests {
         test[437] *= 1.01;
         let s = ErrorStats::compare(&test, &reference, ERROR_FLOOR_CD_M2);
         assert!((s.max - 0.01).abs() < 1e-9, "max {}", s.max);
-        assert!((s.max_mag - 2.5 * 1.01f64.log10()).abs() < 1e-6, "mag {}", s.max_mag);
+        assert!(
+            (s.max_mag - 2.5 * 1.01f64.log10()).abs() < 1e-6,
+            "mag {}",
+            s.max_mag
+        );
         assert_eq!(s.pixels, 1000);
         assert!(s.mean > 0.0 && s.mean < 1e-4);
         // A NaN or infinite pixel is an infinite error, not a skipped one.
         test[3] = f64::NAN;
-        assert!(ErrorStats::compare(&test, &reference, ERROR_FLOOR_CD_M2).max.is_infinite());
+        assert!(
+            ErrorStats::compare(&test, &reference, ERROR_FLOOR_CD_M2)
+                .max
+                .is_infinite()
+        );
     }
 
     #[test]

@@ -28,15 +28,35 @@ struct Outer {
     breakpoints: Vec<f64>,
 }
 
+/// The elements under the line of sight's ground track are missed by it by only ρ |cos z| (ρ their
+/// ground distance), so their line integrals peak like 1/√((α − β)² + cos² z) in the element
+/// azimuth α: a ridge this wide (radians of α) on each side of the ground track gets pieces of its
+/// own, so that a fixed rule resolves it near the horizon.
+pub fn ridge_half_width(zenith: f64) -> f64 {
+    4.0 * zenith.cos().abs()
+}
+
+/// Ridges wider than this (radians) are smooth on the scale of a piece and need no pieces of their own.
+pub const RIDGE_MAX_HALF_WIDTH: f64 = 0.2;
+
 impl Disk {
-    fn outer(&self, beta: f64) -> Outer {
+    fn outer(&self, beta: f64, zenith: f64) -> Outer {
         let (d, r) = (self.centre_distance_km, self.radius_km);
+        let ridge = ridge_half_width(zenith);
+        let with_ridge = ridge < RIDGE_MAX_HALF_WIDTH;
         if d >= r {
             let mut points = vec![-FRAC_PI_2, 0.0, FRAC_PI_2];
             let s = d * beta.sin() / r;
             if beta.cos() > 0.0 && s.abs() < 1.0 {
-                points.push(s.asin());
+                let crossing = s.asin();
+                points.push(crossing);
+                if with_ridge {
+                    // dτ/dα at the crossing turns the ridge's width in α into one in τ.
+                    let width = ridge * beta.cos() * d / (r * crossing.cos()).max(1e-12);
+                    points.extend([crossing - width, crossing + width]);
+                }
             }
+            points.retain(|t| t.abs() <= FRAC_PI_2);
             points.sort_by(f64::total_cmp);
             points.dedup();
             Outer {
@@ -47,6 +67,10 @@ impl Disk {
             let mut points = vec![-PI, -FRAC_PI_2, 0.0, FRAC_PI_2, PI];
             let b = (beta + PI).rem_euclid(2.0 * PI) - PI;
             points.push(b);
+            if with_ridge {
+                points.extend([b - ridge, b + ridge]);
+            }
+            points.retain(|t| t.abs() <= PI);
             points.sort_by(f64::total_cmp);
             points.dedup();
             Outer {
@@ -83,10 +107,11 @@ impl Disk {
     pub fn integrate_adaptive(
         &self,
         beta: f64,
+        zenith: f64,
         rel_tol: f64,
         point: &dyn Fn(f64, f64) -> Integral,
     ) -> Integral {
-        let outer = self.outer(beta);
+        let outer = self.outer(beta, zenith);
         let evaluations = Cell::new(0u64);
         let worst_inner = Cell::new(0.0f64);
         let inner_tol = 0.25 * rel_tol;
@@ -124,8 +149,14 @@ impl Disk {
     /// pieces end where the line of sight's ground track crosses (where the elements' integrals peak
     /// like log |α − β| near the horizon) and at the observer (ρ log ρ), and the map's vanishing
     /// derivative there tames both, so that the rule's result varies smoothly with the direction.
-    pub fn integrate_fixed(&self, beta: f64, rule: DiskRule, point: &dyn Fn(f64, f64) -> Integral) -> Integral {
-        let outer = self.outer(beta);
+    pub fn integrate_fixed(
+        &self,
+        beta: f64,
+        zenith: f64,
+        rule: DiskRule,
+        point: &dyn Fn(f64, f64) -> Integral,
+    ) -> Integral {
+        let outer = self.outer(beta, zenith);
         let gl_outer = GaussLegendre::of_order(rule.azimuth_nodes);
         let gl_inner = GaussLegendre::of_order(rule.radial_nodes);
         let mut evaluations = 0u64;
@@ -186,17 +217,21 @@ mod tests {
                 centre_distance_km: d,
                 radius_km: 5.0,
             };
-            let a = disk.integrate_adaptive(beta, 1e-10, &unit);
-            assert!((a.value - 1.0).abs() < 1e-8, "adaptive d={d}: {}", a.value);
-            let f = disk.integrate_fixed(
-                beta,
-                DiskRule {
-                    azimuth_nodes: 8,
-                    radial_nodes: 4,
-                },
-                &unit,
-            );
-            assert!((f.value - 1.0).abs() < 1e-6, "fixed d={d}: {}", f.value);
+            // Looking up (no ridge pieces) and near the horizon (with them).
+            for zenith in [0.3, 1.56] {
+                let a = disk.integrate_adaptive(beta, zenith, 1e-10, &unit);
+                assert!((a.value - 1.0).abs() < 1e-8, "adaptive d={d}: {}", a.value);
+                let f = disk.integrate_fixed(
+                    beta,
+                    zenith,
+                    DiskRule {
+                        azimuth_nodes: 8,
+                        radial_nodes: 4,
+                    },
+                    &unit,
+                );
+                assert!((f.value - 1.0).abs() < 1e-6, "fixed d={d}: {}", f.value);
+            }
         }
     }
 
@@ -213,7 +248,7 @@ mod tests {
                 centre_distance_km: d,
                 radius_km: 5.0,
             };
-            let a = disk.integrate_adaptive(0.4, 1e-10, &sq);
+            let a = disk.integrate_adaptive(0.4, 1.5, 1e-10, &sq);
             assert!(
                 (a.value - (d * d + 12.5)).abs() < 1e-7 * (d * d + 12.5),
                 "d={d}: {}",

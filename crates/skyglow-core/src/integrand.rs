@@ -209,7 +209,7 @@ impl<'a> LineIntegrand<'a> {
     }
 
     /// Where the integrand is not smooth or changes scale, in increasing order from u0: the start,
-    /// the phase-function kinks, the closest approach u* (which is also where ω = 90°), the points
+    /// the crossing of the element's horizon plane, the phase-function kinks, the closest approach u* (which is also where ω = 90°), the points
     /// where the line of sight reaches the aerosol and molecular scale heights, and the end of the
     /// atmosphere when it is finite (a flat Earth).
     pub fn breakpoints(&self) -> Vec<f64> {
@@ -223,6 +223,11 @@ impl<'a> LineIntegrand<'a> {
             }
         };
         push(line.closest_approach_km);
+        // Where Q crosses the element's horizon plane (s cos ψ = 0, linear in u): the light switches
+        // on or off there, a step that a fixed rule cannot resolve inside a panel.
+        if line.rise_per_km != 0.0 {
+            push(-line.plane_height_km / line.rise_per_km);
+        }
         for kink in self.optics.aerosol_phase.kinks_rad() {
             push(line.distance_at_scattering_angle(kink));
         }

@@ -126,9 +126,11 @@ impl Views {
             .map(|d| d.zenith_rad)
             .fold(0.0, f64::max);
         match camera {
-            crate::camera::Camera::AllSky | crate::camera::Camera::Panorama { .. } => Views::Hemisphere {
-                max_zenith_rad: max_zenith.min(FRAC_PI_2),
-            },
+            crate::camera::Camera::AllSky | crate::camera::Camera::Panorama { .. } => {
+                Views::Hemisphere {
+                    max_zenith_rad: max_zenith.min(FRAC_PI_2),
+                }
+            }
             _ => Views::Directions(directions),
         }
     }
@@ -174,7 +176,12 @@ fn probe_method() -> Method {
 fn probe(sky: &Sky, probes: &[Direction], method: &Method) -> Vec<Vec<f64>> {
     probes
         .par_iter()
-        .map(|&dir| sky.cities.iter().map(|c| c.integral(dir, method).value.max(0.0)).collect())
+        .map(|&dir| {
+            sky.cities
+                .iter()
+                .map(|c| c.integral(dir, method).value.max(0.0))
+                .collect()
+        })
         .collect()
 }
 
@@ -204,7 +211,10 @@ fn forced(setting: EffectSetting, estimated_error: f64) -> Option<EffectDecision
         EffectSetting::Off => Some(EffectDecision {
             enabled: false,
             forced: true,
-            reason: format!("forced off by the scene (leaving it out changes the sky by up to {:.2} %)", 100.0 * estimated_error),
+            reason: format!(
+                "forced off by the scene (leaving it out changes the sky by up to {:.2} %)",
+                100.0 * estimated_error
+            ),
             estimated_error,
         }),
         EffectSetting::Auto => None,
@@ -230,7 +240,10 @@ fn decide(setting: EffectSetting, estimated_error: f64, share: f64, what: &str) 
         EffectDecision {
             enabled: true,
             forced: false,
-            reason: format!("auto: on, {what} changes the sky by up to {:.2} % here", 100.0 * estimated_error),
+            reason: format!(
+                "auto: on, {what} changes the sky by up to {:.2} % here",
+                100.0 * estimated_error
+            ),
             estimated_error: 0.0,
         }
     }
@@ -288,30 +301,73 @@ impl RenderPlan {
         let method = probe_method();
         let variant = |ds: bool, curved: bool, disks: bool| {
             let mut s = scene.clone();
-            s.effects.aerosol_scattering = if aerosol_scattering.enabled { EffectSetting::On } else { EffectSetting::Off };
-            s.effects.double_scattering = if ds { EffectSetting::On } else { EffectSetting::Off };
-            s.effects.earth_curvature = if curved { EffectSetting::On } else { EffectSetting::Off };
-            s.effects.extended_cities = if disks { EffectSetting::On } else { EffectSetting::Off };
+            s.effects.aerosol_scattering = if aerosol_scattering.enabled {
+                EffectSetting::On
+            } else {
+                EffectSetting::Off
+            };
+            s.effects.double_scattering = if ds {
+                EffectSetting::On
+            } else {
+                EffectSetting::Off
+            };
+            s.effects.earth_curvature = if curved {
+                EffectSetting::On
+            } else {
+                EffectSetting::Off
+            };
+            s.effects.extended_cities = if disks {
+                EffectSetting::On
+            } else {
+                EffectSetting::Off
+            };
             Sky::with_plan(&s, RenderPlan::fixed(&s))
         };
         let full = probe(&variant(true, true, true), &probes, &method);
         let all: Vec<usize> = (0..n).collect();
         // A simplification the scene forces on is not probed (its estimate would go unused).
-        let change = |ds: bool, curved: bool, disks: bool| relative_change(&full, &probe(&variant(ds, curved, disks), &probes, &method), &all);
-        let ds_error = if fx.double_scattering == EffectSetting::On { 0.0 } else { change(false, true, true) };
+        let change = |ds: bool, curved: bool, disks: bool| {
+            relative_change(
+                &full,
+                &probe(&variant(ds, curved, disks), &probes, &method),
+                &all,
+            )
+        };
+        let ds_error = if fx.double_scattering == EffectSetting::On {
+            0.0
+        } else {
+            change(false, true, true)
+        };
         let double_scattering = decide(fx.double_scattering, ds_error, share, "double scattering");
-        let flat_error = if fx.earth_curvature == EffectSetting::On { 0.0 } else { change(true, false, true) };
-        let earth_curvature = decide(fx.earth_curvature, flat_error, share, "the curvature of the Earth");
+        let flat_error = if fx.earth_curvature == EffectSetting::On {
+            0.0
+        } else {
+            change(true, false, true)
+        };
+        let earth_curvature = decide(
+            fx.earth_curvature,
+            flat_error,
+            share,
+            "the curvature of the Earth",
+        );
 
         // Disks as points, city by city, while the summed change fits the share.
-        let disks: Vec<usize> = (0..n).filter(|&i| scene.cities[i].radius_km > 0.0).collect();
+        let disks: Vec<usize> = (0..n)
+            .filter(|&i| scene.cities[i].radius_km > 0.0)
+            .collect();
         let points = if disks.is_empty() || fx.extended_cities == EffectSetting::On {
             full.clone()
         } else {
             probe(&variant(true, true, false), &probes, &method)
         };
         let mut models: Vec<CityModel> = (0..n)
-            .map(|i| if scene.cities[i].radius_km > 0.0 && fx.extended_cities != EffectSetting::Off { CityModel::Disk } else { CityModel::Point })
+            .map(|i| {
+                if scene.cities[i].radius_km > 0.0 && fx.extended_cities != EffectSetting::Off {
+                    CityModel::Disk
+                } else {
+                    CityModel::Point
+                }
+            })
             .collect();
         let mut errors = vec![0.0; n];
         let mut reasons: Vec<String> = (0..n)
@@ -330,7 +386,10 @@ impl RenderPlan {
         let mut as_points: Vec<usize> = Vec::new();
         let mut point_budget_used = 0.0;
         if fx.extended_cities == EffectSetting::Auto {
-            let mut candidates: Vec<(f64, usize)> = disks.iter().map(|&i| (relative_change(&full, &points, &[i]), i)).collect();
+            let mut candidates: Vec<(f64, usize)> = disks
+                .iter()
+                .map(|&i| (relative_change(&full, &points, &[i]), i))
+                .collect();
             candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
             for (own, i) in candidates {
                 let mut trial = as_points.clone();
@@ -341,29 +400,44 @@ impl RenderPlan {
                     point_budget_used = joint;
                     models[i] = CityModel::Point;
                     errors[i] = own;
-                    reasons[i] = format!("auto: a point, the disk changes the sky by at most {:.3} % (radius {} km at {:.1} km)", 100.0 * own, scene.cities[i].radius_km, scene.bearing(&scene.cities[i]).distance_km);
+                    reasons[i] = format!(
+                        "auto: a point, the disk changes the sky by at most {:.3} % (radius {} km at {:.1} km)",
+                        100.0 * own,
+                        scene.cities[i].radius_km,
+                        scene.bearing(&scene.cities[i]).distance_km
+                    );
                 } else {
-                    reasons[i] = format!("auto: a disk, as a point it would change the sky by up to {:.2} %", 100.0 * own);
+                    reasons[i] = format!(
+                        "auto: a disk, as a point it would change the sky by up to {:.2} %",
+                        100.0 * own
+                    );
                 }
             }
         }
-        let extended_cities = match forced(fx.extended_cities, relative_change(&full, &points, &disks)) {
-            Some(decision) => decision,
-            None => EffectDecision {
-                enabled: models.contains(&CityModel::Disk),
-                forced: false,
-                reason: if disks.is_empty() {
-                    "auto: no city has a radius".into()
-                } else {
-                    format!("auto: {} of {} extended cities integrated as disks", disks.len() - as_points.len(), disks.len())
+        let extended_cities =
+            match forced(fx.extended_cities, relative_change(&full, &points, &disks)) {
+                Some(decision) => decision,
+                None => EffectDecision {
+                    enabled: models.contains(&CityModel::Disk),
+                    forced: false,
+                    reason: if disks.is_empty() {
+                        "auto: no city has a radius".into()
+                    } else {
+                        format!(
+                            "auto: {} of {} extended cities integrated as disks",
+                            disks.len() - as_points.len(),
+                            disks.len()
+                        )
+                    },
+                    estimated_error: point_budget_used,
                 },
-                estimated_error: point_budget_used,
-            },
-        };
+            };
 
         // Cull the faintest cities while their summed share of the total fits the share.
         let zero: Vec<Vec<f64>> = full.iter().map(|f| vec![0.0; f.len()]).collect();
-        let mut by_share: Vec<(f64, usize)> = (0..n).map(|i| (relative_change(&full, &zero, &[i]), i)).collect();
+        let mut by_share: Vec<(f64, usize)> = (0..n)
+            .map(|i| (relative_change(&full, &zero, &[i]), i))
+            .collect();
         by_share.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut culled: Vec<usize> = Vec::new();
         for (own, i) in by_share {
@@ -373,7 +447,10 @@ impl RenderPlan {
                 culled = trial;
                 models[i] = CityModel::Culled;
                 errors[i] = own;
-                reasons[i] = format!("culled: at most {:.4} % of the sky's light anywhere probed", 100.0 * own);
+                reasons[i] = format!(
+                    "culled: at most {:.4} % of the sky's light anywhere probed",
+                    100.0 * own
+                );
             } else {
                 break;
             }
@@ -412,7 +489,10 @@ impl RenderPlan {
         let on = |s: EffectSetting, what: &str| EffectDecision {
             enabled: s != EffectSetting::Off,
             forced: s != EffectSetting::Auto,
-            reason: format!("{what}: {}", if s == EffectSetting::Off { "off" } else { "on" }),
+            reason: format!(
+                "{what}: {}",
+                if s == EffectSetting::Off { "off" } else { "on" }
+            ),
             estimated_error: 0.0,
         };
         let effects = PlanEffects {
@@ -428,8 +508,16 @@ impl RenderPlan {
                 let disk = c.radius_km > 0.0 && effects.extended_cities.enabled;
                 CityDecision {
                     name: c.name.clone(),
-                    model: if disk { CityModel::Disk } else { CityModel::Point },
-                    reason: if disk { "integrated as a disk".into() } else { "a point".into() },
+                    model: if disk {
+                        CityModel::Disk
+                    } else {
+                        CityModel::Point
+                    },
+                    reason: if disk {
+                        "integrated as a disk".into()
+                    } else {
+                        "a point".into()
+                    },
                     estimated_error: 0.0,
                 }
             })
@@ -454,11 +542,15 @@ impl RenderPlan {
     /// The plan's total estimated error: the sum of its decisions' estimates.
     pub fn estimated_error(&self) -> f64 {
         let e = &self.effects;
-        let effects: f64 = [&e.aerosol_scattering, &e.double_scattering, &e.earth_curvature]
-            .iter()
-            .map(|d| if d.enabled { 0.0 } else { d.estimated_error })
-            .filter(|v| v.is_finite())
-            .sum();
+        let effects: f64 = [
+            &e.aerosol_scattering,
+            &e.double_scattering,
+            &e.earth_curvature,
+        ]
+        .iter()
+        .map(|d| if d.enabled { 0.0 } else { d.estimated_error })
+        .filter(|v| v.is_finite())
+        .sum();
         effects + self.cities.iter().map(|c| c.estimated_error).sum::<f64>()
     }
 }

@@ -65,7 +65,9 @@ impl<'a> Evaluator<'a> {
     /// direct rule per pixel is cheaper, and as accurate.
     pub fn for_pixels(sky: &'a Sky, method: &'a Method, sky_pixels: usize) -> Self {
         match method {
-            Method::Fast(_) if sky_pixels < TABLE_BREAK_EVEN_PIXELS => Evaluator::Direct(sky, method),
+            Method::Fast(_) if sky_pixels < TABLE_BREAK_EVEN_PIXELS => {
+                Evaluator::Direct(sky, method)
+            }
             _ => Evaluator::new(sky, method),
         }
     }
@@ -101,7 +103,11 @@ pub fn render(
 ) -> Rendered {
     let sky_pixels = (0..height)
         .flat_map(|y| (0..width).map(move |x| (x, y)))
-        .filter(|&(x, y)| camera.direction(x, y, width, height).is_some_and(|d| d.is_above_horizon()))
+        .filter(|&(x, y)| {
+            camera
+                .direction(x, y, width, height)
+                .is_some_and(|d| d.is_above_horizon())
+        })
         .count();
     let evaluator = Evaluator::for_pixels(sky, method, sky_pixels);
     render_with(&evaluator, camera, width, height, progress)

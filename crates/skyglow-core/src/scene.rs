@@ -1101,7 +1101,9 @@ impl Scene {
                 City::point("home", 0.8, -0.6, 40_000.0).with_radius(3.0),
                 City::point("village", 1.2, 0.9, 2_000.0),
                 City::point("lakeside", -25.0, 35.0, 300_000.0),
-                City::point("ridge town", 40.0, -10.0, 60_000.0).with_radius(2.5).with_altitude(0.4),
+                City::point("ridge town", 40.0, -10.0, 60_000.0)
+                    .with_radius(2.5)
+                    .with_altitude(0.4),
                 City::point("metropolis", -51.3, -141.0, 3_000_000.0).with_radius(12.0),
             ],
             ..Scene::default()

@@ -99,8 +99,10 @@ impl PreparedCity {
                     radius_km,
                 };
                 match method {
-                    Method::Reference(p) => disk.integrate_adaptive(beta, p.rel_tol, &element),
-                    other => disk.integrate_fixed(beta, other.disk_rule(), &element),
+                    Method::Reference(p) => {
+                        disk.integrate_adaptive(beta, zenith, p.rel_tol, &element)
+                    }
+                    other => disk.integrate_fixed(beta, zenith, other.disk_rule(), &element),
                 }
             }
         }

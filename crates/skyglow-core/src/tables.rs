@@ -13,7 +13,7 @@
 //! the table's error estimate.
 
 use crate::methods::{FastParams, Method};
-use crate::sky::{wrap_angle, Direction, PreparedCity, Sky};
+use crate::sky::{Direction, PreparedCity, Sky, wrap_angle};
 use crate::units::CD_M2_PER_CD_KM2;
 use rayon::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -56,7 +56,8 @@ impl Warp {
         a = a.clamp(-4.0 * PI, 4.0 * PI);
         for _ in 0..100 {
             let f = self.forward(a) - w;
-            let df = 1.0 / (self.fine_rad * (1.0 + (a / self.fine_rad).powi(2)).sqrt()) + 1.0 / self.coarse_rad;
+            let df = 1.0 / (self.fine_rad * (1.0 + (a / self.fine_rad).powi(2)).sqrt())
+                + 1.0 / self.coarse_rad;
             let step = f / df;
             a -= step;
             if step.abs() < 1e-15 * (1.0 + a.abs()) {
@@ -144,6 +145,8 @@ pub struct CityTable {
     cos_direct_radius: f64,
     /// The worst relative error the self-check found.
     pub estimated_error: f64,
+    /// The self-check failed even after refinement: every lookup is evaluated directly.
+    pub bypass: bool,
     /// The tolerance the table was built for.
     tolerance: f64,
 }
@@ -181,24 +184,38 @@ fn unit(elevation: f64, beta: f64) -> [f64; 3] {
 impl CityTable {
     /// Tabulate `city` with `settings` and the direct rule of `method`; `evaluations` counts the
     /// integrand evaluations.
-    fn build(city: &PreparedCity, settings: &TableSettings, method: &Method, evaluations: &AtomicU64) -> Self {
+    fn build(
+        city: &PreparedCity,
+        settings: &TableSettings,
+        method: &Method,
+        evaluations: &AtomicU64,
+    ) -> Self {
         let mut step = settings.step;
-        let mut table = Self::build_at(city, settings, step, method, evaluations);
-        for _ in 0..settings.max_refinements {
+        let mut refinements = 0;
+        loop {
+            let mut table = Self::build_at(city, settings, step, method, evaluations);
             table.estimated_error = table.self_check(city, method, evaluations);
-            if table.estimated_error <= REFINE_ABOVE * settings.tolerance {
-                break;
+            if table.estimated_error <= REFINE_ABOVE * settings.tolerance
+                || refinements == settings.max_refinements
+            {
+                if table.estimated_error > settings.tolerance {
+                    // The table cannot keep the promise: this city is evaluated directly everywhere.
+                    table.bypass = true;
+                }
+                return table;
             }
             step /= REFINE_FACTOR;
-            table = Self::build_at(city, settings, step, method, evaluations);
+            refinements += 1;
         }
-        if table.estimated_error == 0.0 {
-            table.estimated_error = table.self_check(city, method, evaluations);
-        }
-        table
     }
 
-    fn build_at(city: &PreparedCity, settings: &TableSettings, step: f64, method: &Method, evaluations: &AtomicU64) -> Self {
+    fn build_at(
+        city: &PreparedCity,
+        settings: &TableSettings,
+        step: f64,
+        method: &Method,
+        evaluations: &AtomicU64,
+    ) -> Self {
         let warp = settings.warp;
         let elevation_warp = settings.elevation_warp;
         let edge_tan_chi = Self::edge(city);
@@ -212,7 +229,8 @@ impl CityTable {
         let columns = real_columns + 2;
         let rows = real_rows + 2;
         let node = |index: usize, step: f64| warp.inverse((index as f64 - 1.0) * step);
-        let elevation_node = |index: usize| elevation_warp.inverse((index as f64 - 1.0) * step_elevation);
+        let elevation_node =
+            |index: usize| elevation_warp.inverse((index as f64 - 1.0) * step_elevation);
         let raw: Vec<f64> = (0..rows * columns)
             .into_par_iter()
             .map(|k| {
@@ -238,8 +256,14 @@ impl CityTable {
             .collect();
         // The floor under ln b: far below anything visible, measured against the city's sky away from
         // its singular direction (the node at the city's own direction can be near-infinite).
-        let open_sky_row = (1..rows).find(|&r| elevation_node(r) >= 5f64.to_radians()).unwrap_or(rows - 1);
-        let open_peak = raw[open_sky_row * columns..].iter().copied().filter(|v| v.is_finite()).fold(0.0f64, f64::max);
+        let open_sky_row = (1..rows)
+            .find(|&r| elevation_node(r) >= 5f64.to_radians())
+            .unwrap_or(rows - 1);
+        let open_peak = raw[open_sky_row * columns..]
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, f64::max);
         let floor = (open_peak * FLOOR_OF_PEAK).max(1e-300);
         let mut values: Vec<f32> = raw.iter().map(|&b| (b + floor).ln() as f32).collect();
         for column in 0..columns {
@@ -256,7 +280,9 @@ impl CityTable {
             warp,
             elevation_warp,
             edge_tan_chi,
-            first_elevation: elevation_warp.inverse(step_elevation).max(settings.horizon_band_rad),
+            first_elevation: elevation_warp
+                .inverse(step_elevation)
+                .max(settings.horizon_band_rad),
             tolerance: settings.tolerance,
             values,
             floor,
@@ -264,6 +290,7 @@ impl CityTable {
             city_direction,
             cos_direct_radius,
             estimated_error: 0.0,
+            bypass: false,
         }
     }
 
@@ -273,7 +300,9 @@ impl CityTable {
         let c = city.centre();
         let (horizontal, down) = match city.optics.earth {
             crate::geometry::Earth::Flat => (c.distance_km, c.observer_height_km),
-            crate::geometry::Earth::Curved { sphere_radius_km: r } => {
+            crate::geometry::Earth::Curved {
+                sphere_radius_km: r,
+            } => {
                 let chi = c.distance_km / r;
                 let sag = 2.0 * r * (0.5 * chi).sin().powi(2);
                 (r * chi.sin(), c.observer_height_km + sag)
@@ -285,20 +314,25 @@ impl CityTable {
             return (direction, 2.0);
         }
         // Wide enough that no interpolation stencil outside it reaches the singular point.
-        let radius = settings.direct_radius_in_fine * settings.warp.fine_rad + 3.0 * step * elevation.abs();
+        let radius =
+            settings.direct_radius_in_fine * settings.warp.fine_rad + 3.0 * step * elevation.abs();
         (direction, radius.min(PI).cos())
     }
 
     /// Where a point city on a curved Earth has a horizon edge (see `edge_tan_chi`).
     fn edge(city: &PreparedCity) -> Option<f64> {
-        let crate::geometry::Earth::Curved { sphere_radius_km: r } = city.optics.earth else {
+        let crate::geometry::Earth::Curved {
+            sphere_radius_km: r,
+        } = city.optics.earth
+        else {
             return None;
         };
         if city.disk_radius_km.is_some() {
             return None;
         }
         let chi = city.distance_km / r;
-        let plane_height = city.observer_height_km * chi.cos() - 2.0 * r * (0.5 * chi).sin().powi(2);
+        let plane_height =
+            city.observer_height_km * chi.cos() - 2.0 * r * (0.5 * chi).sin().powi(2);
         (plane_height < 0.0 && chi < FRAC_PI_2).then(|| chi.tan())
     }
 
@@ -327,6 +361,9 @@ impl CityTable {
     /// zone was hit (then the caller evaluates directly).
     #[inline]
     fn lookup(&self, zenith: f64, azimuth: f64) -> Option<f64> {
+        if self.bypass {
+            return None;
+        }
         let beta = wrap_angle(azimuth - self.azimuth_rad).abs();
         let elevation = (FRAC_PI_2 - zenith).clamp(0.0, FRAC_PI_2);
         if self.cos_direct_radius <= 1.0 {
@@ -354,9 +391,16 @@ impl CityTable {
     fn self_check(&self, city: &PreparedCity, method: &Method, evaluations: &AtomicU64) -> f64 {
         let real_columns = self.columns - 2;
         let real_rows = self.rows - 2;
-        let stride = ((real_columns * real_rows) as f64 / 400.0).sqrt().floor().max(1.0) as usize;
+        let stride = ((real_columns * real_rows) as f64 / 400.0)
+            .sqrt()
+            .floor()
+            .max(1.0) as usize;
         let mut cells = Vec::new();
-        for row in (1..real_rows - 1).step_by(stride).filter(|&r| self.elevation_warp.inverse((r as f64 + 0.5) * self.step_elevation) >= self.first_elevation) {
+        for row in (1..real_rows - 1).step_by(stride).filter(|&r| {
+            self.elevation_warp
+                .inverse((r as f64 + 0.5) * self.step_elevation)
+                >= self.first_elevation
+        }) {
             for column in (0..real_columns - 1).step_by(stride) {
                 cells.push((row, column));
             }
@@ -364,7 +408,9 @@ impl CityTable {
         // Always the rows next to the horizon, where the sky changes fastest (the cell below the
         // first row is evaluated directly).
         let first_row = (1..real_rows - 1)
-            .find(|&r| self.elevation_warp.inverse(r as f64 * self.step_elevation) >= self.first_elevation)
+            .find(|&r| {
+                self.elevation_warp.inverse(r as f64 * self.step_elevation) >= self.first_elevation
+            })
             .unwrap_or(1)
             .max(1)
             - 1;
@@ -378,13 +424,21 @@ impl CityTable {
             .par_iter()
             .map(|&(row, column)| {
                 let beta = self.warp.inverse((column as f64 + 0.5) * self.step_beta);
-                let elevation = self.elevation_warp.inverse((row as f64 + 0.5) * self.step_elevation)
+                let elevation = self
+                    .elevation_warp
+                    .inverse((row as f64 + 0.5) * self.step_elevation)
                     + edge_elevation(self.edge_tan_chi, beta);
                 let zenith = FRAC_PI_2 - elevation;
                 let Some(table) = self.lookup(zenith, self.azimuth_rad + beta) else {
                     return 0.0;
                 };
-                let r = city.integral(Direction { zenith_rad: zenith, azimuth_rad: self.azimuth_rad + beta }, method);
+                let r = city.integral(
+                    Direction {
+                        zenith_rad: zenith,
+                        azimuth_rad: self.azimuth_rad + beta,
+                    },
+                    method,
+                );
                 evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
                 // Relative error; in the faint band (where the lookup promises only an absolute bound,
                 // 2 FAINT_OF_PEAK of the peak, see FastSky::luminance) the share of that bound used,
@@ -441,9 +495,20 @@ impl FastSky {
         self.build_evaluations
     }
 
-    /// The worst self-check error over the tables (relative, see [`CityTable::estimated_error`]).
+    /// The worst self-check error over the tables in use (relative, see
+    /// [`CityTable::estimated_error`]); a bypassed table's city is evaluated directly.
     pub fn estimated_error(&self) -> f64 {
-        self.tables.iter().flatten().map(|t| t.estimated_error).fold(0.0, f64::max)
+        self.tables
+            .iter()
+            .flatten()
+            .map(|t| {
+                if t.bypass {
+                    0.1 * self.tolerance
+                } else {
+                    t.estimated_error
+                }
+            })
+            .fold(0.0, f64::max)
     }
 
     /// The tables, one per city (None for culled cities).
@@ -477,7 +542,9 @@ impl FastSky {
         // A city in its faint band is known to about FAINT_OF_PEAK of its peak; evaluate it directly
         // when that could be more than the tolerance of this pixel's total.
         for (i, v) in faint {
-            let Some(table) = &self.tables[i] else { continue };
+            let Some(table) = &self.tables[i] else {
+                continue;
+            };
             let bound = 2.0 * FAINT_OF_PEAK * table.open_peak;
             if bound > self.tolerance * (total - v) {
                 let r = self.sky.cities[i].integral(dir, &self.direct);

@@ -1,13 +1,16 @@
 //! GPU against CPU on the parity scenes: time per frame (GPU timestamps where the adapter has
-//! them, labelled with the adapter) and the relative error of the GPU image.
+//! them, labelled with the adapter, which says when it is a software one) and the relative error
+//! of the GPU image against the CPU's per-direction evaluation of the same method (for `fast`,
+//! its direct rule, as the GPU has no tables yet).
 //!
 //! `cargo run --release -p skyglow-gpu --example gpu_bench -- [WIDTHxHEIGHT] [scene ...]`
 //! (scenes: default, hard, hard-flat; default size 64x64).
 
-use skyglow_core::render::{no_progress, render};
+use skyglow_core::plan::RenderPlan;
+use skyglow_core::render::{Evaluator, no_progress, render_with};
 use skyglow_core::{Camera, Method, Scene, Sky};
 use skyglow_gpu::parity::compare_images;
-use skyglow_gpu::scenes::{hard_flat_scene, hard_scene, horizon_camera};
+use skyglow_gpu::scenes::{hard_flat_scene, hard_method, hard_scene, horizon_camera};
 use skyglow_gpu::{GpuContext, GpuRenderer};
 use std::time::Instant;
 
@@ -37,11 +40,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "hard-flat" => (hard_flat_scene(), horizon_camera()),
             other => return Err(format!("unknown scene {other}").into()),
         };
-        let sky = Sky::new(&scene);
+        let sky = Sky::with_plan(&scene, RenderPlan::everything(&scene));
         for method_name in ["uniform", "paper", "fast"] {
-            let method = Method::from_name(method_name).ok_or("no such method")?;
+            let method = if name == "default" {
+                Method::from_name(method_name)
+            } else {
+                hard_method(method_name)
+            }
+            .ok_or("no such method")?;
             let t = Instant::now();
-            let cpu = render(&sky, &camera, width, height, &method, &no_progress);
+            let cpu = render_with(
+                &Evaluator::Direct(&sky, &method),
+                &camera,
+                width,
+                height,
+                &no_progress,
+            );
             let cpu_s = t.elapsed().as_secs_f64();
             // The first frame after prepare compiles lazily on some drivers: time the second.
             renderer.render_timed(&sky, &camera, width, height, &method)?;

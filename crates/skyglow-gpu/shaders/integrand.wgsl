@@ -142,12 +142,16 @@ fn line_integrand_breakpoints(o: GpuOptics, f: LineIntegrand) -> Breakpoints {
     var n = 0u;
     raw[n] = start;
     n += 1u;
-    var candidates: array<f32, 5>;
+    var candidates: array<f32, 6>;
     var candidate_count = 3u;
     let cot = kink_cotangents(o.aerosol_phase);
     candidates[0] = line.closest_approach_km;
     candidates[1] = sight_line_distance_at_scattering_angle(line, cot.x);
     candidates[2] = sight_line_distance_at_scattering_angle(line, cot.y);
+    if line.rise_per_km != 0.0 {
+        candidates[candidate_count] = -line.plane_height_km / line.rise_per_km;
+        candidate_count += 1u;
+    }
     if line.cos_zenith > 1.0e-3 {
         let scales = vec2<f32>(1.0 / o.aerosol_scale_per_km, 1.0 / o.molecular_scale_per_km);
         for (var k = 0u; k < 2u; k++) {

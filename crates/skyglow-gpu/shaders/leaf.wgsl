@@ -79,12 +79,12 @@ fn leaf_eval(a: vec4<f32>, b: vec4<f32>) -> array<vec4<f32>, 4> {
         }
         case LEAF_DISK: {
             let r = disk_integrate_fixed(city, a.x, a.y, leaf.method);
-            let outer = disk_outer(city.distance_km, city.disk_radius_km, a.y);
+            let outer = disk_outer(city.distance_km, city.disk_radius_km, a.y, a.x);
             let chord = disk_chord(city.distance_km, city.disk_radius_km, outer.outside, a.z);
-            out[0] = vec4<f32>(r.value, f32(r.evaluations), f32(r.incomplete), 0.0);
-            out[1] = vec4<f32>(f32(outer.count), outer.points[0], outer.points[1], outer.points[2]);
-            out[2] = vec4<f32>(outer.points[3], outer.points[4], outer.points[5],
+            out[0] = vec4<f32>(r.value, f32(r.evaluations), f32(r.incomplete),
                                select(0.0, 1.0, outer.outside));
+            out[1] = vec4<f32>(f32(outer.count), outer.points[0], outer.points[1], outer.points[2]);
+            out[2] = vec4<f32>(outer.points[3], outer.points[4], outer.points[5], outer.points[6]);
             out[3] = chord;
         }
         case LEAF_CAMERA: {

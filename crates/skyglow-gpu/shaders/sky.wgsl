@@ -4,27 +4,45 @@
 // Twin of twin::DiskOuter (core: disk::Outer).
 struct DiskOuter {
     outside: bool,
-    points: array<f32, 6>,
+    points: array<f32, 8>,
     count: u32,
 }
 
+// Twin of twin::disk_ridge_half_width (core: disk::ridge_half_width).
+fn disk_ridge_half_width(zenith: f32) -> f32 {
+    return 4.0 * abs(cos(zenith));
+}
+
 // Twin of Disk::outer (twin::disk_outer).
-fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32) -> DiskOuter {
+fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -> DiskOuter {
     let d = centre_distance_km;
     let r = radius_km;
-    var raw: array<f32, 6>;
-    var n: u32;
+    let ridge = disk_ridge_half_width(zenith);
+    let with_ridge = ridge < DISK_RIDGE_MAX_HALF_WIDTH;
+    var raw: array<f32, 8>;
+    var n = 0u;
     let outside = d >= r;
     if outside {
         raw[0] = -FRAC_PI_2;
         raw[1] = 0.0;
         raw[2] = FRAC_PI_2;
+        n = 3u;
         let s = d * sin(beta) / r;
         if cos(beta) > 0.0 && abs(s) < 1.0 {
-            raw[3] = asin(s);
-            n = 4u;
-        } else {
-            n = 3u;
+            let crossing = asin(s);
+            raw[n] = crossing;
+            n += 1u;
+            if with_ridge {
+                let width = ridge * cos(beta) * d / max(r * cos(crossing), 1e-12);
+                if abs(crossing - width) <= FRAC_PI_2 {
+                    raw[n] = crossing - width;
+                    n += 1u;
+                }
+                if abs(crossing + width) <= FRAC_PI_2 {
+                    raw[n] = crossing + width;
+                    n += 1u;
+                }
+            }
         }
     } else {
         raw[0] = -PI;
@@ -32,8 +50,19 @@ fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32) -> DiskOuter {
         raw[2] = 0.0;
         raw[3] = FRAC_PI_2;
         raw[4] = PI;
-        raw[5] = wrap_angle(beta);
+        let b = wrap_angle(beta);
+        raw[5] = b;
         n = 6u;
+        if with_ridge {
+            if abs(b - ridge) <= PI {
+                raw[n] = b - ridge;
+                n += 1u;
+            }
+            if abs(b + ridge) <= PI {
+                raw[n] = b + ridge;
+                n += 1u;
+            }
+        }
     }
     for (var i = 1u; i < n; i++) {
         let v = raw[i];
@@ -131,7 +160,7 @@ fn city_item_count(city: GpuCity, m: GpuMethod) -> u32 {
 }
 
 // Twin of twin::city_element: the element of item `item` of the city, at relative azimuth beta.
-fn city_element(city: GpuCity, beta: f32, item: u32, m: GpuMethod) -> CityElement {
+fn city_element(city: GpuCity, zenith: f32, beta: f32, item: u32, m: GpuMethod) -> CityElement {
     if city.disk_radius_km <= 0.0 {
         return CityElement(item == 0u, city.distance_km, beta, 1.0);
     }
@@ -139,7 +168,7 @@ fn city_element(city: GpuCity, beta: f32, item: u32, m: GpuMethod) -> CityElemen
     let p = item / per_piece;
     let i = (item % per_piece) / m.disk_radial_nodes;
     let j = item % m.disk_radial_nodes;
-    let outer = disk_outer(city.distance_km, city.disk_radius_km, beta);
+    let outer = disk_outer(city.distance_km, city.disk_radius_km, beta, zenith);
     return disk_element(city, beta, outer, p, i, j, m);
 }
 
@@ -147,7 +176,7 @@ fn city_element(city: GpuCity, beta: f32, item: u32, m: GpuMethod) -> CityElemen
 // integral times its weight. The only place a line integral is started, so that each sampler is
 // compiled once.
 fn city_item(city: GpuCity, zenith: f32, beta: f32, item: u32, m: GpuMethod) -> LineResult {
-    let e = city_element(city, beta, item, m);
+    let e = city_element(city, zenith, beta, item, m);
     if !e.in_use || zenith > FRAC_PI_2 {
         return LineResult(0.0, 0u, 0u);
     }

@@ -246,12 +246,21 @@ pub fn twin_leaf(
         }
         Leaf::Disk => {
             let r = disk_integrate_fixed(city, ax, ay, method);
-            let outer = disk_outer(city.distance_km, city.disk_radius_km, ay);
+            let outer = disk_outer(city.distance_km, city.disk_radius_km, ay, ax);
             let chord = disk_chord(city.distance_km, city.disk_radius_km, outer.outside, az);
             let p = outer.points;
-            put(0, [r.value, r.evaluations as f32, r.incomplete as f32, 0.0]);
+            // Four slots of four: the eighth breakpoint is not reported (the value covers it).
+            put(
+                0,
+                [
+                    r.value,
+                    r.evaluations as f32,
+                    r.incomplete as f32,
+                    b(outer.outside),
+                ],
+            );
             put(1, [outer.count as f32, p[0], p[1], p[2]]);
-            put(2, [p[3], p[4], p[5], b(outer.outside)]);
+            put(2, [p[3], p[4], p[5], p[6]]);
             put(3, chord);
         }
         Leaf::Camera => {

@@ -23,12 +23,14 @@ pub const GAUSS_LEGENDRE_TABLE_LEN: u32 =
 /// Depth of the explicit stack that replaces the paper sampler's recursion; the paper's
 /// `max_depth` may be at most this minus one.
 pub const PAPER_STACK_SIZE: u32 = 16;
-/// Most breakpoints of one line integrand: the start, u*, two phase kinks, two scale heights and
-/// the end of a flat atmosphere.
+/// Most breakpoints of one line integrand: the start, u*, the element's horizon plane, two phase
+/// kinks, two scale heights and the end of a flat atmosphere.
 pub const MAX_BREAKPOINTS: u32 = 8;
-/// Most pieces of a disk city's outer variable (the observer inside: five, between −π, −π/2, 0,
-/// π/2, π and β).
-pub const DISK_MAX_PIECES: u32 = 5;
+/// Most pieces of a disk city's outer variable (the observer inside: seven, between −π, −π/2, 0,
+/// π/2, π, β and the ridge's two sides β ± w, core: `Disk::outer`).
+pub const DISK_MAX_PIECES: u32 = 7;
+/// Core's `disk::RIDGE_MAX_HALF_WIDTH`: ridges wider than this get no pieces of their own.
+pub const DISK_RIDGE_MAX_HALF_WIDTH: f32 = skyglow_core::disk::RIDGE_MAX_HALF_WIDTH as f32;
 /// Most doublings of the far range in the fast method's tail (core: `fast::MAX_DOUBLINGS`).
 pub const FAST_MAX_DOUBLINGS: u32 = 40;
 /// Stand-in for "no end" (an infinite upper limit): WGSL has no infinity and implementations may
@@ -83,6 +85,11 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         ("MAX_BREAKPOINTS", "u32", u(MAX_BREAKPOINTS)),
         ("FAST_MAX_DOUBLINGS", "u32", u(FAST_MAX_DOUBLINGS)),
         ("DISK_MAX_PIECES", "u32", u(DISK_MAX_PIECES)),
+        (
+            "DISK_RIDGE_MAX_HALF_WIDTH",
+            "f32",
+            wgsl_f32(DISK_RIDGE_MAX_HALF_WIDTH),
+        ),
         ("UNBOUNDED_KM", "f32", wgsl_f32(UNBOUNDED_KM)),
         ("HUGE_BOUND", "f32", wgsl_f32(HUGE_BOUND)),
         (

@@ -12,8 +12,9 @@
 
 use crate::layout::consts::*;
 use crate::layout::{
-    DISK_MAX_PIECES, FAST_MAX_DOUBLINGS, GpuCamera, GpuCity, GpuMethod, GpuOptics, GpuPixel,
-    HUGE_BOUND, MAX_BREAKPOINTS, PAPER_STACK_SIZE, UNBOUNDED_KM, kink_cotangents_f64, tag,
+    DISK_MAX_PIECES, DISK_RIDGE_MAX_HALF_WIDTH, FAST_MAX_DOUBLINGS, GpuCamera, GpuCity, GpuMethod,
+    GpuOptics, GpuPixel, HUGE_BOUND, MAX_BREAKPOINTS, PAPER_STACK_SIZE, UNBOUNDED_KM,
+    kink_cotangents_f64, tag,
 };
 use skyglow_core::atmosphere::AerosolPhase;
 
@@ -614,11 +615,15 @@ pub fn line_integrand_breakpoints(o: &GpuOptics, f: &LineIntegrand) -> Breakpoin
     raw[n] = start;
     n += 1;
     let cot = kink_cotangents(o.aerosol_phase);
-    let mut candidates = [0.0f32; 5];
+    let mut candidates = [0.0f32; 6];
     let mut candidate_count = 3usize;
     candidates[0] = line.closest_approach_km;
     candidates[1] = sight_line_distance_at_scattering_angle(line, cot[0]);
     candidates[2] = sight_line_distance_at_scattering_angle(line, cot[1]);
+    if line.rise_per_km != 0.0 {
+        candidates[candidate_count] = -line.plane_height_km / line.rise_per_km;
+        candidate_count += 1;
+    }
     if line.cos_zenith > 1.0e-3 {
         for scale in [1.0 / o.aerosol_scale_per_km, 1.0 / o.molecular_scale_per_km] {
             let rise = scale - line.observer_height_km;
@@ -1013,36 +1018,56 @@ pub struct DiskOuter {
     /// Whether the observer is outside the disk (the variable is τ).
     pub outside: bool,
     /// The breakpoints, increasing: `points[..count]`.
-    pub points: [f32; 6],
+    pub points: [f32; 8],
     /// How many.
     pub count: u32,
 }
 
+/// Twin of `disk::ridge_half_width`.
+pub fn disk_ridge_half_width(zenith: f32) -> f32 {
+    4.0 * zenith.cos().abs()
+}
+
 /// Twin of `Disk::outer`.
-pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32) -> DiskOuter {
+pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -> DiskOuter {
     let (d, r) = (centre_distance_km, radius_km);
-    let mut raw = [0.0f32; 6];
-    let n;
+    let ridge = disk_ridge_half_width(zenith);
+    let with_ridge = ridge < DISK_RIDGE_MAX_HALF_WIDTH;
+    let mut raw = [0.0f32; 8];
+    let mut n = 0usize;
+    let mut push = |v: f32, limit: f32| {
+        if v.abs() <= limit {
+            raw[n] = v;
+            n += 1;
+        }
+    };
     let outside = d >= r;
     if outside {
-        raw[0] = -FRAC_PI_2;
-        raw[1] = 0.0;
-        raw[2] = FRAC_PI_2;
+        push(-FRAC_PI_2, FRAC_PI_2);
+        push(0.0, FRAC_PI_2);
+        push(FRAC_PI_2, FRAC_PI_2);
         let s = d * beta.sin() / r;
         if beta.cos() > 0.0 && s.abs() < 1.0 {
-            raw[3] = s.asin();
-            n = 4;
-        } else {
-            n = 3;
+            let crossing = s.asin();
+            push(crossing, FRAC_PI_2);
+            if with_ridge {
+                let width = ridge * beta.cos() * d / (r * crossing.cos()).max(1e-12);
+                push(crossing - width, FRAC_PI_2);
+                push(crossing + width, FRAC_PI_2);
+            }
         }
     } else {
-        raw[0] = -PI;
-        raw[1] = -FRAC_PI_2;
-        raw[2] = 0.0;
-        raw[3] = FRAC_PI_2;
-        raw[4] = PI;
-        raw[5] = wrap_angle(beta);
-        n = 6;
+        push(-PI, PI);
+        push(-FRAC_PI_2, PI);
+        push(0.0, PI);
+        push(FRAC_PI_2, PI);
+        push(PI, PI);
+        let b = wrap_angle(beta);
+        push(b, PI);
+        if with_ridge {
+            push(b - ridge, PI);
+            push(b + ridge, PI);
+        }
     }
     for i in 1..n {
         let v = raw[i];
@@ -1055,7 +1080,7 @@ pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32) -> DiskOut
     }
     let mut out = DiskOuter {
         outside,
-        points: [0.0; 6],
+        points: [0.0; 8],
         count: 0,
     };
     for &v in raw.iter().take(n) {
@@ -1165,7 +1190,13 @@ pub fn city_item_count(city: &GpuCity, m: &GpuMethod) -> u32 {
 }
 
 /// The element of item `item` of `city`, at relative azimuth `beta`.
-pub fn city_element(city: &GpuCity, beta: f32, item: u32, m: &GpuMethod) -> CityElement {
+pub fn city_element(
+    city: &GpuCity,
+    zenith: f32,
+    beta: f32,
+    item: u32,
+    m: &GpuMethod,
+) -> CityElement {
     if city.disk_radius_km <= 0.0 {
         return CityElement {
             in_use: item == 0,
@@ -1178,14 +1209,14 @@ pub fn city_element(city: &GpuCity, beta: f32, item: u32, m: &GpuMethod) -> City
     let p = item / per_piece;
     let i = (item % per_piece) / m.disk_radial_nodes;
     let j = item % m.disk_radial_nodes;
-    let outer = disk_outer(city.distance_km, city.disk_radius_km, beta);
+    let outer = disk_outer(city.distance_km, city.disk_radius_km, beta, zenith);
     disk_element(city, beta, &outer, p, i, j, m)
 }
 
 /// Item `item` of `city` at (zenith, relative azimuth `beta`): its line integral times its
 /// weight. The city's integral is the sum of its items in order.
 pub fn city_item(city: &GpuCity, zenith: f32, beta: f32, item: u32, m: &GpuMethod) -> LineResult {
-    let e = city_element(city, beta, item, m);
+    let e = city_element(city, zenith, beta, item, m);
     if !e.in_use || zenith > FRAC_PI_2 {
         return LineResult::default();
     }

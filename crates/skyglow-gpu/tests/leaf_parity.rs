@@ -165,9 +165,9 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
                 method: uniform,
                 inputs: scalars,
                 floor: 1e-30,
-                p99: 1e-6,
+                p99: 1e-5,
                 max: 1e-5,
-                reason: "a few ulps of the GPU's exp and log",
+                reason: "a few ulps of the GPU's exp and log, times arguments up to 88",
             },
         ),
         (
@@ -235,9 +235,9 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
                 method: uniform,
                 inputs: sight_lines,
                 floor: 1e-3,
-                p99: 1e-5,
+                p99: 5e-5,
                 max: 1e-3,
-                reason: "sin/cos/atan2 of the GPU; lengths against 1 m",
+                reason: "the GPU's atan2 (WGSL allows 4096 ulps; lavapipe's is off by up to 1e-4 relative at small angles); lengths against 1 m",
             },
         ),
         (
@@ -354,9 +354,9 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
                 method: uniform,
                 inputs,
                 floor: 1e-3,
-                p99: 1e-6,
-                max: 1e-5,
-                reason: "atan2/acos of the GPU; the sky mask must match exactly",
+                p99: 1e-5,
+                max: 5e-5,
+                reason: "the GPU's atan2 (up to 2e-5 relative on lavapipe); the sky mask must match exactly",
             },
         ));
     }

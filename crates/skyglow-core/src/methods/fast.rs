@@ -47,9 +47,14 @@ impl FastParams {
         } else {
             16
         };
+        // Below 3e-5 the panels narrow as well (a verification setting, 20x the evaluations): a
+        // line of sight that starts on a city's horizon plane far beyond the closest approach
+        // falls by orders of magnitude within one unit of w, and one-unit panels then stall near
+        // 1e-5 (measured: 5.6e-5 at width 1, 1.3e-5 at 0.25, 3e-8 at 0.05).
+        let max_panel_width = if t >= 3e-5 { 1.0 } else { 0.05 };
         DirectRule {
             nodes,
-            max_panel_width: 1.0,
+            max_panel_width,
             tail_fraction: 0.05 * t,
         }
     }
@@ -60,7 +65,9 @@ impl FastParams {
         let (azimuth_nodes, radial_nodes) = if t >= 0.03 {
             (6, 4)
         } else if t >= 3e-3 {
-            (10, 6)
+            // Azimuth limits it: at 10 nodes an observer inside a disk is off by 0.9% at the horizon,
+            // at 16 by 0.08% (the ridge along the ground track, see disk::ridge_half_width).
+            (16, 6)
         } else if t >= 3e-4 {
             (16, 10)
         } else {

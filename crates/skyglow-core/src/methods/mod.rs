@@ -80,9 +80,17 @@ impl Method {
             Method::Reference(p) => format!("reference (rel_tol {:e})", p.rel_tol),
             Method::Paper(p) => p.describe(),
             Method::Uniform(p) => match p.spread_to {
-                None => format!("uniform ({} samples, spacing D/{})", p.samples, 1.0 / p.spacing_fraction_of_distance),
-                Some(UpperEnd::HeightKm(h)) => format!("uniform ({} samples to h = {h} km)", p.samples),
-                Some(UpperEnd::DistanceMultiple(m)) => format!("uniform ({} samples to {m} D)", p.samples),
+                None => format!(
+                    "uniform ({} samples, spacing D/{})",
+                    p.samples,
+                    1.0 / p.spacing_fraction_of_distance
+                ),
+                Some(UpperEnd::HeightKm(h)) => {
+                    format!("uniform ({} samples to h = {h} km)", p.samples)
+                }
+                Some(UpperEnd::DistanceMultiple(m)) => {
+                    format!("uniform ({} samples to {m} D)", p.samples)
+                }
             },
             Method::Fast(p) => format!("fast (tolerance {})", p.tolerance),
         }

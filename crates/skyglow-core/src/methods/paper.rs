@@ -86,7 +86,11 @@ impl PaperParams {
 }
 
 /// The end of the range for this line.
-pub(crate) fn range_end(integrand: &impl LineFunction, context: &LineContext, params: &PaperParams) -> f64 {
+pub(crate) fn range_end(
+    integrand: &impl LineFunction,
+    context: &LineContext,
+    params: &PaperParams,
+) -> f64 {
     let line = integrand.line();
     let end = match params.upper_end {
         UpperEnd::DistanceMultiple(m) => m * context.position.distance_km,

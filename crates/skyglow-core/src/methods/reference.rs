@@ -37,7 +37,11 @@ pub fn line_integral(integrand: &impl LineFunction, rel_tol: f64) -> Integral {
         let points = integrand.breakpoints_with_ladder(integrand.end_km());
         return integrate_adaptive(&points, rel_tol, 0.0, MAX_PANELS, f);
     }
-    let last = integrand.breakpoints().last().copied().unwrap_or(line.start_km);
+    let last = integrand
+        .breakpoints()
+        .last()
+        .copied()
+        .unwrap_or(line.start_km);
     // First finite range: past every breakpoint and beyond the element, where the tail bound works.
     let mut upper = (2.0 * last)
         .max(line.start_km + 1.0)

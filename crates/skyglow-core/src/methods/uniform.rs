@@ -45,7 +45,10 @@ pub fn line_integral(
     let step = match params.spread_to {
         None => context.position.distance_km.max(1e-6) * params.spacing_fraction_of_distance,
         Some(end) => {
-            let paper = PaperParams { upper_end: end, ..PaperParams::default() };
+            let paper = PaperParams {
+                upper_end: end,
+                ..PaperParams::default()
+            };
             let u_end = range_end(integrand, context, &paper);
             if u_end <= line.start_km {
                 return Integral::default();
