@@ -100,6 +100,10 @@ pub enum CameraName {
 pub enum Backend {
     /// On the CPU (all cores).
     Cpu,
+    /// On the GPU (wgpu); an error when there is no adapter.
+    Gpu,
+    /// On the GPU when an adapter is found, else on the CPU; says which.
+    Auto,
 }
 
 /// `skyglow render`.
@@ -132,6 +136,6 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub method: MethodArgs,
     /// Where to render.
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
 }

@@ -5,7 +5,9 @@ use crate::scene_arg;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use skyglow_core::output::{MagnitudeRange, write_exr, write_false_colour_png};
-use skyglow_core::{Camera, Sky, render};
+use skyglow_core::plan::Views;
+use skyglow_core::{Camera, Sky};
+use skyglow_gpu::{UsedBackend, render_with_backend};
 use std::time::Instant;
 
 /// The largest image side accepted, pixels.
@@ -57,10 +59,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let named = scene_arg::resolve(args.scene.as_deref())?;
     let method = scene_arg::method(&args.method)?;
-    match args.backend {
-        Backend::Cpu => {}
-    }
-    let sky = Sky::new(&named.scene);
+    let backend = match args.backend {
+        Backend::Cpu => skyglow_gpu::Backend::Cpu,
+        Backend::Gpu => skyglow_gpu::Backend::Gpu,
+        Backend::Auto => skyglow_gpu::Backend::Auto,
+    };
+    // The plan for the directions this camera renders (not the whole hemisphere).
+    let sky = Sky::for_views(&named.scene, &Views::of_camera(&camera, width, height));
     let bar = ProgressBar::new(height as u64);
     bar.set_style(
         ProgressStyle::with_template(
@@ -71,8 +76,23 @@ pub fn run(args: RenderArgs) -> Result<()> {
     );
     let start = Instant::now();
     let progress = |done: usize, _total: usize| bar.set_position(done as u64);
-    let rendered = render(&sky, &camera, width, height, &method, &progress);
+    let result = render_with_backend(backend, &sky, &camera, width, height, &method, &progress);
     bar.finish_and_clear();
+    let result = result.context("rendering on the GPU (try --backend cpu)")?;
+    let rendered = &result.rendered;
+    let used = match &result.backend {
+        UsedBackend::Cpu => "the CPU".to_string(),
+        UsedBackend::Gpu(adapter) => format!("the GPU ({})", adapter.label()),
+    };
+    eprintln!(
+        "backend: {}{}",
+        result.backend.describe(),
+        result
+            .note
+            .as_ref()
+            .map(|n| format!(" ({n})"))
+            .unwrap_or_default()
+    );
     let seconds = start.elapsed().as_secs_f64();
     let image = &rendered.image;
     if let Some(bad) = image
@@ -88,7 +108,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         ("scene", named.name.clone()),
         ("units", "Y: luminance in cd/m2 (artificial light only, natural sky not added); A: 1 = sky, 0 = below the horizon".to_string()),
         ("camera", camera.name().to_string()),
-        ("backend", "cpu".to_string()),
+        ("backend", result.backend.describe()),
         ("evaluations", rendered.evaluations.to_string()),
         ("plan", plan),
     ];
@@ -100,7 +120,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     let sky_pixels = image.in_sky.iter().filter(|&&s| s).count().max(1);
     eprintln!(
-        "rendered {width}x{height} ({}) with {} in {seconds:.3} s on the CPU: {:.1} evaluations per sky pixel; wrote {}{}",
+        "rendered {width}x{height} ({}) with {} in {seconds:.3} s on {used}: {:.1} evaluations per sky pixel; wrote {}{}",
         camera.name(),
         method.describe(),
         rendered.evaluations as f64 / sky_pixels as f64,

@@ -256,3 +256,75 @@ fn bad_options_are_refused_with_a_message() {
         assert!(!stderr(&o).contains("panicked"), "{args:?}: {}", stderr(&o));
     }
 }
+
+fn read_luminance(path: &Path) -> Vec<f32> {
+    let image = exr::prelude::read_all_flat_layers_from_file(path).expect("a readable EXR");
+    let layer = &image.layer_data[0];
+    layer.channel_data.list[1]
+        .sample_data
+        .values_as_f32()
+        .collect()
+}
+
+/// `--backend auto` says in one line where it rendered; `--backend gpu` renders the same image as
+/// `--backend cpu` (to the GPU's f32 tolerance). With SKYGLOW_REQUIRE_GPU=1 (CI) auto must have
+/// found the adapter; without it a machine with no adapter must say it fell back to the CPU.
+#[test]
+fn the_backends_say_where_they_ran_and_agree() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = |name: &str| dir.path().join(name).to_str().expect("utf8").to_string();
+    let common = ["--size", "40x40", "--method", "paper"];
+    let auto = skyglow(&[&["render", "-o", &path("auto.exr")], &common[..]].concat());
+    assert!(auto.status.success(), "{}", stderr(&auto));
+    let said: Vec<String> = stderr(&auto)
+        .lines()
+        .filter(|l| l.starts_with("backend: "))
+        .map(str::to_string)
+        .collect();
+    assert_eq!(
+        said.len(),
+        1,
+        "one line saying which backend: {}",
+        stderr(&auto)
+    );
+    let on_gpu = said[0].starts_with("backend: gpu");
+    if std::env::var("SKYGLOW_REQUIRE_GPU").as_deref() == Ok("1") {
+        assert!(on_gpu, "SKYGLOW_REQUIRE_GPU=1 but: {}", said[0]);
+    } else if !on_gpu {
+        assert!(said[0].contains("rendered on the CPU"), "{}", said[0]);
+        return;
+    }
+    let cpu = skyglow(
+        &[
+            &["render", "--backend", "cpu", "-o", &path("cpu.exr")],
+            &common[..],
+        ]
+        .concat(),
+    );
+    assert!(cpu.status.success(), "{}", stderr(&cpu));
+    let gpu = skyglow(
+        &[
+            &["render", "--backend", "gpu", "-o", &path("gpu.exr")],
+            &common[..],
+        ]
+        .concat(),
+    );
+    assert!(gpu.status.success(), "{}", stderr(&gpu));
+    let (c, g) = (
+        read_luminance(Path::new(&path("cpu.exr"))),
+        read_luminance(Path::new(&path("gpu.exr"))),
+    );
+    assert_eq!(c.len(), g.len());
+    let floor = 1.719e-7_f32;
+    let worst = c
+        .iter()
+        .zip(&g)
+        .filter(|(a, _)| **a > floor)
+        .map(|(a, b)| ((a - b) / a).abs())
+        .fold(0.0f32, f32::max);
+    println!("gpu against cpu, paper at 40x40: max relative difference {worst:.2e}");
+    assert!(
+        worst < 1e-2,
+        "the GPU image differs from the CPU's by {worst}"
+    );
+}
