@@ -404,8 +404,8 @@ fn sampled_pixels(
     (0..h)
         .flat_map(|y| (0..w).map(move |x| (x, y)))
         .filter(|&(x, y)| match camera.direction(x, y, w, h) {
-            Some(d) if d.zenith_rad.to_degrees() > 87.0 => (x + w * y) % band_stride == 0,
-            Some(_) => x % grid == 0 && y % grid == 0,
+            Some(d) if d.zenith_rad.to_degrees() > 87.0 => (x + w * y).is_multiple_of(band_stride),
+            Some(_) => x.is_multiple_of(grid) && y.is_multiple_of(grid),
             None => false,
         })
         .collect()
@@ -443,7 +443,12 @@ fn whole_1024_images_of_hard_scenes_have_no_nan_inf_or_negative_pixel() {
             &FastParams { tolerance: 0.01 },
         )));
         let image = render_with(&tables, &camera, w, h, &skyglow_core::render::no_progress).image;
-        assert_all_good(&image.luminance_cd_m2, "fast tables");
+        let pixels: Vec<f64> = image
+            .luminance_cd_m2
+            .iter()
+            .map(|&v| f64::from(v))
+            .collect();
+        assert_all_good(&pixels, "fast tables");
         for (method, band_stride, grid) in [
             (Method::from_name("uniform").expect("uniform"), 4, 16),
             (Method::from_name("paper").expect("paper"), 16, 32),

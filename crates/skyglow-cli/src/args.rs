@@ -21,6 +21,18 @@ pub enum Command {
     Render(RenderArgs),
     /// Accuracy against time for every method: results.csv, accuracy_vs_time.png and a table.
     Bench(BenchArgs),
+    /// The render plan: which effects and cities a render of the whole sky simulates, and why.
+    Plan(PlanArgs),
+}
+
+/// `skyglow plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// Scene file (TOML) or built-in scene name; the default scene when omitted.
+    pub scene: Option<String>,
+    /// Print the plan as one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `skyglow bench`.
@@ -41,6 +53,9 @@ pub struct BenchArgs {
     /// pixels and extrapolated, seconds.
     #[arg(long, default_value_t = 120.0)]
     pub frame_budget_s: f64,
+    /// Do not time the GPU's samplers (they are timed when an adapter is found).
+    #[arg(long)]
+    pub no_gpu: bool,
 }
 
 /// How the line-of-sight integral is computed.

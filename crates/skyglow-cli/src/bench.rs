@@ -23,6 +23,8 @@ struct Row {
     timing: &'static str,
     /// Which plan the row was rendered with.
     plan: &'static str,
+    /// What it ran on: `cpu` or the GPU adapter's label.
+    device: String,
 }
 
 pub fn run(args: BenchArgs) -> Result<()> {
@@ -103,6 +105,17 @@ pub fn run(args: BenchArgs) -> Result<()> {
         "all effects on",
     ));
     bar.finish_and_clear();
+    if args.no_gpu {
+        eprintln!("gpu: skipped (--no-gpu)");
+    } else {
+        match gpu_rows(&sky, &camera, width, height, &pixels, &reference, runs) {
+            Ok((adapter, gpu)) => {
+                eprintln!("gpu: timed on {adapter}");
+                rows.extend(gpu);
+            }
+            Err(e) => eprintln!("gpu: not timed ({e})"),
+        }
+    }
 
     let plan_error = ErrorStats::compare(&reference, &reference_all_on, ERROR_FLOOR_CD_M2);
     let csv = results_csv(&rows, &named.name, width, height, &reference_method);
@@ -121,6 +134,78 @@ pub fn run(args: BenchArgs) -> Result<()> {
     print!("{}", summary(&rows, &plan, plan_error));
     eprintln!("wrote {} and {}", csv_path.display(), plot_path.display());
     Ok(())
+}
+
+/// The GPU's samplers (`fast` is its direct rule: the GPU has no tables) at their default
+/// settings, timed with the adapter's timestamps where it has them (median of `runs` after a
+/// warm-up frame) and compared with the same reference. Returns the adapter's label and the rows.
+fn gpu_rows(
+    sky: &Sky,
+    camera: &Camera,
+    width: usize,
+    height: usize,
+    pixels: &PixelSet,
+    reference: &[f64],
+    runs: usize,
+) -> Result<(String, Vec<Row>), skyglow_gpu::GpuError> {
+    let ctx = skyglow_gpu::GpuContext::global()?;
+    let mut renderer = skyglow_gpu::GpuRenderer::new(ctx)?;
+    let adapter = ctx.summary().label();
+    let mut rows = Vec::new();
+    for (method, label, value, paper_setting) in [
+        (
+            "gpu uniform",
+            "30 samples, D/20",
+            Method::from_name("uniform"),
+            false,
+        ),
+        (
+            "gpu paper",
+            "threshold 30%, horizon rule",
+            Method::from_name("paper"),
+            true,
+        ),
+        (
+            "gpu fast",
+            "direct rule, tolerance 0.01",
+            Method::from_name("fast"),
+            false,
+        ),
+    ] {
+        let Some(value) = value else { continue };
+        // Warm-up: the first frame compiles the pipeline on some drivers.
+        let (first, _) = renderer.render_timed(sky, camera, width, height, &value)?;
+        let mut times = Vec::new();
+        for _ in 0..runs {
+            let (_, timing) = renderer.render_timed(sky, camera, width, height, &value)?;
+            times.push(timing.gpu_seconds);
+        }
+        times.sort_by(f64::total_cmp);
+        let values: Vec<f64> = pixels
+            .indices
+            .iter()
+            .map(|&i| f64::from(first.image.luminance_cd_m2[i]))
+            .collect();
+        let sky_pixels = first.image.in_sky.iter().filter(|&&s| s).count().max(1);
+        rows.push(Row {
+            measurement: Measurement {
+                setting: Setting {
+                    method,
+                    label: label.to_string(),
+                    value,
+                    paper_setting,
+                },
+                seconds: times[times.len() / 2],
+                runs,
+                evaluations_per_pixel: first.evaluations as f64 / sky_pixels as f64,
+                errors: ErrorStats::compare(&values, reference, ERROR_FLOOR_CD_M2),
+            },
+            timing: "gpu",
+            plan: "auto",
+            device: adapter.clone(),
+        });
+    }
+    Ok((adapter, rows))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -166,6 +251,7 @@ fn bench_setting(
                 },
                 timing: "extrapolated",
                 plan,
+                device: "cpu".to_string(),
             };
         }
     }
@@ -183,6 +269,7 @@ fn bench_setting(
         ),
         timing: "frame",
         plan,
+        device: "cpu".to_string(),
     }
 }
 
@@ -194,7 +281,7 @@ fn results_csv(
     reference: &Method,
 ) -> String {
     let mut out = String::from(
-        "scene,method,setting,paper_setting,plan,seconds_per_frame,timing,runs,evaluations_per_pixel,max_rel_error,p99_rel_error,mean_rel_error,max_mag_error,pixels_compared,floor_cd_m2,width,height,reference\n",
+        "scene,method,setting,paper_setting,plan,seconds_per_frame,timing,runs,evaluations_per_pixel,max_rel_error,p99_rel_error,mean_rel_error,max_mag_error,pixels_compared,floor_cd_m2,width,height,reference,device\n",
     );
     let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
     for r in rows {
@@ -202,7 +289,7 @@ fn results_csv(
         let e = &m.errors;
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{:.6},{},{},{:.1},{:.4e},{:.4e},{:.4e},{:.4e},{},{:e},{width},{height},{}",
+            "{},{},{},{},{},{:.6},{},{},{:.1},{:.4e},{:.4e},{:.4e},{:.4e},{},{:e},{width},{height},{},{}",
             quote(scene),
             m.setting.method,
             quote(&m.setting.label),
@@ -218,7 +305,8 @@ fn results_csv(
             e.max_mag,
             e.pixels,
             ERROR_FLOOR_CD_M2,
-            quote(&reference.describe())
+            quote(&reference.describe()),
+            quote(&r.device)
         );
     }
     out
@@ -278,6 +366,9 @@ fn table(rows: &[Row]) -> String {
         out,
         "(* the paper's own setting; ~ extrapolated from the compared pixels)"
     );
+    if let Some(gpu) = rows.iter().find(|r| r.timing == "gpu") {
+        let _ = writeln!(out, "(gpu rows: on {})", gpu.device);
+    }
     out
 }
 

@@ -4,6 +4,7 @@
 mod args;
 mod bench;
 mod eval;
+mod plan;
 mod plot;
 mod render;
 mod scene_arg;
@@ -16,6 +17,7 @@ fn main() -> std::process::ExitCode {
         args::Command::Eval(a) => eval::run(a),
         args::Command::Render(a) => render::run(a),
         args::Command::Bench(a) => bench::run(a),
+        args::Command::Plan(a) => plan::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

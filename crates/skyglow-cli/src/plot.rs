@@ -25,6 +25,9 @@ fn colour(method: &str) -> RGBColor {
         "paper" => RGBColor(31, 119, 180),
         "uniform" => RGBColor(44, 160, 44),
         "reference" => RGBColor(148, 103, 189),
+        "gpu uniform" => RGBColor(150, 220, 150),
+        "gpu paper" => RGBColor(140, 190, 230),
+        "gpu fast" => RGBColor(240, 150, 150),
         _ => RGBColor(90, 90, 90),
     }
 }

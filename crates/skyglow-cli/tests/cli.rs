@@ -328,3 +328,41 @@ fn the_backends_say_where_they_ran_and_agree() {
         "the GPU image differs from the CPU's by {worst}"
     );
 }
+
+/// `skyglow plan --json` follows its contract: every effect with enabled, forced, reason and
+/// estimated_error; every city with a model of point, disk or culled.
+#[test]
+fn plan_json_has_the_documented_fields() {
+    let o = skyglow(&["plan", "hard", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["tolerance"].as_f64(), Some(0.01));
+    for effect in [
+        "aerosol_scattering",
+        "double_scattering",
+        "earth_curvature",
+        "extended_cities",
+    ] {
+        let e = &v["effects"][effect];
+        assert!(e["enabled"].is_boolean(), "{effect}: {e}");
+        assert!(e["forced"].is_boolean(), "{effect}: {e}");
+        assert!(e["reason"].is_string(), "{effect}: {e}");
+        assert!(e["estimated_error"].as_f64().is_some(), "{effect}: {e}");
+    }
+    let cities = v["cities"].as_array().expect("cities");
+    assert_eq!(cities.len(), 5);
+    for c in cities {
+        assert!(
+            ["point", "disk", "culled"].contains(&c["model"].as_str().unwrap_or("")),
+            "{c}"
+        );
+        assert!(c["name"].is_string() && c["reason"].is_string());
+        assert!(c["estimated_error"].as_f64().is_some());
+    }
+    // The observer stands inside `home`: it stays a disk.
+    assert_eq!(cities[0]["name"], "home");
+    assert_eq!(cities[0]["model"], "disk");
+    let text = skyglow(&["plan", "hard"]);
+    assert!(text.status.success());
+    assert!(String::from_utf8_lossy(&text.stdout).contains("city home"));
+}
