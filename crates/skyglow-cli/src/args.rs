@@ -53,6 +53,10 @@ pub struct BenchArgs {
     /// pixels and extrapolated, seconds.
     #[arg(long, default_value_t = 120.0)]
     pub frame_budget_s: f64,
+    /// With disk cities (whose reference costs about a second a pixel), compare about this many
+    /// pixels on a stratified grid instead of every pixel.
+    #[arg(long, default_value_t = 2000)]
+    pub compare_pixels: usize,
     /// Do not time the GPU's samplers (they are timed when an adapter is found).
     #[arg(long)]
     pub no_gpu: bool,

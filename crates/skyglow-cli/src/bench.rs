@@ -43,8 +43,12 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let runs = if args.quick { 1 } else { 3 };
 
     // The compared pixels: all of them unless the reference is expensive (disks), then a stratified
-    // grid of about 2000 (200 for --quick).
-    let target = if args.quick { 200.0 } else { 2000.0 };
+    // grid of about --compare-pixels (200 for --quick).
+    let target = if args.quick {
+        200.0
+    } else {
+        args.compare_pixels as f64
+    };
     let total_sky = PixelSet::stratified(&camera, width, height, 1)
         .indices
         .len();

@@ -33,6 +33,8 @@ const FAINT_OF_PEAK: f64 = 1e-3;
 const REFINE_ABOVE: f64 = 0.7;
 /// Each rebuild divides the step by this.
 const REFINE_FACTOR: f64 = 1.3;
+/// A table's direct band above the horizon may be widened to this (radians) where its check misses.
+const MAX_DIRECT_BAND_RAD: f64 = 0.05236;
 
 /// The warp of an angle: w(a) = asinh(a/θ0) + a/θ1 (odd, increasing).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -194,10 +196,25 @@ impl CityTable {
         let mut refinements = 0;
         loop {
             let mut table = Self::build_at(city, settings, step, method, evaluations);
-            table.estimated_error = table.self_check(city, method, evaluations);
-            if table.estimated_error <= REFINE_ABOVE * settings.tolerance
-                || refinements == settings.max_refinements
-            {
+            let checked = table.self_check(city, method, evaluations);
+            table.estimated_error = checked.iter().map(|c| c.1).fold(0.0, f64::max);
+            // Misses confined to the first degrees above the horizon (a disk's soft edge there, for
+            // a city above the observer) widen this table's direct band instead of refining it all.
+            let good = REFINE_ABOVE * settings.tolerance;
+            let band_top = checked
+                .iter()
+                .filter(|c| c.1 > good)
+                .map(|c| c.0)
+                .fold(0.0, f64::max);
+            if table.estimated_error > good && band_top <= MAX_DIRECT_BAND_RAD {
+                table.first_elevation = table.first_elevation.max(band_top);
+                table.estimated_error = checked
+                    .iter()
+                    .filter(|c| c.0 > band_top)
+                    .map(|c| c.1)
+                    .fold(0.0, f64::max);
+            }
+            if table.estimated_error <= good || refinements == settings.max_refinements {
                 if table.estimated_error > settings.tolerance {
                     // The table cannot keep the promise: this city is evaluated directly everywhere.
                     table.bypass = true;
@@ -295,7 +312,7 @@ impl CityTable {
     }
 
     /// Where the point model is singular: the city's direction, and the zone around it that is
-    /// evaluated directly (none for disks, whose sky is smooth).
+    /// evaluated directly (for a disk seen from outside, its outline; none from inside).
     fn direct_zone(city: &PreparedCity, settings: &TableSettings, step: f64) -> ([f64; 3], f64) {
         let c = city.centre();
         let (horizontal, down) = match city.optics.earth {
@@ -310,12 +327,19 @@ impl CityTable {
         };
         let elevation = (-down).atan2(horizontal);
         let direction = unit(elevation, 0.0);
-        if city.disk_radius_km.is_some() {
-            return (direction, 2.0);
-        }
+        // A disk's sky is smooth except across its own outline when it is seen from outside: low
+        // in the sky (and above all for a city higher than the observer) the light switches on
+        // where lines of sight start to pass above its ground, a step no table resolves (measured:
+        // up to 200 % at 0.3° of elevation for a town 0.4 km up at 41 km). Around it: direct.
+        let disk_radius = match city.disk_radius_km {
+            Some(r) if c.distance_km <= r => return (direction, 2.0),
+            Some(r) => 1.2 * (r / c.distance_km).min(1.0).asin(),
+            None => 0.0,
+        };
         // Wide enough that no interpolation stencil outside it reaches the singular point.
-        let radius =
-            settings.direct_radius_in_fine * settings.warp.fine_rad + 3.0 * step * elevation.abs();
+        let radius = disk_radius
+            + settings.direct_radius_in_fine * settings.warp.fine_rad
+            + 3.0 * step * elevation.abs();
         (direction, radius.min(PI).cos())
     }
 
@@ -386,9 +410,15 @@ impl CityTable {
         Some(((self.interpolate(beta, above_edge)).exp() - self.floor).max(0.0))
     }
 
-    /// The worst relative error of the interpolation at the centres of a spread of cells, against the
-    /// direct rule (in the faint band, relative to the band's top).
-    fn self_check(&self, city: &PreparedCity, method: &Method, evaluations: &AtomicU64) -> f64 {
+    /// The relative error of the interpolation at the centres of a spread of cells, against the
+    /// direct rule (in the faint band, relative to the band's top), with the elevation above the
+    /// edge of each cell's top.
+    fn self_check(
+        &self,
+        city: &PreparedCity,
+        method: &Method,
+        evaluations: &AtomicU64,
+    ) -> Vec<(f64, f64)> {
         let real_columns = self.columns - 2;
         let real_rows = self.rows - 2;
         let stride = ((real_columns * real_rows) as f64 / 400.0)
@@ -429,8 +459,11 @@ impl CityTable {
                     .inverse((row as f64 + 0.5) * self.step_elevation)
                     + edge_elevation(self.edge_tan_chi, beta);
                 let zenith = FRAC_PI_2 - elevation;
+                let top = self
+                    .elevation_warp
+                    .inverse((row as f64 + 1.0) * self.step_elevation);
                 let Some(table) = self.lookup(zenith, self.azimuth_rad + beta) else {
-                    return 0.0;
+                    return (top, 0.0);
                 };
                 let r = city.integral(
                     Direction {
@@ -443,13 +476,14 @@ impl CityTable {
                 // Relative error; in the faint band (where the lookup promises only an absolute bound,
                 // 2 FAINT_OF_PEAK of the peak, see FastSky::luminance) the share of that bound used,
                 // scaled so that meeting the bound counts as meeting the tolerance.
-                if table < FAINT_OF_PEAK * peak {
+                let error = if table < FAINT_OF_PEAK * peak {
                     (table - r.value).abs() / (2.0 * FAINT_OF_PEAK * peak) * 0.5 * self.tolerance
                 } else {
                     (table - r.value).abs() / r.value.max(1e-300)
-                }
+                };
+                (top, error)
             })
-            .reduce(|| 0.0, f64::max)
+            .collect()
     }
 
     /// Number of nodes (ghosts included).
