@@ -135,6 +135,9 @@ pub struct CityTable {
     edge_tan_chi: Option<f64>,
     /// Elevation above the edge of the first row of nodes above it, rad.
     first_elevation: f64,
+    /// Where the self-check missed low in the sky: (elevation above the edge, |β|) up to which
+    /// lookups are evaluated directly, rad.
+    low_band: Option<(f64, f64)>,
     /// ln(b + floor) at the nodes, row-major, b in cd km⁻²; ghost row 0 and column 0 lie before the
     /// first real node.
     values: Vec<f32>,
@@ -197,21 +200,20 @@ impl CityTable {
         loop {
             let mut table = Self::build_at(city, settings, step, method, evaluations);
             let checked = table.self_check(city, method, evaluations);
-            table.estimated_error = checked.iter().map(|c| c.1).fold(0.0, f64::max);
+            table.estimated_error = checked.iter().map(|c| c.2).fold(0.0, f64::max);
             // Misses confined to the first degrees above the horizon (a disk's soft edge there, for
-            // a city above the observer) widen this table's direct band instead of refining it all.
+            // a city above the observer) are evaluated directly over the (elevation, |β|) box they
+            // span, instead of refining the whole table.
             let good = REFINE_ABOVE * settings.tolerance;
-            let band_top = checked
-                .iter()
-                .filter(|c| c.1 > good)
-                .map(|c| c.0)
-                .fold(0.0, f64::max);
+            let missed = checked.iter().filter(|c| c.2 > good);
+            let (band_top, band_beta) =
+                missed.fold((0.0f64, 0.0f64), |(e, b), c| (e.max(c.0), b.max(c.1)));
             if table.estimated_error > good && band_top <= MAX_DIRECT_BAND_RAD {
-                table.first_elevation = table.first_elevation.max(band_top);
+                table.low_band = Some((band_top, band_beta));
                 table.estimated_error = checked
                     .iter()
-                    .filter(|c| c.0 > band_top)
-                    .map(|c| c.1)
+                    .filter(|c| c.0 > band_top || c.1 > band_beta)
+                    .map(|c| c.2)
                     .fold(0.0, f64::max);
             }
             if table.estimated_error <= good || refinements == settings.max_refinements {
@@ -300,6 +302,7 @@ impl CityTable {
             first_elevation: elevation_warp
                 .inverse(step_elevation)
                 .max(settings.horizon_band_rad),
+            low_band: None,
             tolerance: settings.tolerance,
             values,
             floor,
@@ -402,6 +405,12 @@ impl CityTable {
             // Below the city's horizon plane all the way: no light at all (model.md 4, u0 rules).
             return Some(0.0);
         }
+        if let Some((top, beta_max)) = self.low_band
+            && above_edge < top
+            && beta < beta_max
+        {
+            return None;
+        }
         if above_edge < self.first_elevation {
             // The first hundredths of a degree above the horizon (or the edge), where the sky can
             // change by a factor of a few within one cell: evaluated directly.
@@ -411,14 +420,14 @@ impl CityTable {
     }
 
     /// The relative error of the interpolation at the centres of a spread of cells, against the
-    /// direct rule (in the faint band, relative to the band's top), with the elevation above the
-    /// edge of each cell's top.
+    /// direct rule (in the faint band, relative to the band's top), after the elevation above the
+    /// edge and the |β| of each cell's far corner: (elevation, β, error).
     fn self_check(
         &self,
         city: &PreparedCity,
         method: &Method,
         evaluations: &AtomicU64,
-    ) -> Vec<(f64, f64)> {
+    ) -> Vec<(f64, f64, f64)> {
         let real_columns = self.columns - 2;
         let real_rows = self.rows - 2;
         let stride = ((real_columns * real_rows) as f64 / 400.0)
@@ -462,8 +471,9 @@ impl CityTable {
                 let top = self
                     .elevation_warp
                     .inverse((row as f64 + 1.0) * self.step_elevation);
+                let beta_top = self.warp.inverse((column as f64 + 1.0) * self.step_beta);
                 let Some(table) = self.lookup(zenith, self.azimuth_rad + beta) else {
-                    return (top, 0.0);
+                    return (top, beta_top, 0.0);
                 };
                 let r = city.integral(
                     Direction {
@@ -481,7 +491,7 @@ impl CityTable {
                 } else {
                     (table - r.value).abs() / r.value.max(1e-300)
                 };
-                (top, error)
+                (top, beta_top, error)
             })
             .collect()
     }

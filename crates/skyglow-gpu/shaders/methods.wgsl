@@ -204,14 +204,18 @@ fn fast_direct_line_integral(o: GpuOptics, f: LineIntegrand, m: GpuMethod) -> Li
             finished = true;
             break;
         } else if doublings == 0u {
-            doublings = 1u;
+            // Up to the first far point in panels that at most double (core: the same loop).
             let first = max(max(upper, line.start_km + 1.0), 2.0 * line.element_distance_km + 1.0);
             if first <= upper {
+                doublings = 1u;
                 continue;
             }
             ua = upper;
-            ub = first;
-            upper = first;
+            ub = min(max(2.0 * upper, upper + 1.0), first);
+            upper = ub;
+            if ub >= first {
+                doublings = 1u;
+            }
         } else {
             if doublings > FAST_MAX_DOUBLINGS
                 || line_integrand_tail_bound(o, f, upper) <= m.fast_tail_fraction * abs(total.sum) {

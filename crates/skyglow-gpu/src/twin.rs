@@ -960,16 +960,20 @@ pub fn fast_direct_line_integral(o: &GpuOptics, f: &LineIntegrand, m: &GpuMethod
         } else if f.end_bounded {
             break true;
         } else if doublings == 0 {
-            doublings = 1;
+            // Up to the first far point in panels that at most double (core: the same loop).
             let first = upper
                 .max(line.start_km + 1.0)
                 .max(2.0 * line.element_distance_km + 1.0);
             if first <= upper {
+                doublings = 1;
                 continue;
             }
             ua = upper;
-            ub = first;
-            upper = first;
+            ub = (2.0 * upper).max(upper + 1.0).min(first);
+            upper = ub;
+            if ub >= first {
+                doublings = 1;
+            }
         } else {
             if doublings > FAST_MAX_DOUBLINGS
                 || line_integrand_tail_bound(o, f, upper) <= m.fast_tail_fraction * total.sum.abs()

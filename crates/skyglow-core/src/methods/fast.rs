@@ -125,9 +125,13 @@ pub fn direct_line_integral(integrand: &impl LineFunction, rule: DirectRule) -> 
     let first = upper
         .max(line.start_km + 1.0)
         .max(2.0 * line.element_distance_km + 1.0);
-    if first > upper {
-        total += panel(to_w(upper), to_w(first), &mut evaluations);
-        upper = first;
+    // Up to there (no tail bound yet) in panels that at most double: the light of a line of sight
+    // falls with height over a few scale heights, and one panel from 8 km to 600 km (a city 300 km
+    // away, looking up) missed that by 5 %.
+    while upper < first {
+        let next = (2.0 * upper).max(upper + 1.0).min(first);
+        total += panel(to_w(upper), to_w(next), &mut evaluations);
+        upper = next;
     }
     for _ in 0..MAX_DOUBLINGS {
         if integrand.tail_bound(upper) <= rule.tail_fraction * total.abs() {
