@@ -459,12 +459,12 @@ fn whole_1024_images_of_hard_scenes_have_no_nan_inf_or_negative_pixel() {
             .collect();
         assert_all_good(&pixels, "fast tables");
         for (method, band_stride, grid) in [
-            (Method::from_name("uniform").expect("uniform"), 32, 32),
-            (Method::from_name("paper").expect("paper"), 256, 64),
+            (Method::from_name("uniform").expect("uniform"), 64, 64),
+            (Method::from_name("paper").expect("paper"), 1024, 128),
             (
                 Method::Reference(ReferenceParams { rel_tol: 1e-4 }),
-                2048,
-                256,
+                8192,
+                512,
             ),
         ] {
             let pixels = sampled_pixels(&camera, w, h, band_stride, grid);

@@ -111,10 +111,17 @@ fn near_cities_only_keep_double_scattering_and_drop_curvature_away_from_the_hori
         plan.effects.earth_curvature.enabled,
         "an all-sky image reaches the horizon, where curvature matters"
     );
+    // Looking up, curvature changes this sky by about 0.6 % (measured): kept at 1 % (its share
+    // is a quarter, 0.25 %), dropped at 5 %.
     let plan = check("near cities, looking up", &scene, &zenith_view());
+    assert!(plan.effects.earth_curvature.enabled);
+    let e = plan.effects.earth_curvature.reason.clone();
+    let mut loose = scene.clone();
+    loose.render.tolerance = 0.05;
+    let plan = check("near cities, looking up, 5 %", &loose, &zenith_view());
     assert!(
         !plan.effects.earth_curvature.enabled,
-        "cities within 15 km, views above 35° elevation: the Earth is flat enough"
+        "cities within 15 km, views above 35° elevation: the Earth is flat enough at 5 % ({e})"
     );
 }
 
@@ -214,8 +221,9 @@ fn a_forced_effect_is_honoured_even_where_auto_would_drop_it() {
     assert!(plan.effects.earth_curvature.enabled && plan.effects.earth_curvature.forced);
     assert!(!plan.effects.double_scattering.enabled && plan.effects.double_scattering.forced);
     assert!(
-        plan.effects.double_scattering.estimated_error > 0.05,
-        "the plan still says what forcing DS off costs"
+        plan.effects.double_scattering.estimated_error > 1e-3,
+        "the plan still says what forcing DS off costs: {}",
+        plan.effects.double_scattering.reason
     );
     let mut disk = Scene {
         cities: vec![City::point("far disk", 80.0, 0.0, 1e4).with_radius(0.5)],

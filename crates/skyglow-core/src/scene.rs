@@ -1089,6 +1089,7 @@ pub fn builtin_scenes() -> BTreeMap<&'static str, Scene> {
     map.insert("default", Scene::default());
     map.insert("paper-table1", Scene::default());
     map.insert("hard", Scene::hard());
+    map.insert("towns-1000", Scene::towns(1000));
     map
 }
 
@@ -1106,6 +1107,33 @@ impl Scene {
                     .with_altitude(0.4),
                 City::point("metropolis", -51.3, -141.0, 3_000_000.0).with_radius(12.0),
             ],
+            ..Scene::default()
+        }
+    }
+
+    /// A region of `count` point towns, 5 to 200 km from the observer in every direction, with
+    /// populations from 500 to 500,000 (log-uniform), spread by a fixed low-discrepancy sequence so
+    /// that the scene is the same on every machine: the many-sources benchmark scene.
+    pub fn towns(count: usize) -> Scene {
+        let golden = 0.618_033_988_749_894_9_f64;
+        let cities = (0..count)
+            .map(|i| {
+                let k = i as f64 + 0.5;
+                // Area-uniform in distance between 5 and 200 km, golden-angle azimuths.
+                let fraction = k / count as f64;
+                let distance_km = (25.0 + fraction * (40_000.0 - 25.0)).sqrt();
+                let azimuth = std::f64::consts::TAU * (k * golden).fract();
+                let population = 500.0 * 1000f64.powf((k * 0.754_877_666_246_692_7).fract());
+                City::point(
+                    &format!("town {i}"),
+                    distance_km * azimuth.sin(),
+                    distance_km * azimuth.cos(),
+                    population.round(),
+                )
+            })
+            .collect();
+        Scene {
+            cities,
             ..Scene::default()
         }
     }
