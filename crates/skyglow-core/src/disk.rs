@@ -65,7 +65,7 @@ impl Disk {
             }
         } else {
             let mut points = vec![-PI, -FRAC_PI_2, 0.0, FRAC_PI_2, PI];
-            let b = (beta + PI).rem_euclid(2.0 * PI) - PI;
+            let b = crate::sky::wrap_angle(beta);
             points.push(b);
             if with_ridge {
                 points.extend([b - ridge, b + ridge]);
