@@ -24,6 +24,7 @@ pub mod error;
 pub mod extinction;
 pub mod geometry;
 pub mod integrand;
+pub mod kernel;
 pub mod methods;
 pub mod output;
 pub mod plan;

@@ -76,36 +76,46 @@ impl PreparedCity {
         }
         let zenith = dir.zenith_rad;
         let beta = wrap_angle(dir.azimuth_rad - self.azimuth_rad);
-        let optics = &self.optics;
         let element = |rho: f64, alpha: f64| {
-            let beta_el = wrap_angle(beta - alpha);
-            let position = ElementPosition {
-                distance_km: rho,
-                observer_height_km: self.observer_height_km,
-            };
-            let integrand = LineIntegrand::new(optics, zenith, beta_el, position);
-            let context = LineContext {
-                zenith,
-                beta: beta_el,
-                position,
-            };
-            line_integral(method, &integrand, &context)
+            self.element_integral(zenith, wrap_angle(beta - alpha), rho, method)
         };
-        match self.disk_radius_km {
+        match self.disk() {
             None => element(self.distance_km, 0.0),
-            Some(radius_km) => {
-                let disk = Disk {
-                    centre_distance_km: self.distance_km,
-                    radius_km,
-                };
-                match method {
-                    Method::Reference(p) => {
-                        disk.integrate_adaptive(beta, zenith, p.rel_tol, &element)
-                    }
-                    other => disk.integrate_fixed(beta, zenith, other.disk_rule(), &element),
-                }
-            }
+            Some(disk) => match method {
+                Method::Reference(p) => disk.integrate_adaptive(beta, zenith, p.rel_tol, &element),
+                other => disk.integrate_fixed(beta, zenith, other.disk_rule(), &element),
+            },
         }
+    }
+
+    /// The disk this city is integrated over, if it is extended.
+    pub fn disk(&self) -> Option<Disk> {
+        self.disk_radius_km.map(|radius_km| Disk {
+            centre_distance_km: self.distance_km,
+            radius_km,
+        })
+    }
+
+    /// The line integral (cd km⁻² per unit of the city's output) of one element of this city at
+    /// ground distance `rho_km`, seen at relative azimuth `beta_element` (radians) and `zenith`.
+    pub fn element_integral(
+        &self,
+        zenith: f64,
+        beta_element: f64,
+        rho_km: f64,
+        method: &Method,
+    ) -> Integral {
+        let position = ElementPosition {
+            distance_km: rho_km,
+            observer_height_km: self.observer_height_km,
+        };
+        let integrand = LineIntegrand::new(&self.optics, zenith, beta_element, position);
+        let context = LineContext {
+            zenith,
+            beta: beta_element,
+            position,
+        };
+        line_integral(method, &integrand, &context)
     }
 }
 

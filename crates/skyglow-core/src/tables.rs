@@ -12,6 +12,7 @@
 //! against the direct rule and is refined until the check meets the tolerance; the worst check is
 //! the table's error estimate.
 
+use crate::kernel::ElementKernel;
 use crate::methods::{FastParams, Method};
 use crate::sky::{Direction, PreparedCity, Sky, wrap_angle};
 use crate::units::CD_M2_PER_CD_KM2;
@@ -35,6 +36,17 @@ const REFINE_ABOVE: f64 = 0.7;
 const REFINE_FACTOR: f64 = 1.3;
 /// A table's direct band above the horizon may be widened to this (radians) where its check misses.
 const MAX_DIRECT_BAND_RAD: f64 = 0.05236;
+/// The grid step of a disk's element kernels, as a fraction of its table's step.
+const KERNEL_STEP_OF_TABLE: f64 = 1.0;
+/// The share of its cells a point city's table checks against the direct rule (besides its first
+/// rows): a fixed share, so that a coarse table is checked as densely as a fine one.
+const CHECK_SHARE_POINT: f64 = 0.25;
+/// The cells a disk's table checks: each costs a disk integral (hundreds of line integrals), and a
+/// disk's sky is smooth away from the horizon and its outline.
+const CHECK_CELLS_DISK: f64 = 40.0;
+/// A disk's check of its first rows (where its sky changes fastest) takes every this-many columns
+/// per row; a point city checks every column there.
+const FIRST_ROW_CHECKS_DISK: usize = 12;
 
 /// The warp of an angle: w(a) = asinh(a/θ0) + a/θ1 (odd, increasing).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,7 +179,7 @@ fn edge_elevation(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
 
 /// Catmull–Rom weights for the four nodes around fraction t of a cell.
 #[inline]
-fn catmull_rom(t: f64) -> [f64; 4] {
+pub(crate) fn catmull_rom(t: f64) -> [f64; 4] {
     let t2 = t * t;
     let t3 = t2 * t;
     [
@@ -250,29 +262,62 @@ impl CityTable {
         let node = |index: usize, step: f64| warp.inverse((index as f64 - 1.0) * step);
         let elevation_node =
             |index: usize| elevation_warp.inverse((index as f64 - 1.0) * step_elevation);
-        let raw: Vec<f64> = (0..rows * columns)
-            .into_par_iter()
-            .map(|k| {
-                let (row, column) = (k / columns, k % columns);
-                if row == 0 {
-                    return f64::NAN; // below the horizon: extrapolated below
-                }
-                let beta = node(column, step_beta);
-                let elevation = elevation_node(row) + edge_elevation(edge_tan_chi, beta);
-                let (zenith, beta) = if elevation > FRAC_PI_2 {
-                    (elevation - FRAC_PI_2, beta + PI)
-                } else {
-                    (FRAC_PI_2 - elevation, beta)
-                };
-                let dir = Direction {
-                    zenith_rad: zenith.max(0.0),
-                    azimuth_rad: city.azimuth_rad + beta,
-                };
-                let r = city.integral(dir, method);
-                evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
-                r.value.max(0.0)
-            })
-            .collect();
+        let direction = |row: usize, column: usize| {
+            let beta = node(column, step_beta);
+            let elevation = elevation_node(row) + edge_elevation(edge_tan_chi, beta);
+            let (zenith, beta) = if elevation > FRAC_PI_2 {
+                (elevation - FRAC_PI_2, beta + PI)
+            } else {
+                (FRAC_PI_2 - elevation, beta)
+            };
+            Direction {
+                zenith_rad: zenith.max(0.0),
+                azimuth_rad: city.azimuth_rad + beta,
+            }
+        };
+        // Row 0 lies below the horizon: it is extrapolated below.
+        let raw: Vec<f64> = match city.disk() {
+            // A disk's nodes share one element kernel a row (a row has one zenith angle: disks
+            // have no horizon edge).
+            Some(disk) => (0..rows)
+                .into_par_iter()
+                .flat_map_iter(|row| {
+                    if row == 0 {
+                        return vec![f64::NAN; columns];
+                    }
+                    let zenith = direction(row, 0).zenith_rad;
+                    let (kernel, n) = ElementKernel::build(
+                        city,
+                        &disk,
+                        zenith,
+                        KERNEL_STEP_OF_TABLE * step,
+                        method,
+                    );
+                    evaluations.fetch_add(n, Ordering::Relaxed);
+                    (0..columns)
+                        .map(|column| {
+                            let dir = direction(row, column);
+                            let beta = wrap_angle(dir.azimuth_rad - city.azimuth_rad);
+                            let r = kernel.disk_integral(&disk, beta);
+                            evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
+                            r.value.max(0.0)
+                        })
+                        .collect()
+                })
+                .collect(),
+            None => (0..rows * columns)
+                .into_par_iter()
+                .map(|k| {
+                    let (row, column) = (k / columns, k % columns);
+                    if row == 0 {
+                        return f64::NAN;
+                    }
+                    let r = city.integral(direction(row, column), method);
+                    evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
+                    r.value.max(0.0)
+                })
+                .collect(),
+        };
         // The floor under ln b: far below anything visible, measured against the city's sky away from
         // its singular direction (the node at the city's own direction can be near-infinite).
         let open_sky_row = (1..rows)
@@ -430,7 +475,13 @@ impl CityTable {
     ) -> Vec<(f64, f64, f64)> {
         let real_columns = self.columns - 2;
         let real_rows = self.rows - 2;
-        let stride = ((real_columns * real_rows) as f64 / 400.0)
+        let disk = city.disk_radius_km.is_some();
+        let target = if disk {
+            CHECK_CELLS_DISK
+        } else {
+            CHECK_SHARE_POINT * (real_columns * real_rows) as f64
+        };
+        let stride = ((real_columns * real_rows) as f64 / target)
             .sqrt()
             .floor()
             .max(1.0) as usize;
@@ -453,8 +504,13 @@ impl CityTable {
             .unwrap_or(1)
             .max(1)
             - 1;
+        let first_row_stride = if disk {
+            ((real_columns - 1) / FIRST_ROW_CHECKS_DISK).max(1)
+        } else {
+            1
+        };
         for row in first_row..(first_row + 2).min(real_rows - 1) {
-            for column in 0..real_columns - 1 {
+            for column in (0..real_columns - 1).step_by(first_row_stride) {
                 cells.push((row, column));
             }
         }
