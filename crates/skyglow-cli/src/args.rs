@@ -53,10 +53,14 @@ pub struct BenchArgs {
     /// pixels and extrapolated, seconds.
     #[arg(long, default_value_t = 120.0)]
     pub frame_budget_s: f64,
-    /// With disk cities (whose reference costs about a second a pixel), compare about this many
-    /// pixels on a stratified grid instead of every pixel.
-    #[arg(long, default_value_t = 2000)]
+    /// With disk cities (whose reference costs seconds a pixel), compare about this many pixels on
+    /// a stratified grid instead of every pixel.
+    #[arg(long, default_value_t = 200)]
     pub compare_pixels: usize,
+    /// The reference's relative tolerance (default 1e-7; 1e-5 with disk cities, whose nested
+    /// reference costs about 6x more at 1e-7, and with --quick).
+    #[arg(long)]
+    pub reference_tolerance: Option<f64>,
     /// Do not time the GPU's samplers (they are timed when an adapter is found).
     #[arg(long)]
     pub no_gpu: bool,

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use skyglow_core::bench::{
     ERROR_FLOOR_CD_M2, ErrorStats, Measurement, PixelSet, Setting, ladder, measure, render_pixels,
 };
-use skyglow_core::methods::{FastParams, ReferenceParams};
+use skyglow_core::methods::{FastParams, ReferenceParams, UniformParams, UpperEnd};
 use skyglow_core::plan::{CityModel, Views};
 use skyglow_core::{Camera, Method, RenderPlan, Sky};
 use std::fmt::Write as _;
@@ -29,6 +29,12 @@ struct Row {
 
 pub fn run(args: BenchArgs) -> Result<()> {
     let named = scene_arg::resolve(args.scene.as_deref())?;
+    if let Some(t) = args.reference_tolerance {
+        anyhow::ensure!(
+            t > 0.0 && t < 1.0,
+            "--reference-tolerance must be between 0 and 1 (exclusive), got {t}"
+        );
+    }
     let default_size = if args.quick { "32x32" } else { "256x256" };
     let (width, height) = parse_size(args.size.as_deref().unwrap_or(default_size))?;
     let camera = Camera::AllSky;
@@ -59,7 +65,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
     };
     let pixels = PixelSet::stratified(&camera, width, height, stride);
     let reference_method = Method::Reference(ReferenceParams {
-        rel_tol: if args.quick { 1e-5 } else { 1e-7 },
+        rel_tol: args
+            .reference_tolerance
+            .unwrap_or(if args.quick || disks { 1e-5 } else { 1e-7 }),
     });
     eprintln!(
         "bench: {} at {width}x{height} all-sky; reference ({}) at {} of {total_sky} sky pixels (every {stride}th in x and y)",
@@ -112,7 +120,16 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if args.no_gpu {
         eprintln!("gpu: skipped (--no-gpu)");
     } else {
-        match gpu_rows(&sky, &camera, width, height, &pixels, &reference, runs) {
+        // A GPU frame of a method whose CPU frame was too long to time whole is skipped too: on a
+        // software adapter it would take as long.
+        let too_long: Vec<&'static str> = rows
+            .iter()
+            .filter(|r| r.timing == "extrapolated" && r.measurement.setting.paper_setting)
+            .map(|r| r.measurement.setting.method)
+            .collect();
+        match gpu_rows(
+            &sky, &camera, width, height, &pixels, &reference, runs, &too_long,
+        ) {
             Ok((adapter, gpu)) => {
                 eprintln!("gpu: timed on {adapter}");
                 rows.extend(gpu);
@@ -143,6 +160,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
 /// The GPU's samplers (`fast` is its direct rule: the GPU has no tables) at their default
 /// settings, timed with the adapter's timestamps where it has them (median of `runs` after a
 /// warm-up frame) and compared with the same reference. Returns the adapter's label and the rows.
+#[allow(clippy::too_many_arguments)]
 fn gpu_rows(
     sky: &Sky,
     camera: &Camera,
@@ -151,6 +169,7 @@ fn gpu_rows(
     pixels: &PixelSet,
     reference: &[f64],
     runs: usize,
+    skip: &[&str],
 ) -> Result<(String, Vec<Row>), skyglow_gpu::GpuError> {
     let ctx = skyglow_gpu::GpuContext::global()?;
     let mut renderer = skyglow_gpu::GpuRenderer::new(ctx)?;
@@ -177,6 +196,10 @@ fn gpu_rows(
         ),
     ] {
         let Some(value) = value else { continue };
+        if skip.contains(&value.name()) {
+            eprintln!("{method}: skipped (its CPU frame passed the frame budget)");
+            continue;
+        }
         // Warm-up: the first frame compiles the pipeline on some drivers.
         let (first, _) = renderer.render_timed(sky, camera, width, height, &value)?;
         let mut times = Vec::new();
@@ -320,13 +343,29 @@ fn rows_for_plot(rows: &[Row]) -> Vec<crate::plot::Point> {
     rows.iter()
         .filter(|r| r.plan == "auto")
         .map(|r| crate::plot::Point {
-            method: r.measurement.setting.method.to_string(),
+            method: series(&r.measurement.setting),
             seconds: r.measurement.seconds,
             max_error: r.measurement.errors.max,
             paper_setting: r.measurement.setting.paper_setting,
             extrapolated: r.timing == "extrapolated",
         })
         .collect()
+}
+
+/// The plot's curve of a setting: one per method, with the uniform sampler's two spacings apart
+/// (D/20, and spread to the paper's upper end), which are different methods in all but name.
+fn series(setting: &Setting) -> String {
+    match setting.value {
+        Method::Uniform(UniformParams {
+            spread_to: Some(UpperEnd::HeightKm(h)),
+            ..
+        }) => format!("uniform to h = {h} km"),
+        Method::Uniform(UniformParams {
+            spread_to: Some(UpperEnd::DistanceMultiple(m)),
+            ..
+        }) => format!("uniform to {m} D"),
+        _ => setting.method.to_string(),
+    }
 }
 
 fn table(rows: &[Row]) -> String {

@@ -24,6 +24,7 @@ fn colour(method: &str) -> RGBColor {
         "fast" => RGBColor(214, 39, 40),
         "paper" => RGBColor(31, 119, 180),
         "uniform" => RGBColor(44, 160, 44),
+        m if m.starts_with("uniform ") => RGBColor(23, 100, 23),
         "reference" => RGBColor(148, 103, 189),
         "gpu uniform" => RGBColor(150, 220, 150),
         "gpu paper" => RGBColor(140, 190, 230),

@@ -33,15 +33,10 @@ pub struct ColumnRule {
 }
 
 impl ColumnRule {
-    /// The rule of the reference method: accurate to ~1e-12 relative.
+    /// The rule of every method: accurate to ~1e-12 relative.
     pub const REFERENCE: ColumnRule = ColumnRule {
         nodes: 20,
         max_efolds: 36.0,
-    };
-    /// A cheaper rule, accurate to ~1e-6 relative.
-    pub const FAST: ColumnRule = ColumnRule {
-        nodes: 8,
-        max_efolds: 25.0,
     };
 }
 
