@@ -9,6 +9,7 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use skyglow_core::bench::{
     ERROR_FLOOR_CD_M2, ErrorStats, Measurement, PixelSet, Setting, ladder, measure, render_pixels,
+    render_pixels_counted,
 };
 use skyglow_core::methods::{FastParams, ReferenceParams, UniformParams, UpperEnd};
 use skyglow_core::plan::{CityModel, Views};
@@ -253,21 +254,12 @@ fn bench_setting(
         // Time the compared pixels first: if a whole frame would take longer than the budget, the
         // frame time is extrapolated from them (the cost of a pixel does not depend on the others).
         let start = Instant::now();
-        let values = render_pixels(sky, camera, width, height, &setting.value, pixels);
+        let (values, evaluations) =
+            render_pixels_counted(sky, camera, width, height, &setting.value, pixels);
         let seconds = start.elapsed().as_secs_f64();
         let sky_pixels = PixelSet::stratified(camera, width, height, 1).indices.len();
         let predicted = seconds * sky_pixels as f64 / pixels.indices.len().max(1) as f64;
         if predicted > budget_s {
-            let evaluations: u64 = pixels
-                .indices
-                .iter()
-                .map(|&i| {
-                    camera
-                        .direction(i % width, i / width, width, height)
-                        .map(|d| sky.eval(d, &setting.value).evaluations)
-                        .unwrap_or(0)
-                })
-                .sum();
             return Row {
                 measurement: Measurement {
                     setting: setting.clone(),

@@ -259,15 +259,33 @@ pub fn render_pixels(
     method: &Method,
     pixels: &PixelSet,
 ) -> Vec<f64> {
-    pixels
+    render_pixels_counted(sky, camera, width, height, method, pixels).0
+}
+
+/// [`render_pixels`], and the integrand evaluations it took.
+pub fn render_pixels_counted(
+    sky: &Sky,
+    camera: &Camera,
+    width: usize,
+    height: usize,
+    method: &Method,
+    pixels: &PixelSet,
+) -> (Vec<f64>, u64) {
+    let evaluated: Vec<(f64, u64)> = pixels
         .indices
         .par_iter()
         .map(|&i| {
-            let dir = camera.direction(i % width, i / width, width, height);
-            dir.map(|d| sky.eval(d, method).luminance_cd_m2)
-                .unwrap_or(0.0)
+            camera
+                .direction(i % width, i / width, width, height)
+                .map(|d| {
+                    let e = sky.eval(d, method);
+                    (e.luminance_cd_m2, e.evaluations)
+                })
+                .unwrap_or((0.0, 0))
         })
-        .collect()
+        .collect();
+    let evaluations = evaluated.iter().map(|e| e.1).sum();
+    (evaluated.into_iter().map(|e| e.0).collect(), evaluations)
 }
 
 /// Time `setting` (median of `max_runs` frames after a warm-up, or one frame when a frame takes

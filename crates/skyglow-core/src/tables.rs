@@ -11,6 +11,13 @@
 //! evaluated directly (the sinh rule of `methods::fast`). Each table checks itself at cell centres
 //! against the direct rule and is refined until the check meets the tolerance; the worst check is
 //! the table's error estimate.
+//!
+//! A disk city's node is a disk integral, hundreds of elements' line integrals. Each row of its
+//! table shares one element kernel (`crate::kernel`: every element's integral at that zenith angle,
+//! tabulated over distance and relative azimuth), so a node costs lookups instead; its self-check
+//! compares with the direct disk rule, so the kernel's error is part of the estimate. Measured on the
+//! hard scene at 1 %: 3.9 s to build all five tables instead of about 40 s for the town around the
+//! observer alone.
 
 use crate::kernel::ElementKernel;
 use crate::methods::{FastParams, Method};
