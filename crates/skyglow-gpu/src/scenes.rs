@@ -40,8 +40,8 @@ pub fn horizon_camera() -> Camera {
     }
 }
 
-/// The method called `name` with a coarse disk rule (4 × 3 nodes per piece, or the fast method's
-/// coarsest, tolerance 0.05) and, for `paper`, at most 256 initial intervals per line: the hard
+/// The method called `name` with a coarse disk rule (4 × 3 nodes per piece; the fast method at
+/// tolerance 0.05, whose rule is 16 × 6) and, for `paper`, at most 256 initial intervals per line: the hard
 /// scenes' disk city (elements a few hundred metres from the observer, each with thousands of
 /// D/4 intervals out to the horizon) would otherwise cost the CPU reference minutes per image,
 /// and lavapipe more loop iterations per invocation than it allows. Both backends get the same

@@ -62,11 +62,11 @@ impl FastParams {
     /// The rule over extended cities for this tolerance.
     pub fn disk_rule(&self) -> DiskRule {
         let t = self.tolerance.clamp(1e-9, 0.5);
-        let (azimuth_nodes, radial_nodes) = if t >= 0.03 {
-            (6, 4)
-        } else if t >= 3e-3 {
+        let (azimuth_nodes, radial_nodes) = if t >= 3e-3 {
             // Azimuth limits it: at 10 nodes an observer inside a disk is off by 0.9% at the horizon,
-            // at 16 by 0.08% (the ridge along the ground track, see disk::ridge_half_width).
+            // at 16 by 0.08% (the ridge along the ground track, see disk::ridge_half_width). Looser
+            // tolerances get no coarser rule: at 6x4 the hard scene's bench found 8 % at tolerance
+            // 0.05 and 9 % at 0.1 low over the horizon inside a disk.
             (16, 6)
         } else if t >= 3e-4 {
             (16, 10)
