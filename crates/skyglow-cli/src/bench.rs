@@ -9,7 +9,6 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use skyglow_core::bench::{
     ERROR_FLOOR_CD_M2, ErrorStats, Measurement, PixelSet, Setting, ladder, measure, render_pixels,
-    render_pixels_counted,
 };
 use skyglow_core::methods::{FastParams, ReferenceParams, UniformParams, UpperEnd};
 use skyglow_core::plan::{CityModel, Views};
@@ -77,8 +76,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
         pixels.indices.len()
     );
     let t0 = Instant::now();
-    let reference = render_pixels(&sky, &camera, width, height, &reference_method, &pixels);
-    let reference_all_on =
+    let (reference, _) = render_pixels(&sky, &camera, width, height, &reference_method, &pixels);
+    let (reference_all_on, _) =
         render_pixels(&all_on, &camera, width, height, &reference_method, &pixels);
     eprintln!("reference computed in {:.1} s", t0.elapsed().as_secs_f64());
 
@@ -255,7 +254,7 @@ fn bench_setting(
         // frame time is extrapolated from them (the cost of a pixel does not depend on the others).
         let start = Instant::now();
         let (values, evaluations) =
-            render_pixels_counted(sky, camera, width, height, &setting.value, pixels);
+            render_pixels(sky, camera, width, height, &setting.value, pixels);
         let seconds = start.elapsed().as_secs_f64();
         let sky_pixels = PixelSet::stratified(camera, width, height, 1).indices.len();
         let predicted = seconds * sky_pixels as f64 / pixels.indices.len().max(1) as f64;

@@ -250,20 +250,9 @@ pub fn timed_frame(
     )
 }
 
-/// The luminance of `pixels` of a width × height `camera` image with `method`, in parallel.
+/// The luminance of `pixels` of a width × height `camera` image with `method`, in parallel, and
+/// the integrand evaluations it took.
 pub fn render_pixels(
-    sky: &Sky,
-    camera: &Camera,
-    width: usize,
-    height: usize,
-    method: &Method,
-    pixels: &PixelSet,
-) -> Vec<f64> {
-    render_pixels_counted(sky, camera, width, height, method, pixels).0
-}
-
-/// [`render_pixels`], and the integrand evaluations it took.
-pub fn render_pixels_counted(
     sky: &Sky,
     camera: &Camera,
     width: usize,
