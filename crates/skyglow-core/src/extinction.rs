@@ -47,10 +47,16 @@ impl ColumnRule {
 /// of the distance: with r = |P| and the impact parameter p = r0 sin ζ (fixed along a line),
 /// dt = r dr / √(r² − p²), and with y = k (r − r0) = w²,
 ///
-///   ∫ e^{−k h} dt = e^{−k h0} / k · ∫₀^W e^{−w²} · 2w (r0 + w²/k) / √(r0² cos²ζ + 2 r0 w²/k + w⁴/k²) dw.
+///   ∫ e^{−k h} dt = e^{−k h0} / k · ∫₀^W e^{−w²} · 2w (r0 + w²/k) / √((w² + w_c²)/k · (w²/k + r0 (1 + sin ζ))) dw,
 ///
-/// The factor after e^{−w²} is smooth for every ζ, the horizontal start included (where the height
-/// grows as t² and dt/dh is singular in t), so a single Gauss–Legendre rule in w is accurate.
+/// where w_c² = k r0 (1 − sin ζ). The factor after e^{−w²} is analytic but for the branch points
+/// at w = ±i w_c: it turns from 2w/cos ζ (the path climbing at its own slope) to √(2 k r0) (the
+/// height growing as t²/2r0, as on a horizontal path) over w ≈ w_c, which for a path a few
+/// thousandths of a radian from horizontal is a few hundredths of the range: one rule over
+/// [0, W] was off by up to 4e-3 there. So the range is split at 2 w_c and then in panels growing
+/// fourfold, each of which sees the branch point at a distance comparable with its own length:
+/// every panel converges geometrically (Bernstein ratio ≥ 2.9), and the column is accurate to
+/// about 1e-12 relative for every ζ, the tangent included (w_c = 0, where the factor is smooth).
 pub fn curved_column_km(
     k: f64,
     sphere_radius_km: f64,
@@ -66,17 +72,34 @@ pub fn curved_column_km(
     let h0 = start_height_km;
     let r0 = r + h0;
     let mu = cos_zenith.clamp(0.0, 1.0);
+    let sin_zeta = (1.0 - mu * mu).sqrt();
     // Height gained over the path, without cancellation.
     let q2 = r0 * r0 + length_km * length_km + 2.0 * length_km * r0 * mu;
     let rise = (length_km * length_km + 2.0 * length_km * r0 * mu) / (q2.sqrt() + r0);
     let w_end = (k * rise).min(rule.max_efolds).sqrt();
-    let r0mu2 = r0 * r0 * mu * mu;
-    let gl = GaussLegendre::of_order(rule.nodes);
-    let integral = gl.integrate(0.0, w_end, |w| {
+    // w_c² = k r0 (1 − sin ζ), written without cancellation.
+    let w_branch_sq = k * r0 * mu * mu / (1.0 + sin_zeta);
+    let far_radius = r0 * (1.0 + sin_zeta);
+    let factor = |w: f64| {
         let y = w * w;
         let dr = y / k;
-        (-y).exp() * 2.0 * w * (r0 + dr) / (r0mu2 + 2.0 * r0 * dr + dr * dr).sqrt()
-    });
+        (-y).exp() * 2.0 * w * (r0 + dr) / ((y + w_branch_sq) / k * (dr + far_radius)).sqrt()
+    };
+    let gl = GaussLegendre::of_order(rule.nodes);
+    let w_branch = w_branch_sq.sqrt();
+    // Far from the range (a path that climbs) or too close to 0 to matter (its share of the
+    // column is about w_c / W): one panel.
+    if w_branch >= 0.5 * w_end || w_branch < 1e-10 * w_end {
+        return (-k * h0).exp() * gl.integrate(0.0, w_end, factor) / k;
+    }
+    let graded = GaussLegendre::of_order(rule.nodes.div_ceil(2));
+    let mut integral = gl.integrate(0.0, 2.0 * w_branch, factor);
+    let mut lower = 2.0 * w_branch;
+    while lower < w_end {
+        let upper = (4.0 * lower).min(w_end);
+        integral += graded.integrate(lower, upper, factor);
+        lower = upper;
+    }
     (-k * h0).exp() * integral / k
 }
 
@@ -103,6 +126,49 @@ mod tests {
             let curved = curved_column_km(k, 1e9, 0.2, l, mu, ColumnRule::REFERENCE);
             assert!((curved - flat).abs() < 3e-5 * flat, "{curved} vs {flat}");
         }
+    }
+
+    /// ∫₀^L exp(−k h(t)) dt along the path itself, adaptively in t (panels doubling from 10 m):
+    /// an independent check of the height-variable rule.
+    fn column_along_the_path(k: f64, r: f64, h0: f64, l: f64, mu: f64) -> f64 {
+        let r0 = r + h0;
+        let height = |t: f64| {
+            (t * t + 2.0 * t * r0 * mu) / ((r0 * r0 + t * t + 2.0 * t * r0 * mu).sqrt() + r0)
+        };
+        let mut points = vec![0.0];
+        let mut t = 0.01;
+        while t < l {
+            points.push(t);
+            t *= 2.0;
+        }
+        points.push(l);
+        let r = crate::quadrature::integrate_adaptive(&points, 1e-13, 0.0, 100_000, |t| {
+            (-k * (h0 + height(t))).exp()
+        });
+        r.value
+    }
+
+    #[test]
+    fn curved_column_matches_a_quadrature_along_the_path_on_grazing_paths() {
+        let mut worst = 0.0f64;
+        // Molecules, aerosols at K = 1 and at K = 5; from the ground and from 2 km up.
+        for k in [0.104, 0.716, 0.952] {
+            for h0 in [0.0, 2.0] {
+                for mu in [0.0, 1e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 0.1, 1.0] {
+                    for l in [1.0, 30.0, 100.0, 300.0, 1000.0] {
+                        let want = column_along_the_path(k, 6371.0, h0, l, mu);
+                        let got = curved_column_km(k, 6371.0, h0, l, mu, ColumnRule::REFERENCE);
+                        let rel = (got - want).abs() / want;
+                        worst = worst.max(rel);
+                        assert!(
+                            rel < 1e-8,
+                            "k={k} h0={h0} mu={mu} L={l}: {got} vs {want} ({rel:.1e})"
+                        );
+                    }
+                }
+            }
+        }
+        eprintln!("worst relative error of the curved column: {worst:.2e}");
     }
 
     #[test]

@@ -108,7 +108,25 @@ pub fn direct_line_integral(integrand: &impl LineFunction, rule: DirectRule) -> 
         *evaluations += (pieces * rule.nodes) as u64;
         sum
     };
-    let points = integrand.breakpoints();
+    // The panels: every breakpoint, and a geometric ladder from where the light starts. The sinh
+    // map resolves distances from the closest approach; the ladder resolves distances from the
+    // start, which is where a far city's light comes from: hundreds of km before the closest
+    // approach, it rises from the city's horizon plane over a distance from u0 comparable with
+    // that distance itself, then falls with the density at Q (one 6-node panel in w over that
+    // hump was 23 % off at 600 km).
+    let last = integrand
+        .breakpoints()
+        .last()
+        .copied()
+        .unwrap_or(line.start_km);
+    // Past every breakpoint and beyond the element: where the tail bound starts to work.
+    let first_far = if integrand.end_km().is_finite() {
+        integrand.end_km()
+    } else {
+        last.max(line.start_km + 1.0)
+            .max(2.0 * line.element_distance_km + 1.0)
+    };
+    let points = integrand.breakpoints_with_ladder(first_far);
     let mut total = 0.0;
     for pair in points.windows(2) {
         total += panel(to_w(pair[0]), to_w(pair[1]), &mut evaluations);
@@ -120,19 +138,8 @@ pub fn direct_line_integral(integrand: &impl LineFunction, rule: DirectRule) -> 
             evaluations,
         };
     }
-    // Beyond the last breakpoint: grow the range geometrically until the tail is negligible.
-    let mut upper = points.last().copied().unwrap_or(line.start_km);
-    let first = upper
-        .max(line.start_km + 1.0)
-        .max(2.0 * line.element_distance_km + 1.0);
-    // Up to there (no tail bound yet) in panels that at most double: the light of a line of sight
-    // falls with height over a few scale heights, and one panel from 8 km to 600 km (a city 300 km
-    // away, looking up) missed that by 5 %.
-    while upper < first {
-        let next = (2.0 * upper).max(upper + 1.0).min(first);
-        total += panel(to_w(upper), to_w(next), &mut evaluations);
-        upper = next;
-    }
+    // Beyond: grow the range geometrically until the tail is negligible.
+    let mut upper = first_far;
     for _ in 0..MAX_DOUBLINGS {
         if integrand.tail_bound(upper) <= rule.tail_fraction * total.abs() {
             break;

@@ -1,0 +1,171 @@
+//! Far cities and grazing lines of sight: `fast`'s direct rule against the reference.
+
+mod common;
+
+use skyglow_core::methods::{FastParams, ReferenceParams};
+use skyglow_core::scene::{City, EffectSetting, Scene};
+use skyglow_core::{Direction, Method, RenderPlan, Sky};
+
+fn far_scene(distance_km: f64, population: f64, k: f64, curved: bool) -> Scene {
+    let mut scene = Scene {
+        cities: vec![City::point("far", 0.0, distance_km, population)],
+        ..Scene::default()
+    };
+    scene.atmosphere.k = k;
+    let on = |b| {
+        if b {
+            EffectSetting::On
+        } else {
+            EffectSetting::Off
+        }
+    };
+    scene.effects.earth_curvature = on(curved);
+    scene.effects.double_scattering = EffectSetting::On;
+    scene.effects.extended_cities = EffectSetting::On;
+    scene
+}
+
+fn fixed_sky(scene: &Scene) -> Sky {
+    Sky::with_plan(scene, RenderPlan::fixed(scene))
+}
+
+/// Below this luminance (cd/m²; 1e-8 of the natural sky's 1.7e-4) a direction is not held to a
+/// relative error: there the light has crossed tens of optical depths (a city above the observer
+/// seen through the ground's shadow) and only an absolute bound of t times this is kept.
+const FLOOR_CD_M2: f64 = 1e-12;
+
+/// The relative error of `value` against `reference`, or its absolute error in units of the floor
+/// where the reference is below it.
+fn error(value: f64, reference: f64) -> f64 {
+    (value - reference).abs() / reference.max(FLOOR_CD_M2)
+}
+
+const TOLERANCES: [f64; 3] = [1e-2, 1e-3, 1e-4];
+
+fn reference() -> Method {
+    Method::Reference(ReferenceParams { rel_tol: 1e-9 })
+}
+
+/// Directions of the table and around them: every distance, toward, across and away,
+/// from the zenith to the horizon.
+fn far_directions() -> Vec<(f64, f64)> {
+    let zeniths = [
+        0.0, 30.0, 45.0, 60.0, 75.0, 85.0, 88.0, 89.0, 89.5, 89.9, 89.99, 89.999, 90.0,
+    ];
+    zeniths
+        .iter()
+        .flat_map(|&z| [0.0, 2.0, 30.0, 90.0, 180.0].map(move |az| (z, az)))
+        .collect()
+}
+
+#[test]
+fn far_cities_keep_the_tolerance_of_the_direct_rule_at_every_distance() {
+    use rayon::prelude::*;
+    let mut failures = Vec::new();
+    for &d in &[
+        50.0, 100.0, 200.0, 250.0, 300.0, 400.0, 600.0, 800.0, 1000.0,
+    ] {
+        for (k, curved) in [(1.0, true), (1.0, false), (0.0, true), (3.0, true)] {
+            let sky = &fixed_sky(&far_scene(d, 1e7, k, curved));
+            let found: Vec<String> = far_directions()
+                .par_iter()
+                .flat_map_iter(|&(z, az)| {
+                    let dir = Direction::from_degrees(z, az);
+                    let r = sky.eval(dir, &reference()).luminance_cd_m2;
+                    TOLERANCES.iter().filter_map(move |&t| {
+                        let f = sky.eval(dir, &Method::Fast(FastParams { tolerance: t }));
+                        let e = error(f.luminance_cd_m2, r);
+                        (e > t).then(|| format!("D {d} K {k} curved {curved} z {z} az {az}: t {t} off by {e:.2e}"))
+                    }).collect::<Vec<_>>()
+                })
+                .collect();
+            failures.extend(found);
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A small deterministic generator (xorshift64*), so that a failure names a case that replays.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+    fn log_range(&mut self, lo: f64, hi: f64) -> f64 {
+        (self.range(lo.ln(), hi.ln())).exp()
+    }
+}
+
+/// One random point city and direction of the suite.
+#[derive(Debug, Clone)]
+struct RandomCase {
+    scene: Scene,
+    zenith_deg: f64,
+    azimuth_deg: f64,
+}
+
+fn random_case(seed: u64) -> RandomCase {
+    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let distance = rng.log_range(0.1, 1000.0);
+    let mut scene = far_scene(distance, 1e7, rng.range(0.0, 5.0), rng.next() < 0.7);
+    if rng.next() < 0.3 {
+        scene.atmosphere.k = 0.0;
+    }
+    if rng.next() < 0.5 {
+        scene.atmosphere.aerosol_phase = skyglow_core::AerosolPhase::Garstang1991;
+    }
+    if rng.next() < 0.4 {
+        scene.observer.altitude_km = rng.range(0.0, 4.0);
+    }
+    if rng.next() < 0.4 {
+        scene.cities[0].altitude_km = rng.range(0.0, 3.0);
+    }
+    // Towards the city half the time, grazing the horizon a third of the time.
+    let zenith_deg = match rng.next() {
+        x if x < 0.33 => 90.0 - rng.log_range(1e-4, 3.0),
+        _ => rng.range(0.0, 90.0),
+    };
+    let azimuth_deg = if rng.next() < 0.5 {
+        rng.range(-5.0, 5.0)
+    } else {
+        rng.range(0.0, 360.0)
+    };
+    RandomCase {
+        scene,
+        zenith_deg,
+        azimuth_deg,
+    }
+}
+
+/// Lines of sight over the whole domain (cities 0.1 to 1000 km, K 0 to 5, both Earths, both phase
+/// functions, cities and observers up to 3 and 4 km high, a third of them within 3° of the
+/// horizon, half toward the city): the direct rule keeps every tolerance against the reference.
+#[test]
+fn a_random_suite_of_lines_of_sight_keeps_every_tolerance() {
+    use rayon::prelude::*;
+    let failures: Vec<String> = (0..4000u64)
+        .into_par_iter()
+        .flat_map_iter(|seed| {
+            let case = random_case(seed);
+            let sky = fixed_sky(&case.scene);
+            let dir = Direction::from_degrees(case.zenith_deg, case.azimuth_deg);
+            let r = sky.eval(dir, &reference()).luminance_cd_m2;
+            TOLERANCES
+                .iter()
+                .filter_map(|&t| {
+                    let f = sky.eval(dir, &Method::Fast(FastParams { tolerance: t }));
+                    let e = error(f.luminance_cd_m2, r);
+                    (e > t).then(|| format!("seed {seed} ({case:?}): t {t} off by {e:.2e}"))
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
