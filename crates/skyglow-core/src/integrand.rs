@@ -249,16 +249,16 @@ impl<'a> LineIntegrand<'a> {
     }
 
     /// [`Self::breakpoints`] with a geometric ladder added from the start (a step of 0.1 km or a
-    /// tenth of the distance to the element, doubling) up to `upper_km`: an adaptive rule started on
+    /// tenth of the distance to the element, growing by `ratio`) up to `upper_km`: an adaptive rule started on
     /// one long panel can miss a feature that all its first nodes step over (a near-horizontal line
     /// of sight is thousands of km long, its light comes from the first tens).
-    pub fn breakpoints_with_ladder(&self, upper_km: f64) -> Vec<f64> {
+    pub fn breakpoints_with_ladder(&self, upper_km: f64, ratio: f64) -> Vec<f64> {
         let mut points = self.breakpoints();
         let start = self.line.start_km;
         let mut step = (0.1 * self.line.element_distance_km).clamp(1e-4, 0.1);
         while start + step < upper_km {
             points.push(start + step);
-            step *= 2.0;
+            step *= ratio.max(1.1);
         }
         if upper_km.is_finite() {
             points.push(upper_km);
@@ -282,7 +282,7 @@ pub trait LineFunction {
     /// Increasing breakpoints from the start (and the end when finite).
     fn breakpoints(&self) -> Vec<f64>;
     /// The breakpoints with a geometric ladder up to `upper_km` (see [`LineIntegrand::breakpoints_with_ladder`]).
-    fn breakpoints_with_ladder(&self, upper_km: f64) -> Vec<f64> {
+    fn breakpoints_with_ladder(&self, upper_km: f64, _ratio: f64) -> Vec<f64> {
         let mut points = self.breakpoints();
         points.retain(|&u| u <= upper_km);
         if upper_km.is_finite() && points.last().is_none_or(|&l| l < upper_km) {
@@ -308,8 +308,8 @@ impl LineFunction for LineIntegrand<'_> {
     fn breakpoints(&self) -> Vec<f64> {
         LineIntegrand::breakpoints(self)
     }
-    fn breakpoints_with_ladder(&self, upper_km: f64) -> Vec<f64> {
-        LineIntegrand::breakpoints_with_ladder(self, upper_km)
+    fn breakpoints_with_ladder(&self, upper_km: f64, ratio: f64) -> Vec<f64> {
+        LineIntegrand::breakpoints_with_ladder(self, upper_km, ratio)
     }
     fn tail_bound(&self, upper_km: f64) -> f64 {
         LineIntegrand::tail_bound(self, upper_km)

@@ -150,7 +150,7 @@ fn random_case(seed: u64) -> RandomCase {
 #[test]
 fn a_random_suite_of_lines_of_sight_keeps_every_tolerance() {
     use rayon::prelude::*;
-    let failures: Vec<String> = (0..4000u64)
+    let results: Vec<(u64, usize, f64, u64)> = (0..4000u64)
         .into_par_iter()
         .flat_map_iter(|seed| {
             let case = random_case(seed);
@@ -159,13 +159,85 @@ fn a_random_suite_of_lines_of_sight_keeps_every_tolerance() {
             let r = sky.eval(dir, &reference()).luminance_cd_m2;
             TOLERANCES
                 .iter()
-                .filter_map(|&t| {
+                .enumerate()
+                .map(|(i, &t)| {
                     let f = sky.eval(dir, &Method::Fast(FastParams { tolerance: t }));
-                    let e = error(f.luminance_cd_m2, r);
-                    (e > t).then(|| format!("seed {seed} ({case:?}): t {t} off by {e:.2e}"))
+                    (seed, i, error(f.luminance_cd_m2, r), f.evaluations)
                 })
                 .collect::<Vec<_>>()
         })
         .collect();
+    for (i, t) in TOLERANCES.iter().enumerate() {
+        let of_t = results.iter().filter(|r| r.1 == i);
+        let worst = of_t.clone().map(|r| r.2).fold(0.0, f64::max);
+        let evaluations: u64 = of_t.map(|r| r.3).sum();
+        eprintln!(
+            "tolerance {t}: worst {worst:.2e}, {:.1} evaluations a line",
+            evaluations as f64 / 4000.0
+        );
+    }
+    let failures: Vec<String> = results
+        .iter()
+        .filter(|r| r.2 > TOLERANCES[r.1])
+        .map(|r| {
+            format!(
+                "seed {} ({:?}): t {} off by {:.2e}",
+                r.0,
+                random_case(r.0),
+                TOLERANCES[r.1],
+                r.2
+            )
+        })
+        .collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Directions over the whole sky for an image method: zenith angles denser toward the horizon,
+/// azimuths denser toward the city (due north).
+fn sky_directions() -> Vec<(f64, f64)> {
+    let mut zeniths: Vec<f64> = (0..18).map(|i| 5.0 * i as f64).collect();
+    zeniths.extend([
+        87.0, 88.5, 89.3, 89.75, 89.8, 89.83, 89.87, 89.95, 89.99, 90.0,
+    ]);
+    let mut azimuths: Vec<f64> = (0..12).map(|i| 30.0 * i as f64 + 7.0).collect();
+    azimuths.extend([0.0, 0.3, 1.0, 3.0, -2.0]);
+    zeniths
+        .iter()
+        .flat_map(|&z| azimuths.iter().map(move |&az| (z, az)))
+        .collect()
+}
+
+#[test]
+fn far_city_tables_keep_the_tolerance() {
+    use rayon::prelude::*;
+    use skyglow_core::tables::FastSky;
+    let mut failures = Vec::new();
+    for &d in &[100.0, 300.0, 600.0, 1000.0] {
+        let sky = fixed_sky(&far_scene(d, 1e7, 1.0, true));
+        let directions = sky_directions();
+        let references: Vec<f64> = directions
+            .par_iter()
+            .map(|&(z, az)| {
+                sky.eval(Direction::from_degrees(z, az), &reference())
+                    .luminance_cd_m2
+            })
+            .collect();
+        for t in [1e-2, 1e-3] {
+            let fast = FastSky::build(&sky, &FastParams { tolerance: t });
+            let mut worst = 0.0f64;
+            for (&(z, az), &r) in directions.iter().zip(&references) {
+                let (v, _) = fast.luminance(Direction::from_degrees(z, az));
+                let e = error(v, r);
+                worst = worst.max(e);
+                if e > t {
+                    failures.push(format!("D {d} z {z} az {az}: tables at {t} off by {e:.2e}"));
+                }
+            }
+            eprintln!(
+                "D {d} tolerance {t}: worst {worst:.2e}, estimate {:.2e}",
+                fast.estimated_error()
+            );
+        }
+    }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

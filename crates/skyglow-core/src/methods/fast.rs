@@ -30,6 +30,8 @@ pub struct DirectRule {
     pub max_panel_width: f64,
     /// The tail is dropped once its bound is below this fraction of the integral so far.
     pub tail_fraction: f64,
+    /// Each panel of the ladder from the start of the light is this many times the last.
+    pub ladder_ratio: f64,
 }
 
 impl FastParams {
@@ -56,6 +58,9 @@ impl FastParams {
             nodes,
             max_panel_width,
             tail_fraction: 0.05 * t,
+            // Measured on the random suite of tests/far_cities.rs: ratio 3 keeps 1.6e-4 at 0.01 and
+            // 5e-6 at 1e-3, as ratio 2 does, with 18 % fewer evaluations; ratio 4 is 15x worse.
+            ladder_ratio: if t >= 3e-4 { 3.0 } else { 2.0 },
         }
     }
 
@@ -126,7 +131,7 @@ pub fn direct_line_integral(integrand: &impl LineFunction, rule: DirectRule) -> 
         last.max(line.start_km + 1.0)
             .max(2.0 * line.element_distance_km + 1.0)
     };
-    let points = integrand.breakpoints_with_ladder(first_far);
+    let points = integrand.breakpoints_with_ladder(first_far, rule.ladder_ratio);
     let mut total = 0.0;
     for pair in points.windows(2) {
         total += panel(to_w(pair[0]), to_w(pair[1]), &mut evaluations);

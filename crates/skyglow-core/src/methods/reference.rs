@@ -34,7 +34,7 @@ pub fn line_integral(integrand: &impl LineFunction, rel_tol: f64) -> Integral {
     let mut f = |u: f64| integrand.value(u);
     if integrand.end_km().is_finite() {
         // A finite atmosphere: its end is the last breakpoint and there is no tail.
-        let points = integrand.breakpoints_with_ladder(integrand.end_km());
+        let points = integrand.breakpoints_with_ladder(integrand.end_km(), 2.0);
         return integrate_adaptive(&points, rel_tol, 0.0, MAX_PANELS, f);
     }
     let last = integrand
@@ -46,7 +46,7 @@ pub fn line_integral(integrand: &impl LineFunction, rel_tol: f64) -> Integral {
     let mut upper = (2.0 * last)
         .max(line.start_km + 1.0)
         .max(2.0 * line.element_distance_km + 1.0);
-    let points = integrand.breakpoints_with_ladder(upper);
+    let points = integrand.breakpoints_with_ladder(upper, 2.0);
     let mut integrator = AdaptiveIntegrator::new(MAX_PANELS);
     integrator.add_panels(&points, &mut f);
     integrator.refine(rel_tol, 0.0, &mut f);
