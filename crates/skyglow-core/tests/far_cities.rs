@@ -12,14 +12,11 @@ fn far_scene(distance_km: f64, population: f64, k: f64, curved: bool) -> Scene {
         ..Scene::default()
     };
     scene.atmosphere.k = k;
-    let on = |b| {
-        if b {
-            EffectSetting::On
-        } else {
-            EffectSetting::Off
-        }
+    scene.effects.earth_curvature = if curved {
+        EffectSetting::On
+    } else {
+        EffectSetting::Off
     };
-    scene.effects.earth_curvature = on(curved);
     scene.effects.double_scattering = EffectSetting::On;
     scene.effects.extended_cities = EffectSetting::On;
     scene
