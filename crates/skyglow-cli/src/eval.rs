@@ -4,8 +4,9 @@ use crate::args::EvalArgs;
 use crate::scene_arg;
 use anyhow::{Result, bail};
 use serde_json::json;
+use skyglow_core::plan::Views;
 use skyglow_core::units::{cd_m2_to_mag_arcsec2, cd_m2_to_nanolamberts};
-use skyglow_core::{Direction, Sky};
+use skyglow_core::{Direction, RenderPlan, Sky};
 
 pub fn run(args: EvalArgs) -> Result<()> {
     if !(args.zenith.is_finite() && (0.0..=90.0).contains(&args.zenith)) {
@@ -20,10 +21,15 @@ pub fn run(args: EvalArgs) -> Result<()> {
             args.azimuth
         );
     }
-    let named = scene_arg::resolve(args.scene.as_deref())?;
-    let method = scene_arg::method(&args.method)?;
-    let sky = Sky::new(&named.scene);
+    let mut named = scene_arg::resolve(args.scene.as_deref())?;
+    let method = scene_arg::method(&args.method, &mut named.scene)?;
     let dir = Direction::from_degrees(args.zenith, args.azimuth);
+    // The plan for this one direction (the reference simulates everything not forced off).
+    let views = Views::Directions(vec![dir]);
+    let sky = Sky::with_plan(
+        &named.scene,
+        RenderPlan::for_method(&named.scene, &views, &method),
+    );
     let e = sky.eval(dir, &method);
     let nl = cd_m2_to_nanolamberts(e.luminance_cd_m2);
     let mag = cd_m2_to_mag_arcsec2(e.luminance_cd_m2);

@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use skyglow_core::output::{MagnitudeRange, write_exr, write_false_colour_png};
 use skyglow_core::plan::Views;
-use skyglow_core::{Camera, Sky};
+use skyglow_core::{Camera, RenderPlan, Sky};
 use skyglow_gpu::{UsedBackend, render_with_backend};
 use std::time::Instant;
 
@@ -57,15 +57,19 @@ pub fn run(args: RenderArgs) -> Result<()> {
             }
         }
     };
-    let named = scene_arg::resolve(args.scene.as_deref())?;
-    let method = scene_arg::method(&args.method)?;
+    let mut named = scene_arg::resolve(args.scene.as_deref())?;
+    let method = scene_arg::method(&args.method, &mut named.scene)?;
     let backend = match args.backend {
         Backend::Cpu => skyglow_gpu::Backend::Cpu,
         Backend::Gpu => skyglow_gpu::Backend::Gpu,
         Backend::Auto => skyglow_gpu::Backend::Auto,
     };
     // The plan for the directions this camera renders (not the whole hemisphere).
-    let sky = Sky::for_views(&named.scene, &Views::of_camera(&camera, width, height));
+    let views = Views::of_camera(&camera, width, height);
+    let sky = Sky::with_plan(
+        &named.scene,
+        RenderPlan::for_method(&named.scene, &views, &method),
+    );
     let bar = ProgressBar::new(height as u64);
     bar.set_style(
         ProgressStyle::with_template(

@@ -46,7 +46,9 @@ pub fn resolve(arg: Option<&str>) -> Result<NamedScene> {
 }
 
 /// The method and its settings from the command line; rejects options that the method has not.
-pub fn method(args: &MethodArgs) -> Result<Method> {
+/// `fast` has one knob for the plan and the method: `--tolerance` sets the scene's `[render]
+/// tolerance` (which the render plan keeps to), and without it the method takes the scene's.
+pub fn method(args: &MethodArgs, scene: &mut Scene) -> Result<Method> {
     let mut method = Method::from_name(&args.method).with_context(|| {
         format!(
             "unknown method `{}` (methods: {})",
@@ -63,9 +65,14 @@ pub fn method(args: &MethodArgs) -> Result<Method> {
         }
         match &mut method {
             Method::Reference(p) => p.rel_tol = t,
-            Method::Fast(p) => p.tolerance = t,
+            Method::Fast(p) => {
+                p.tolerance = t;
+                scene.render.tolerance = t;
+            }
             _ => refuse("tolerance")?,
         }
+    } else if let Method::Fast(p) = &mut method {
+        p.tolerance = scene.render.tolerance;
     }
     if let Some(n) = args.samples {
         match &mut method {

@@ -5,9 +5,12 @@
 //! city's own direction near the horizon, where its light peaks) with a cheap rule, once with
 //! everything on and once with each simplification: the estimated error of a simplification is the
 //! largest change it makes to the total luminance over the probes, relative to that total. The
-//! tolerance is shared out: a quarter each to double scattering, Earth curvature, disks simulated as
-//! points, and cities culled; an effect left at "auto" is dropped only when its estimate fits its
-//! share. Aerosols are off exactly when K = 0 (the aerosol terms are then zero).
+//! plan may use at most [`PLAN_SHARE`] of the tolerance, shared out equally between double
+//! scattering, Earth curvature, disks simulated as points, and cities culled; an effect left at
+//! "auto" is dropped only when its estimate fits its share. The method is then held to what the
+//! plan's decisions leave of the tolerance (see [`RenderPlan::method_tolerance`]), so that plan and
+//! method together keep the one knob. Aerosols are off exactly when K = 0 (the aerosol terms are
+//! then zero).
 
 use crate::methods::{FastParams, Method};
 use crate::scene::{EffectSetting, Scene};
@@ -15,6 +18,9 @@ use crate::sky::{Direction, Sky};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
+
+/// The share of the tolerance the plan's decisions may use together; the method gets the rest.
+pub const PLAN_SHARE: f64 = 0.5;
 
 /// The decision on one effect.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -167,9 +173,12 @@ impl Views {
     }
 }
 
-/// The cheap rule the plan probes with: the fast method's direct rule at 1 %.
-fn probe_method() -> Method {
-    Method::Fast(FastParams { tolerance: 0.01 })
+/// The cheap rule the plan probes with: the fast method's direct rule at the tolerance, at most 1 %
+/// (its own error, 1.6e-4 at 1 %, is far below the shares it decides).
+fn probe_method(tolerance: f64) -> Method {
+    Method::Fast(FastParams {
+        tolerance: tolerance.min(0.01),
+    })
 }
 
 /// Each city's line (or disk) integral at each probe, in cd km⁻²: `[probe][city]`.
@@ -258,7 +267,7 @@ impl RenderPlan {
     /// The plan for `scene` over `views`, at the scene's tolerance.
     pub fn new(scene: &Scene, views: &Views) -> Self {
         let tolerance = scene.render.tolerance;
-        let share = 0.25 * tolerance;
+        let share = 0.25 * PLAN_SHARE * tolerance;
         let fx = scene.effects;
         let n = scene.cities.len();
         let aerosol_scattering = forced(fx.aerosol_scattering, 0.0).unwrap_or_else(|| {
@@ -298,7 +307,7 @@ impl RenderPlan {
         }
         // Probe: everything on (with the aerosol decision), then one simplification at a time.
         let probes = views.probes(scene);
-        let method = probe_method();
+        let method = probe_method(tolerance);
         let variant = |ds: bool, curved: bool, disks: bool| {
             let mut s = scene.clone();
             s.effects.aerosol_scattering = if aerosol_scattering.enabled {
@@ -481,6 +490,16 @@ impl RenderPlan {
         }
     }
 
+    /// The plan a render with `method` runs under: the reference, the ground truth, simulates every
+    /// effect and city the scene does not force off ([`RenderPlan::fixed`]); every other method
+    /// runs under the plan for `views` at the scene's tolerance.
+    pub fn for_method(scene: &Scene, views: &Views, method: &Method) -> Self {
+        match method {
+            Method::Reference(_) => RenderPlan::fixed(scene),
+            _ => RenderPlan::new(scene, views),
+        }
+    }
+
     /// The plan that takes the scene's effects literally, "auto" as on, every city simulated (disk
     /// cities as disks unless extended cities are off). Reference renders and the plan's own probes
     /// use it.
@@ -537,6 +556,12 @@ impl RenderPlan {
         all.effects.earth_curvature = EffectSetting::On;
         all.effects.extended_cities = EffectSetting::On;
         RenderPlan::fixed(&all)
+    }
+
+    /// What the plan's decisions leave of its tolerance for the method that renders under it
+    /// (at least half of it: the plan uses at most [`PLAN_SHARE`]).
+    pub fn method_tolerance(&self) -> f64 {
+        (self.tolerance - self.estimated_error()).max((1.0 - PLAN_SHARE) * self.tolerance)
     }
 
     /// The plan's total estimated error: the sum of its decisions' estimates.

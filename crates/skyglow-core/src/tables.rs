@@ -47,10 +47,17 @@ const MAX_DIRECT_BAND_RAD: f64 = 0.05236;
 const KERNEL_STEP_OF_TABLE: f64 = 1.0;
 /// The share of its cells a point city's table checks against the direct rule (besides its first
 /// rows): a fixed share, so that a coarse table is checked as densely as a fine one.
-const CHECK_SHARE_POINT: f64 = 0.25;
+const CHECK_SHARE_POINT: f64 = 0.5;
 /// The cells a disk's table checks: each costs a disk integral (hundreds of line integrals), and a
 /// disk's sky is smooth away from the horizon and its outline.
-const CHECK_CELLS_DISK: f64 = 40.0;
+const CHECK_CELLS_DISK: f64 = 120.0;
+/// The share of the tolerance left to the cities in their faint band (known to an absolute bound,
+/// see [`FastSky::luminance`]): their bounds together stay within it, however many there are.
+const FAINT_SHARE: f64 = 0.2;
+/// The direct rule's own error, as a share of the tolerance: measured, not proved (the random suite
+/// of tests/far_cities.rs finds at most 1.6 % of the tolerance at 0.01 and 0.5 % at 1e-3). It is
+/// the estimate of a table that is bypassed (its city evaluated directly everywhere).
+pub const DIRECT_RULE_SHARE: f64 = 0.05;
 /// A disk's check of its first rows (where its sky changes fastest) takes every this-many columns
 /// per row; a point city checks every column there.
 const FIRST_ROW_CHECKS_DISK: usize = 12;
@@ -522,19 +529,39 @@ impl CityTable {
             }
         }
         let peak = self.open_peak;
-        cells
-            .par_iter()
+        // Each cell is checked at one of its four quarter points (by a hash of its place), not at
+        // its centre: there Catmull-Rom is exact for the cubic term of the data and blind to its
+        // leading error (the slope error's Hermite weight t (2t − 1)(t − 1) vanishes at t = ½).
+        let mut points: Vec<(f64, f64, f64, f64)> = cells
+            .iter()
             .map(|&(row, column)| {
-                let beta = self.warp.inverse((column as f64 + 0.5) * self.step_beta);
+                let hash = (row * 7919 + column * 104_729) % 4;
+                let fx = if hash & 1 == 0 { 0.25 } else { 0.75 };
+                let fy = if hash & 2 == 0 { 0.25 } else { 0.75 };
+                let beta = self.warp.inverse((column as f64 + fx) * self.step_beta);
                 let elevation = self
                     .elevation_warp
-                    .inverse((row as f64 + 0.5) * self.step_elevation)
-                    + edge_elevation(self.edge_tan_chi, beta);
-                let zenith = FRAC_PI_2 - elevation;
+                    .inverse((row as f64 + fy) * self.step_elevation);
                 let top = self
                     .elevation_warp
                     .inverse((row as f64 + 1.0) * self.step_elevation);
                 let beta_top = self.warp.inverse((column as f64 + 1.0) * self.step_beta);
+                (beta, elevation, top, beta_top)
+            })
+            .collect();
+        // And the strip between the direct band and the first row of nodes, just above the band,
+        // where the lookup's stencil reaches the extrapolated row below the horizon.
+        let strip = self.first_elevation * (1.0 + 1e-6) + 1e-9;
+        for column in (0..real_columns - 1).step_by(first_row_stride) {
+            let beta = self.warp.inverse((column as f64 + 0.5) * self.step_beta);
+            let beta_top = self.warp.inverse((column as f64 + 1.0) * self.step_beta);
+            points.push((beta, strip, strip, beta_top));
+        }
+        points
+            .par_iter()
+            .map(|&(beta, above_edge, top, beta_top)| {
+                let elevation = above_edge + edge_elevation(self.edge_tan_chi, beta);
+                let zenith = FRAC_PI_2 - elevation;
                 let Some(table) = self.lookup(zenith, self.azimuth_rad + beta) else {
                     return (top, beta_top, 0.0);
                 };
@@ -575,12 +602,13 @@ pub struct FastSky {
 }
 
 impl FastSky {
-    /// Tabulate every simulated city of `sky` for the tolerance of `params`.
+    /// Tabulate every simulated city of `sky` for the tolerance of `params`, less what the sky's
+    /// render plan used of it (the tables and the plan keep the one tolerance together when the
+    /// plan was made at it, as every front end does).
     pub fn build(sky: &Sky, params: &FastParams) -> Self {
-        let settings = TableSettings::for_tolerance(params.tolerance);
-        let direct = Method::Fast(FastParams {
-            tolerance: params.tolerance,
-        });
+        let tolerance = params.tolerance.min(sky.plan.method_tolerance());
+        let settings = TableSettings::for_tolerance(tolerance);
+        let direct = Method::Fast(FastParams { tolerance });
         let evaluations = AtomicU64::new(0);
         let tables = sky
             .cities
@@ -591,7 +619,7 @@ impl FastSky {
         FastSky {
             sky: sky.clone(),
             direct,
-            tolerance: params.tolerance,
+            tolerance,
             tables,
             build_evaluations: evaluations.into_inner(),
         }
@@ -610,9 +638,9 @@ impl FastSky {
             .flatten()
             .map(|t| {
                 if t.bypass {
-                    0.1 * self.tolerance
+                    DIRECT_RULE_SHARE * self.tolerance
                 } else {
-                    t.estimated_error
+                    t.estimated_error.max(DIRECT_RULE_SHARE * self.tolerance)
                 }
             })
             .fold(0.0, f64::max)
@@ -646,18 +674,26 @@ impl FastSky {
                 }
             }
         }
-        // A city in its faint band is known to about FAINT_OF_PEAK of its peak; evaluate it directly
-        // when that could be more than the tolerance of this pixel's total.
+        // A city in its faint band is known to about FAINT_OF_PEAK of its peak. Their bounds
+        // together must fit FAINT_SHARE of this pixel's tolerance: the cities with the largest
+        // bounds are evaluated directly until the rest fit (each city alone fitting is not enough:
+        // a thousand faint towns could each use the whole tolerance).
+        let bound_of = |i: usize| {
+            self.tables[i]
+                .as_ref()
+                .map_or(0.0, |t| 2.0 * FAINT_OF_PEAK * t.open_peak)
+        };
+        faint.sort_by(|a, b| bound_of(b.0).total_cmp(&bound_of(a.0)));
+        let mut remaining: f64 = faint.iter().map(|&(i, _)| bound_of(i)).sum();
         for (i, v) in faint {
-            let Some(table) = &self.tables[i] else {
-                continue;
-            };
-            let bound = 2.0 * FAINT_OF_PEAK * table.open_peak;
-            if bound > self.tolerance * (total - v) {
-                let r = self.sky.cities[i].integral(dir, &self.direct);
-                evaluations += r.evaluations;
-                total += r.value - v;
+            let budget = FAINT_SHARE * self.tolerance * (total - remaining).max(0.0);
+            if remaining <= budget {
+                break;
             }
+            let r = self.sky.cities[i].integral(dir, &self.direct);
+            evaluations += r.evaluations;
+            total += r.value - v;
+            remaining -= bound_of(i);
         }
         (total.max(0.0) * CD_M2_PER_CD_KM2, evaluations)
     }
