@@ -64,6 +64,10 @@ pub struct BenchArgs {
     /// Do not time the GPU's samplers (they are timed when an adapter is found).
     #[arg(long)]
     pub no_gpu: bool,
+    /// Instead of the image ladder: the far-site table, one city of 10,000,000 at 50 to 1000 km,
+    /// every method's error and time per direction (far_sites.csv and far_sites.md in -o DIR).
+    #[arg(long)]
+    pub far_sites: bool,
 }
 
 /// How the line-of-sight integral is computed.

@@ -28,6 +28,9 @@ struct Row {
 }
 
 pub fn run(args: BenchArgs) -> Result<()> {
+    if args.far_sites {
+        return crate::far_sites::run(&args.output);
+    }
     let named = scene_arg::resolve(args.scene.as_deref())?;
     if let Some(t) = args.reference_tolerance {
         anyhow::ensure!(

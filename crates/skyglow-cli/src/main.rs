@@ -4,6 +4,7 @@
 mod args;
 mod bench;
 mod eval;
+mod far_sites;
 mod plan;
 mod plot;
 mod render;

@@ -174,6 +174,15 @@ pub fn ladder(quick: bool) -> Vec<Setting> {
             });
         }
     }
+    out.push(Setting {
+        method: "paper",
+        label: "30% test, horizon rule on, unsplit midpoints dropped (the literal reading)".into(),
+        value: Method::Paper(PaperParams {
+            midpoint_kept: false,
+            ..PaperParams::default()
+        }),
+        paper_setting: false,
+    });
     if !quick {
         out.push(Setting {
             method: "paper",

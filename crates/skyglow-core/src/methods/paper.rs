@@ -3,6 +3,9 @@
 //! 1. cut the range into equal intervals of length D/4 and sample every interval end;
 //! 2. sample each interval's midpoint; if it is `threshold` (30 %) or more above the linear
 //!    interpolation of the ends, split the interval in two and repeat on the halves;
+//!    a midpoint that does not split is still one of "the resulting samples": by default (the
+//!    paper at its strongest) it is integrated with its ends as two trapezoids, and
+//!    `midpoint_kept: false` is the literal reading that keeps the ends' trapezoid only;
 //! 3. when z > 87° and |β| < 2°, split the interval near the city (the one holding the closest
 //!    approach u*) while it is still D/8 or longer, whatever the midpoint test says;
 //! 4. sum the samples with the trapezoid rule.
@@ -47,6 +50,9 @@ pub struct PaperParams {
     pub max_path_km: f64,
     /// Most initial intervals per line (the paper does not say; matters only for D ≪ 1 km).
     pub max_initial_intervals: usize,
+    /// Integrate the midpoint of an interval that does not split (two trapezoids) rather than
+    /// only its ends (one): the paper's samples at their strongest use (default true).
+    pub midpoint_kept: bool,
     /// Rule over extended cities (the paper has point cities only).
     pub disk: DiskRule,
 }
@@ -63,6 +69,7 @@ impl Default for PaperParams {
             upper_end: UpperEnd::HeightKm(60.0),
             max_path_km: 1000.0,
             max_initial_intervals: 4096,
+            midpoint_kept: true,
             disk: DiskRule::default(),
         }
     }
@@ -76,11 +83,16 @@ impl PaperParams {
             UpperEnd::DistanceMultiple(m) => format!("to {m} D"),
         };
         format!(
-            "paper (threshold {:.0}%, horizon rule {}, D/{} intervals, {end}, depth ≤ {})",
+            "paper (threshold {:.0}%, horizon rule {}, D/{} intervals, {end}, depth ≤ {}, {})",
             100.0 * self.threshold,
             if self.horizon_rule { "on" } else { "off" },
             1.0 / self.interval_fraction_of_distance,
-            self.max_depth
+            self.max_depth,
+            if self.midpoint_kept {
+                "unsplit midpoints kept"
+            } else {
+                "unsplit midpoints dropped"
+            }
         )
     }
 }
@@ -150,8 +162,11 @@ impl<F: LineFunction> Sampler<'_, F> {
         let test = fm > 0.0 && fm - interpolation >= self.params.threshold * interpolation;
         if forced || test {
             self.interval(a, mid, fa, fm, depth + 1) + self.interval(mid, b, fm, fb, depth + 1)
+        } else if self.params.midpoint_kept {
+            // The midpoint is a sample like any other: two trapezoids.
+            0.25 * (b - a) * (fa + 2.0 * fm + fb)
         } else {
-            // The midpoint was looked at but the paper keeps the piecewise-linear sum of the ends.
+            // The literal reading: the midpoint was looked at, the ends' trapezoid is kept.
             trapezoid
         }
     }
