@@ -238,3 +238,105 @@ fn far_city_tables_keep_the_tolerance() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// A random scene of several cities over the whole domain, planned at `tolerance` like any render.
+fn random_scene(seed: u64, tolerance: f64) -> Scene {
+    let mut rng = Rng(seed.wrapping_mul(0xD1B5_4A32_D192_ED03) | 1);
+    let mut scene = Scene::default();
+    scene.atmosphere.k = if rng.next() < 0.2 {
+        0.0
+    } else {
+        rng.range(0.0, 5.0)
+    };
+    if rng.next() < 0.5 {
+        scene.atmosphere.aerosol_phase = skyglow_core::AerosolPhase::Garstang1991;
+    }
+    if rng.next() < 0.3 {
+        scene.observer.altitude_km = rng.range(0.0, 3.0);
+    }
+    scene.render.tolerance = tolerance;
+    let count = 1 + (rng.next() * 6.0) as usize;
+    scene.cities = (0..count)
+        .map(|i| {
+            let d = rng.log_range(0.1, 1000.0);
+            let az = rng.range(0.0, std::f64::consts::TAU);
+            let mut city = City::point(
+                &format!("c{i}"),
+                d * az.sin(),
+                d * az.cos(),
+                rng.log_range(1e2, 1e7),
+            );
+            if rng.next() < 0.3 {
+                city.altitude_km = rng.range(0.0, 2.0);
+            }
+            // A few small disks: the nested reference costs seconds a direction for each.
+            if rng.next() < 0.15 {
+                city.radius_km = rng.range(0.2, 3.0).min(0.8 * d);
+            }
+            city
+        })
+        .collect();
+    scene
+}
+
+/// The whole of `fast` (the auto plan at the tolerance, the tables, the faint bands, the direct
+/// zones) against the reference with every effect on, on random scenes of several cities.
+#[test]
+fn random_scenes_keep_the_tolerance_through_the_plan_and_the_tables() {
+    use rayon::prelude::*;
+    use skyglow_core::plan::Views;
+    use skyglow_core::tables::FastSky;
+    let mut failures = Vec::new();
+    for seed in 0..16u64 {
+        let started = std::time::Instant::now();
+        let t = if seed % 4 == 3 { 1e-3 } else { 1e-2 };
+        let scene = random_scene(seed, t);
+        let sky = Sky::with_plan(&scene, RenderPlan::new(&scene, &Views::hemisphere()));
+        let truth = Sky::with_plan(&scene, RenderPlan::everything(&scene));
+        let fast = FastSky::build(&sky, &FastParams { tolerance: t });
+        let mut rng = Rng(seed + 77);
+        let mut directions: Vec<(f64, f64)> = (0..24)
+            .map(|_| (rng.range(0.0, 90.0), rng.range(0.0, 360.0)))
+            .collect();
+        for city in &scene.cities {
+            let az = scene.bearing(city).azimuth_rad.to_degrees();
+            for z in [45.0, 85.0, 89.5, 89.95] {
+                directions.push((z, az + rng.range(-1.0, 1.0)));
+            }
+        }
+        // The nested disk reference at 1e-5 is within about 1e-6 of tighter runs (hard_cases.rs)
+        // and six times cheaper than at 1e-6.
+        let disk_tol = if scene.cities.iter().any(|c| c.radius_km > 0.0) {
+            1e-5
+        } else {
+            1e-9
+        };
+        let found: Vec<String> = directions
+            .par_iter()
+            .filter_map(|&(z, az)| {
+                let dir = Direction::from_degrees(z, az);
+                let r = truth
+                    .eval(
+                        dir,
+                        &Method::Reference(ReferenceParams { rel_tol: disk_tol }),
+                    )
+                    .luminance_cd_m2;
+                let (v, _) = fast.luminance(dir);
+                let e = error(v, r);
+                (e > t).then(|| {
+                    format!(
+                        "seed {seed} t {t} z {z:.4} az {az:.4}: off by {e:.2e} ({v:e} vs {r:e})"
+                    )
+                })
+            })
+            .collect();
+        eprintln!(
+            "seed {seed}: {} cities ({} disks), t {t}, {:.1} s",
+            scene.cities.len(),
+            scene.cities.iter().filter(|c| c.radius_km > 0.0).count(),
+            started.elapsed().as_secs_f64()
+        );
+        failures.extend(found);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
