@@ -81,3 +81,21 @@ struct LineResult {
     evaluations: u32,
     incomplete: u32,
 }
+
+// Twin of twin::sort_ascending: sorts values[..n] in place, an insertion sort by adjacent swaps.
+// Not the usual form that keeps the value aside (`while j > 0 && v[j - 1] > x { v[j] = v[j - 1];
+// j -= 1 } v[j] = x`): Mesa 22.3's OpenGL path (naga's GLSL through Mesa's GLSL compiler on
+// llvmpipe) miscompiled that one, and breakpoints came back unsorted (docs/gpu-backends.md).
+fn sort_ascending(values: ptr<function, array<f32, 8>>, n: u32) {
+    for (var i = 1u; i < n; i++) {
+        for (var j = i; j > 0u; j--) {
+            let a = (*values)[j - 1u];
+            let b = (*values)[j];
+            if a <= b {
+                break;
+            }
+            (*values)[j - 1u] = b;
+            (*values)[j] = a;
+        }
+    }
+}

@@ -173,15 +173,7 @@ fn line_integrand_breakpoints(o: GpuOptics, f: LineIntegrand) -> Breakpoints {
         raw[n] = end;
         n += 1u;
     }
-    for (var i = 1u; i < n; i++) {
-        let v = raw[i];
-        var j = i;
-        while j > 0u && raw[j - 1u] > v {
-            raw[j] = raw[j - 1u];
-            j -= 1u;
-        }
-        raw[j] = v;
-    }
+    sort_ascending(&raw, n);
     var out: Breakpoints;
     out.count = 0u;
     for (var i = 0u; i < n; i++) {

@@ -64,15 +64,7 @@ fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -
             }
         }
     }
-    for (var i = 1u; i < n; i++) {
-        let v = raw[i];
-        var j = i;
-        while j > 0u && raw[j - 1u] > v {
-            raw[j] = raw[j - 1u];
-            j -= 1u;
-        }
-        raw[j] = v;
-    }
+    sort_ascending(&raw, n);
     var out: DiskOuter;
     out.outside = outside;
     out.count = 0u;

@@ -89,6 +89,21 @@ pub fn asinh_f32(x: f32) -> f32 {
     r.copysign(x)
 }
 
+/// Sort `values` ascending in place: an insertion sort by adjacent swaps, the shaders' form (the
+/// form that keeps the value aside was miscompiled on Mesa's OpenGL path).
+pub fn sort_ascending(values: &mut [f32]) {
+    for i in 1..values.len() {
+        for j in (1..=i).rev() {
+            let (a, b) = (values[j - 1], values[j]);
+            if a <= b {
+                break;
+            }
+            values[j - 1] = b;
+            values[j] = a;
+        }
+    }
+}
+
 /// Wrap an angle to [−π, π] (core: `sky::wrap_angle`).
 #[inline]
 pub fn wrap_angle(angle: f32) -> f32 {
@@ -643,16 +658,7 @@ pub fn line_integrand_breakpoints(o: &GpuOptics, f: &LineIntegrand) -> Breakpoin
         raw[n] = end;
         n += 1;
     }
-    // Insertion sort.
-    for i in 1..n {
-        let v = raw[i];
-        let mut j = i;
-        while j > 0 && raw[j - 1] > v {
-            raw[j] = raw[j - 1];
-            j -= 1;
-        }
-        raw[j] = v;
-    }
+    sort_ascending(&mut raw[..n]);
     let mut out = Breakpoints {
         points: [0.0; MAX_BREAKPOINTS as usize],
         count: 0,
@@ -1073,15 +1079,7 @@ pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f3
             push(b + ridge, PI);
         }
     }
-    for i in 1..n {
-        let v = raw[i];
-        let mut j = i;
-        while j > 0 && raw[j - 1] > v {
-            raw[j] = raw[j - 1];
-            j -= 1;
-        }
-        raw[j] = v;
-    }
+    sort_ascending(&mut raw[..n]);
     let mut out = DiskOuter {
         outside,
         points: [0.0; 8],
