@@ -122,17 +122,6 @@ pub enum CameraName {
     Perspective,
 }
 
-/// Where the render runs.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum Backend {
-    /// On the CPU (all cores).
-    Cpu,
-    /// On the GPU (wgpu); an error when there is no adapter.
-    Gpu,
-    /// On the GPU when an adapter is found, else on the CPU; says which.
-    Auto,
-}
-
 /// `skyglow render`.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
@@ -162,7 +151,18 @@ pub struct RenderArgs {
     /// The method.
     #[command(flatten)]
     pub method: MethodArgs,
-    /// Where to render.
-    #[arg(long, value_enum, default_value = "auto")]
-    pub backend: Backend,
+    /// Where to render: `auto` on a hardware GPU (Vulkan, Metal or DX12) when there is one, else
+    /// on the CPU; `gpu` on any usable GPU adapter, software ones (lavapipe) too, never OpenGL;
+    /// `cpu` on all cores. One line on stderr says which, and why.
+    #[arg(long, default_value = "auto", value_parser = parse_backend)]
+    pub backend: skyglow_gpu::Backend,
+}
+
+fn parse_backend(name: &str) -> Result<skyglow_gpu::Backend, String> {
+    skyglow_gpu::Backend::from_name(name).ok_or_else(|| {
+        format!(
+            "`{name}` is not a backend: one of {}",
+            skyglow_gpu::BACKEND_NAMES.join(", ")
+        )
+    })
 }

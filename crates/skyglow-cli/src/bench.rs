@@ -174,7 +174,11 @@ fn gpu_rows(
     runs: usize,
     skip: &[&str],
 ) -> Result<(String, Vec<Row>), skyglow_gpu::GpuError> {
-    let ctx = skyglow_gpu::GpuContext::global()?;
+    // The `--backend gpu` policy: any usable adapter, software ones too (flagged in the label);
+    // never OpenGL.
+    let (_, Some(ctx)) = skyglow_gpu::Backend::Gpu.resolve()? else {
+        return Ok((String::new(), Vec::new()));
+    };
     let mut renderer = skyglow_gpu::GpuRenderer::new(ctx)?;
     let adapter = ctx.summary().label();
     let mut rows = Vec::new();

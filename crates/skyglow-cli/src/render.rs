@@ -1,6 +1,6 @@
 //! `skyglow render`: an image of the sky to OpenEXR and, optionally, a false-colour PNG.
 
-use crate::args::{Backend, CameraName, RenderArgs};
+use crate::args::{CameraName, RenderArgs};
 use crate::scene_arg;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -59,11 +59,6 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let mut named = scene_arg::resolve(args.scene.as_deref())?;
     let method = scene_arg::method(&args.method, &mut named.scene)?;
-    let backend = match args.backend {
-        Backend::Cpu => skyglow_gpu::Backend::Cpu,
-        Backend::Gpu => skyglow_gpu::Backend::Gpu,
-        Backend::Auto => skyglow_gpu::Backend::Auto,
-    };
     // The plan for the directions this camera renders (not the whole hemisphere).
     let views = Views::of_camera(&camera, width, height);
     let sky = Sky::with_plan(
@@ -80,23 +75,23 @@ pub fn run(args: RenderArgs) -> Result<()> {
     );
     let start = Instant::now();
     let progress = |done: usize, _total: usize| bar.set_position(done as u64);
-    let result = render_with_backend(backend, &sky, &camera, width, height, &method, &progress);
+    let result = render_with_backend(
+        args.backend,
+        &sky,
+        &camera,
+        width,
+        height,
+        &method,
+        &progress,
+    );
     bar.finish_and_clear();
     let result = result.context("rendering on the GPU (try --backend cpu)")?;
     let rendered = &result.rendered;
-    let used = match &result.backend {
+    let used = match &result.decision.backend {
         UsedBackend::Cpu => "the CPU".to_string(),
         UsedBackend::Gpu(adapter) => format!("the GPU ({})", adapter.label()),
     };
-    eprintln!(
-        "backend: {}{}",
-        result.backend.describe(),
-        result
-            .note
-            .as_ref()
-            .map(|n| format!(" ({n})"))
-            .unwrap_or_default()
-    );
+    eprintln!("backend: {}", result.decision.describe());
     let seconds = start.elapsed().as_secs_f64();
     let image = &rendered.image;
     if let Some(bad) = image
@@ -112,7 +107,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         ("scene", named.name.clone()),
         ("units", "Y: luminance in cd/m2 (artificial light only, natural sky not added); A: 1 = sky, 0 = below the horizon".to_string()),
         ("camera", camera.name().to_string()),
-        ("backend", result.backend.describe()),
+        ("backend", result.decision.backend.describe()),
         ("evaluations", rendered.evaluations.to_string()),
         ("plan", plan),
     ];

@@ -266,17 +266,21 @@ fn read_luminance(path: &Path) -> Vec<f32> {
         .collect()
 }
 
-/// `--backend auto` says in one line where it rendered; `--backend gpu` renders the same image as
-/// `--backend cpu` (to the GPU's f32 tolerance). With SKYGLOW_REQUIRE_GPU=1 (CI) auto must have
-/// found the adapter; without it a machine with no adapter must say it fell back to the CPU.
-#[test]
-fn the_backends_say_where_they_ran_and_agree() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let path = |name: &str| dir.path().join(name).to_str().expect("utf8").to_string();
-    let common = ["--size", "40x40", "--method", "paper"];
-    let auto = skyglow(&[&["render", "-o", &path("auto.exr")], &common[..]].concat());
-    assert!(auto.status.success(), "{}", stderr(&auto));
-    let said: Vec<String> = stderr(&auto)
+/// A render at 40x40 with `paper` on `backend` into `dir/name`, with `env` set.
+fn render_on(dir: &Path, backend: &str, name: &str, env: &[(&str, &str)]) -> Output {
+    let path = dir.join(name);
+    Command::new(env!("CARGO_BIN_EXE_skyglow"))
+        .args(["render", "--size", "40x40", "--method", "paper", "-o"])
+        .arg(&path)
+        .args(["--backend", backend])
+        .envs(env.iter().copied())
+        .output()
+        .expect("the skyglow binary runs")
+}
+
+/// The one `backend: ...` line of a render's stderr.
+fn backend_line(o: &Output) -> String {
+    let said: Vec<String> = stderr(o)
         .lines()
         .filter(|l| l.starts_with("backend: "))
         .map(str::to_string)
@@ -285,34 +289,75 @@ fn the_backends_say_where_they_ran_and_agree() {
         said.len(),
         1,
         "one line saying which backend: {}",
-        stderr(&auto)
+        stderr(o)
     );
-    let on_gpu = said[0].starts_with("backend: gpu");
-    if std::env::var("SKYGLOW_REQUIRE_GPU").as_deref() == Ok("1") {
-        assert!(on_gpu, "SKYGLOW_REQUIRE_GPU=1 but: {}", said[0]);
-    } else if !on_gpu {
-        assert!(said[0].contains("rendered on the CPU"), "{}", said[0]);
+    said[0].clone()
+}
+
+/// A loud skip, past the test harness's capture of `eprintln!`.
+fn skipped(what: &str) {
+    use std::io::Write as _;
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED: {what}; install mesa-vulkan-drivers libvulkan1 for lavapipe, or set \
+         SKYGLOW_REQUIRE_GPU=1 to make this a failure"
+    );
+}
+
+/// The backend policy end to end. `auto` renders on the GPU only on a hardware adapter: on a
+/// software one (lavapipe) or without a usable one it renders on the CPU, and its one `backend:`
+/// line says why. `--backend gpu` renders on any usable adapter, lavapipe too, the image of
+/// `--backend cpu` (to the GPU's f32 tolerance); without one it fails with a message, which
+/// SKYGLOW_REQUIRE_GPU=1 (CI) turns into a test failure.
+#[test]
+fn the_backends_follow_the_policy_and_say_why() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let auto = render_on(dir.path(), "auto", "auto.exr", &[]);
+    assert!(auto.status.success(), "{}", stderr(&auto));
+    let auto_line = backend_line(&auto);
+    let gpu = render_on(dir.path(), "gpu", "gpu.exr", &[]);
+    if !gpu.status.success() {
+        let err = stderr(&gpu);
+        assert!(
+            err.contains("error: ") && !err.contains("panicked"),
+            "{err}"
+        );
+        assert!(
+            !dir.path().join("gpu.exr").exists(),
+            "a file despite the error"
+        );
+        assert!(
+            auto_line.starts_with("backend: cpu (auto: no"),
+            "{auto_line}"
+        );
+        if std::env::var("SKYGLOW_REQUIRE_GPU").as_deref() == Ok("1") {
+            panic!("SKYGLOW_REQUIRE_GPU=1 but --backend gpu failed: {err}");
+        }
+        skipped(&format!(
+            "--backend gpu: no usable GPU adapter ({auto_line})"
+        ));
         return;
     }
-    let cpu = skyglow(
-        &[
-            &["render", "--backend", "cpu", "-o", &path("cpu.exr")],
-            &common[..],
-        ]
-        .concat(),
-    );
+    let gpu_line = backend_line(&gpu);
+    assert!(gpu_line.starts_with("backend: gpu: "), "{gpu_line}");
+    if gpu_line.contains("software adapter on the CPU") {
+        assert!(
+            auto_line.starts_with("backend: cpu (auto: the GPU adapter")
+                && auto_line.contains("is a software one"),
+            "auto on a software adapter: {auto_line}"
+        );
+    } else {
+        assert!(auto_line.starts_with("backend: gpu: "), "{auto_line}");
+    }
+    let cpu = render_on(dir.path(), "cpu", "cpu.exr", &[]);
     assert!(cpu.status.success(), "{}", stderr(&cpu));
-    let gpu = skyglow(
-        &[
-            &["render", "--backend", "gpu", "-o", &path("gpu.exr")],
-            &common[..],
-        ]
-        .concat(),
+    assert_eq!(
+        backend_line(&cpu),
+        "backend: cpu (asked for with --backend cpu)"
     );
-    assert!(gpu.status.success(), "{}", stderr(&gpu));
     let (c, g) = (
-        read_luminance(Path::new(&path("cpu.exr"))),
-        read_luminance(Path::new(&path("gpu.exr"))),
+        read_luminance(&dir.path().join("cpu.exr")),
+        read_luminance(&dir.path().join("gpu.exr")),
     );
     assert_eq!(c.len(), g.len());
     let floor = 1.719e-7_f32;
@@ -327,6 +372,40 @@ fn the_backends_say_where_they_ran_and_agree() {
         worst < 1e-2,
         "the GPU image differs from the CPU's by {worst}"
     );
+}
+
+/// wgpu's OpenGL adapter (`WGPU_BACKEND=gl`: Mesa's llvmpipe on Linux, with or without Vulkan)
+/// is refused by `--backend gpu` with a message saying why, and passed over by `auto`, which
+/// renders on the CPU.
+#[test]
+fn an_opengl_adapter_is_refused_by_gpu_and_passed_over_by_auto() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let gl = [("WGPU_BACKEND", "gl")];
+    let gpu = render_on(dir.path(), "gpu", "gpu.exr", &gl);
+    let err = stderr(&gpu);
+    assert!(!gpu.status.success(), "--backend gpu rendered on GL: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        !dir.path().join("gpu.exr").exists(),
+        "a file despite the error"
+    );
+    let auto = render_on(dir.path(), "auto", "auto.exr", &gl);
+    assert!(auto.status.success(), "{}", stderr(&auto));
+    let auto_line = backend_line(&auto);
+    assert!(
+        auto_line.starts_with("backend: cpu (auto: no"),
+        "{auto_line}"
+    );
+    if !err.contains("is an OpenGL adapter") {
+        assert!(err.contains("no GPU adapter"), "{err}");
+        skipped("no OpenGL adapter to refuse");
+        return;
+    }
+    assert!(
+        err.contains("GL compute is not trusted") && err.contains("--backend cpu"),
+        "{err}"
+    );
+    assert!(auto_line.contains("is an OpenGL one"), "{auto_line}");
 }
 
 /// `skyglow plan --json` follows its contract: every effect with enabled, forced, reason and

@@ -1,6 +1,17 @@
-//! `--backend cpu|gpu|auto` as a library call: the same cameras and outputs on either backend.
-//! `auto` uses the GPU when there is an adapter and the method has a GPU version, and otherwise
-//! the CPU, saying why.
+//! `--backend cpu|gpu|auto`: the one backend policy of the command line, its bench and the
+//! viewer, and the render call that follows it.
+//!
+//! * `cpu`: the core's renderer.
+//! * `gpu`: the GPU adapter, whatever it is (a software one like lavapipe too: slow, but its
+//!   images pass the parity tests); an error when there is none. OpenGL is never used
+//!   ([`GpuError::GlComputeNotTrusted`]).
+//! * `auto`: the GPU only on a hardware adapter (not [`wgpu::DeviceType::Cpu`]) on a backend whose
+//!   parity tests pass (Vulkan, Metal, DX12: the context refuses GL); otherwise the CPU, whose fast
+//!   path beats a software GPU on the same cores by far. A GPU failure (a method without a GPU
+//!   version, a lost device) falls back to the CPU too.
+//!
+//! Every decision carries its reason, printed in one line: `backend: cpu (auto: the GPU adapter,
+//! llvmpipe (LLVM 15.0.6, 256 bits) [Vulkan], is a software one ...)`.
 
 use crate::context::{AdapterSummary, GpuContext};
 use crate::error::GpuError;
@@ -13,9 +24,9 @@ use skyglow_core::{Camera, Method, Sky};
 pub enum Backend {
     /// The core's renderer on the CPU.
     Cpu,
-    /// The GPU; an error when there is none.
+    /// The GPU adapter, software ones included; an error when there is none.
     Gpu,
-    /// The GPU when possible, else the CPU with a note saying why.
+    /// A hardware GPU when there is one, else the CPU, saying why.
     #[default]
     Auto,
 }
@@ -42,6 +53,68 @@ impl Backend {
             Backend::Auto => "auto",
         }
     }
+
+    /// The policy: where a render asked for with this backend runs, given the adapter a GPU
+    /// context was made on, or why none could be made. `Err` only for `gpu` without a usable
+    /// adapter.
+    pub fn decide(self, adapter: Result<&AdapterSummary, &GpuError>) -> Result<Decision, GpuError> {
+        let cpu = |reason: String| Decision {
+            backend: UsedBackend::Cpu,
+            reason,
+        };
+        let gpu = |a: &AdapterSummary, reason: String| Decision {
+            backend: UsedBackend::Gpu(a.clone()),
+            reason,
+        };
+        // A summary made elsewhere than in a context is held to the same refusal.
+        let refusal;
+        let adapter = match adapter {
+            Ok(a) => match a.trusted_for_compute() {
+                Ok(()) => Ok(a),
+                Err(e) => {
+                    refusal = e;
+                    Err(&refusal)
+                }
+            },
+            Err(e) => Err(e),
+        };
+        match (self, adapter) {
+            (Backend::Cpu, _) => Ok(Decision::asked_for_cpu()),
+            (Backend::Gpu, Ok(a)) => Ok(gpu(a, "asked for with --backend gpu".to_string())),
+            (Backend::Gpu, Err(e)) => Err(e.clone()),
+            (Backend::Auto, Ok(a)) if a.is_software => Ok(cpu(format!(
+                "auto: the GPU adapter, {} [{}], is a software one on the CPU's own cores, slower \
+                 than the CPU renderer; --backend gpu uses it",
+                a.name, a.backend
+            ))),
+            (Backend::Auto, Ok(a)) => {
+                Ok(gpu(a, format!("auto: a hardware adapter on {}", a.backend)))
+            }
+            (Backend::Auto, Err(GpuError::GlComputeNotTrusted { adapter })) => Ok(cpu(format!(
+                "auto: no usable GPU adapter: {adapter} is an OpenGL one, and GL compute is not \
+                 trusted for skyglow's shaders (--backend gpu says why)"
+            ))),
+            (Backend::Auto, Err(GpuError::NoAdapter { reason })) => {
+                Ok(cpu(format!("auto: no GPU adapter ({reason})")))
+            }
+            (Backend::Auto, Err(e)) => Ok(cpu(format!("auto: no usable GPU adapter: {e}"))),
+        }
+    }
+
+    /// [`Backend::decide`] on the process-wide context ([`GpuContext::global`], not made for
+    /// `cpu`), with that context when the decision is the GPU.
+    pub fn resolve(self) -> Result<(Decision, Option<&'static GpuContext>), GpuError> {
+        if self == Backend::Cpu {
+            return Ok((Decision::asked_for_cpu(), None));
+        }
+        let ctx = GpuContext::global();
+        let decision = self.decide(ctx.as_ref().map(|c| c.summary()))?;
+        let ctx = match decision.backend {
+            UsedBackend::Gpu(_) => ctx.ok(),
+            UsedBackend::Cpu => None,
+        };
+        Ok((decision, ctx))
+    }
 }
 
 /// Which backend a render actually ran on.
@@ -63,21 +136,43 @@ impl UsedBackend {
     }
 }
 
+/// Where a render runs, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    /// Where.
+    pub backend: UsedBackend,
+    /// Why, for people: print it (it matters for timings).
+    pub reason: String,
+}
+
+impl Decision {
+    fn asked_for_cpu() -> Decision {
+        Decision {
+            backend: UsedBackend::Cpu,
+            reason: "asked for with --backend cpu".to_string(),
+        }
+    }
+
+    /// `cpu (why)` or `gpu: <adapter label> (why)`: what follows `backend: ` in the one line
+    /// that says where a render ran.
+    pub fn describe(&self) -> String {
+        format!("{} ({})", self.backend.describe(), self.reason)
+    }
+}
+
 /// A render and where it ran.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BackendRender {
     /// The image and the evaluations.
     pub rendered: Rendered,
-    /// Where it ran.
-    pub backend: UsedBackend,
-    /// Why `auto` fell back to the CPU, when it did (print it: it matters for timings).
-    pub note: Option<String>,
+    /// Where it ran, and why there.
+    pub decision: Decision,
     /// The GPU's timing, when it ran on the GPU.
     pub timing: Option<GpuTiming>,
 }
 
-/// Render `sky` through `camera` at width × height with `method` on `backend`. `progress` is
-/// called with (rows done, rows) on either backend.
+/// Render `sky` through `camera` at width × height with `method` where [`Backend::decide`]
+/// says. `progress` is called with (rows done, rows) on either backend.
 pub fn render_with_backend(
     backend: Backend,
     sky: &Sky,
@@ -87,33 +182,125 @@ pub fn render_with_backend(
     method: &Method,
     progress: Progress,
 ) -> Result<BackendRender, GpuError> {
-    let cpu = |note: Option<String>| BackendRender {
+    let cpu = |reason: String| BackendRender {
         rendered: skyglow_core::render::render(sky, camera, width, height, method, progress),
-        backend: UsedBackend::Cpu,
-        note,
+        decision: Decision {
+            backend: UsedBackend::Cpu,
+            reason,
+        },
         timing: None,
     };
-    let gpu = || -> Result<BackendRender, GpuError> {
-        let ctx = GpuContext::global()?;
+    let (decision, ctx) = backend.resolve()?;
+    let Some(ctx) = ctx else {
+        return Ok(cpu(decision.reason));
+    };
+    let gpu = || -> Result<(Rendered, GpuTiming), GpuError> {
         let mut renderer = GpuRenderer::new(ctx)?;
         renderer.prepare(sky, method)?;
         let frame = Frame::whole(*camera, width, height);
-        let (rendered, timing) = renderer
+        renderer
             .render_frame(&frame, progress, &|| false)?
-            .ok_or_else(|| GpuError::InvalidFrame("the render was cancelled".to_string()))?;
-        Ok(BackendRender {
-            rendered,
-            backend: UsedBackend::Gpu(ctx.summary().clone()),
-            note: None,
-            timing: Some(timing),
-        })
+            .ok_or_else(|| GpuError::InvalidFrame("the render was cancelled".to_string()))
     };
-    match backend {
-        Backend::Cpu => Ok(cpu(None)),
-        Backend::Gpu => gpu(),
-        Backend::Auto => match gpu() {
-            Ok(r) => Ok(r),
-            Err(e) => Ok(cpu(Some(format!("rendered on the CPU: {e}")))),
-        },
+    match gpu() {
+        Ok((rendered, timing)) => Ok(BackendRender {
+            rendered,
+            decision,
+            timing: Some(timing),
+        }),
+        Err(e) if backend == Backend::Auto => Ok(cpu(format!(
+            "auto: the GPU ({}) could not render this: {e}",
+            ctx.summary().label()
+        ))),
+        Err(e) => Err(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn adapter(backend: &str, device_type: &str) -> AdapterSummary {
+        AdapterSummary {
+            name: "some adapter".to_string(),
+            backend: backend.to_string(),
+            device_type: device_type.to_string(),
+            driver: String::new(),
+            is_software: device_type == "Cpu",
+            timestamp_queries: false,
+        }
+    }
+
+    fn on_gpu(d: &Result<Decision, GpuError>) -> bool {
+        matches!(
+            d,
+            Ok(Decision {
+                backend: UsedBackend::Gpu(_),
+                ..
+            })
+        )
+    }
+
+    #[test]
+    fn auto_takes_only_a_hardware_adapter_off_gl_and_gpu_takes_any_off_gl() {
+        let hardware = adapter("Vulkan", "DiscreteGpu");
+        let lavapipe = adapter("Vulkan", "Cpu");
+        let gl = adapter("Gl", "Cpu");
+        let gl_hardware = adapter("Gl", "IntegratedGpu");
+        let none = GpuError::NoAdapter {
+            reason: "no driver".to_string(),
+        };
+        let auto = |a| Backend::Auto.decide(a);
+        let gpu = |a| Backend::Gpu.decide(a);
+        assert!(on_gpu(&auto(Ok(&hardware))));
+        assert!(on_gpu(&gpu(Ok(&hardware))));
+        assert!(on_gpu(&gpu(Ok(&lavapipe))), "lavapipe is slow but right");
+        for a in [&lavapipe, &gl, &gl_hardware] {
+            let d = auto(Ok(a)).expect("auto always decides");
+            assert_eq!(d.backend, UsedBackend::Cpu, "{}", d.describe());
+        }
+        let d = auto(Ok(&lavapipe)).expect("decides");
+        assert!(d.reason.contains("software"), "{}", d.describe());
+        assert!(
+            d.reason.contains("some adapter [Vulkan]"),
+            "{}",
+            d.describe()
+        );
+        for a in [&gl, &gl_hardware] {
+            let e = gpu(Ok(a)).expect_err("GL is refused");
+            assert!(
+                matches!(&e, GpuError::GlComputeNotTrusted { adapter } if adapter.contains("Gl")),
+                "{e}"
+            );
+        }
+        let d = auto(Err(&none)).expect("decides");
+        assert_eq!(d.backend, UsedBackend::Cpu);
+        assert!(d.reason.starts_with("auto: no GPU adapter"), "{}", d.reason);
+        assert_eq!(gpu(Err(&none)), Err(none.clone()));
+        let d = Backend::Cpu.decide(Ok(&hardware)).expect("decides");
+        assert_eq!(d.describe(), "cpu (asked for with --backend cpu)");
+    }
+
+    #[test]
+    fn a_gl_refusal_names_the_adapter_and_says_why() {
+        let e = adapter("Gl", "Cpu")
+            .trusted_for_compute()
+            .expect_err("GL is refused");
+        let text = e.to_string();
+        for needle in [
+            "some adapter [Gl, software adapter on the CPU]",
+            "GL compute is not trusted",
+            "GLSL",
+            "mesa-vulkan-drivers",
+            "--backend cpu",
+        ] {
+            assert!(text.contains(needle), "{needle:?} missing from: {text}");
+        }
+        for backend in ["Vulkan", "Metal", "Dx12"] {
+            assert_eq!(
+                adapter(backend, "DiscreteGpu").trusted_for_compute(),
+                Ok(())
+            );
+        }
     }
 }

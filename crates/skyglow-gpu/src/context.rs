@@ -1,6 +1,8 @@
 //! The headless wgpu context: instance, adapter, device and queue, built once and shared by every
 //! renderer. It honours `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`, and can wrap a device that already
-//! exists (the viewer shares eframe's).
+//! exists (the viewer shares eframe's). It never runs the shaders on OpenGL
+//! ([`GpuError::GlComputeNotTrusted`]): it picks an adapter on another backend when there is one,
+//! and refuses otherwise.
 
 use crate::error::GpuError;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -37,6 +39,18 @@ impl AdapterSummary {
             driver,
             is_software: info.device_type == wgpu::DeviceType::Cpu,
             timestamp_queries: features.contains(wgpu::Features::TIMESTAMP_QUERY),
+        }
+    }
+
+    /// `Err(GlComputeNotTrusted)` for an adapter on OpenGL, the one backend this project does not
+    /// run its shaders on; `Ok` for the others (Vulkan, Metal, DX12).
+    pub fn trusted_for_compute(&self) -> Result<(), GpuError> {
+        if self.backend == format!("{:?}", wgpu::Backend::Gl) {
+            Err(GpuError::GlComputeNotTrusted {
+                adapter: self.label(),
+            })
+        } else {
+            Ok(())
         }
     }
 
@@ -122,6 +136,15 @@ impl GpuContext {
             .map_err(|e| GpuError::NoAdapter {
                 reason: e.to_string(),
             })?;
+        // wgpu's choice may be an OpenGL adapter (Mesa's llvmpipe, where there is no Vulkan
+        // driver): take the best adapter on another backend instead, if there is one.
+        let adapter = if adapter.get_info().backend == wgpu::Backend::Gl {
+            Self::best_trusted(&instance).await.unwrap_or(adapter)
+        } else {
+            adapter
+        };
+        // The refusal comes before a device is made.
+        AdapterSummary::new(&adapter.get_info(), wgpu::Features::empty()).trusted_for_compute()?;
         let info = adapter.get_info();
         let wanted_features = wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = adapter
@@ -151,10 +174,38 @@ impl GpuContext {
         Self::checked(adapter, device, queue, lost)
     }
 
+    /// The best adapter that is not on OpenGL (and matches `WGPU_ADAPTER_NAME` when it is set):
+    /// a discrete GPU before an integrated one, before a virtual one, before a software one.
+    async fn best_trusted(instance: &wgpu::Instance) -> Option<wgpu::Adapter> {
+        let wanted = std::env::var("WGPU_ADAPTER_NAME")
+            .ok()
+            .map(|n| n.to_lowercase());
+        let rank = |t: wgpu::DeviceType| match t {
+            wgpu::DeviceType::DiscreteGpu => 4,
+            wgpu::DeviceType::IntegratedGpu => 3,
+            wgpu::DeviceType::VirtualGpu => 2,
+            wgpu::DeviceType::Other => 1,
+            wgpu::DeviceType::Cpu => 0,
+        };
+        instance
+            .enumerate_adapters(wgpu::Backends::all())
+            .await
+            .into_iter()
+            .filter(|a| {
+                let info = a.get_info();
+                info.backend != wgpu::Backend::Gl
+                    && wanted
+                        .as_ref()
+                        .is_none_or(|w| info.name.to_lowercase().contains(w))
+            })
+            .max_by_key(|a| rank(a.get_info().device_type))
+    }
+
     /// A context on a device that already exists, e.g. eframe's (`wgpu_render_state.adapter`,
     /// `.device`, `.queue`), so that the viewer's compute and drawing share one device. The
     /// device must have been created with compute limits (`adapter.limits()`); its lost-device
-    /// and uncaptured-error handlers are left to their owner.
+    /// and uncaptured-error handlers are left to their owner. A device on OpenGL is refused
+    /// ([`GpuError::GlComputeNotTrusted`]).
     pub fn from_parts(
         adapter: wgpu::Adapter,
         device: wgpu::Device,
@@ -169,6 +220,8 @@ impl GpuContext {
         queue: wgpu::Queue,
         lost: LostSlot,
     ) -> Result<GpuContext, GpuError> {
+        let summary = AdapterSummary::new(&adapter.get_info(), device.features());
+        summary.trusted_for_compute()?;
         let limits = device.limits();
         let need = crate::layout::WORKGROUP_SIZE;
         if limits.max_compute_invocations_per_workgroup < need
@@ -186,7 +239,6 @@ impl GpuContext {
                 limits.max_storage_buffers_per_shader_stage
             )));
         }
-        let summary = AdapterSummary::new(&adapter.get_info(), device.features());
         Ok(GpuContext {
             adapter,
             device,

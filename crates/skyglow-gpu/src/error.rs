@@ -14,6 +14,22 @@ pub enum GpuError {
         /// What wgpu said.
         reason: String,
     },
+    /// The adapter runs on OpenGL (wgpu's GL backend: Mesa's llvmpipe where no Vulkan driver is
+    /// installed). There the WGSL goes through a second compiler chain, naga's GLSL backend (with
+    /// unchecked array indexing) and then the driver's own GLSL compiler, which CI's parity tests
+    /// do not run; on Mesa's llvmpipe it once miscompiled an insertion sort and the hard scene
+    /// came out 93 % off (docs/gpu-backends.md). Refused, so that no image is silently wrong.
+    #[error(
+        "{adapter} is an OpenGL adapter, and GL compute is not trusted for skyglow's shaders: on GL \
+         they go through naga's GLSL backend and the driver's own GLSL compiler, a path the parity \
+         tests do not cover, and Mesa's llvmpipe GL miscompiled them (the hard scene 93 % off; \
+         docs/gpu-backends.md). Use a Vulkan, Metal or DX12 adapter (on Linux without a GPU: \
+         apt-get install mesa-vulkan-drivers libvulkan1) or --backend cpu"
+    )]
+    GlComputeNotTrusted {
+        /// The adapter's label.
+        adapter: String,
+    },
     /// `WGPU_ADAPTER_NAME` is set but names none of the adapters.
     #[error("WGPU_ADAPTER_NAME={wanted:?} matches none of the adapters: {available}")]
     AdapterNameNotFound {
@@ -75,7 +91,10 @@ pub enum GpuError {
     /// llvmpipe) stop every loop of a shader invocation after 65535 iterations in all, so a line
     /// integral with thousands of evaluations comes back short: rather than a wrong image, this.
     #[error(
-        "{pixels} pixels have line integrals that stopped early on {adapter} (software drivers stop          shader loops after 65535 iterations per invocation): render on the CPU (--backend cpu),          or with fewer evaluations per line (e.g. a smaller paper max_initial_intervals)"
+        "{pixels} pixels have line integrals that stopped early on {adapter} (software drivers \
+         stop shader loops after 65535 iterations per invocation): render on the CPU \
+         (--backend cpu), or with fewer evaluations per line (e.g. a smaller paper \
+         max_initial_intervals)"
     )]
     IncompleteLines {
         /// Pixels affected.

@@ -9,7 +9,9 @@
 //!   device that already exists ([`GpuContext::from_parts`], for the viewer).
 //! * [`GpuRenderer`]: the pipelines and buffers; [`GpuRenderer::render`] gives the same
 //!   [`skyglow_core::Image`] as `skyglow_core::render::render`, tiled to the adapter's limits.
-//! * [`render_with_backend`]: `--backend cpu|gpu|auto` as one call.
+//! * [`Backend`]: the `--backend cpu|gpu|auto` policy ([`Backend::decide`]: `auto` takes only a
+//!   hardware adapter, nothing runs on OpenGL), and [`render_with_backend`], a render that follows
+//!   it.
 //! * [`layout`]: every struct shared with the shaders; [`shader`]: the WGSL sources;
 //!   [`harness`]: evaluating single shader functions over tables of inputs, for tests.
 //!
@@ -37,7 +39,9 @@ pub mod scenes;
 pub mod shader;
 pub mod twin;
 
-pub use backend::{BACKEND_NAMES, Backend, BackendRender, UsedBackend, render_with_backend};
+pub use backend::{
+    BACKEND_NAMES, Backend, BackendRender, Decision, UsedBackend, render_with_backend,
+};
 pub use context::{AdapterSummary, GpuContext};
 pub use error::GpuError;
 pub use renderer::{Frame, GpuRenderer, GpuTiming, RendererOptions, TimingSource};

@@ -1,10 +1,10 @@
 //! What goes wrong goes wrong as a typed error, never a panic or a silent black image: methods
 //! without a GPU version, frames that make no sense, buffers larger than the adapter allows, a
-//! lost device. Also the `--backend` library call.
+//! lost device, an OpenGL device. Also the `--backend` library call.
 
 mod common;
 
-use common::gpu;
+use common::{gpu, skipped};
 use skyglow_core::{Camera, Method, Scene, Sky};
 use skyglow_gpu::layout::UnsupportedMethod;
 use skyglow_gpu::{
@@ -26,8 +26,12 @@ fn the_reference_method_is_a_typed_error_on_the_gpu_and_runs_on_the_cpu_under_au
         &|_, _| {},
     )
     .expect("auto falls back");
-    assert_eq!(auto.backend, UsedBackend::Cpu);
-    assert!(auto.note.is_some_and(|n| n.contains("reference")));
+    assert_eq!(auto.decision.backend, UsedBackend::Cpu);
+    assert!(
+        auto.decision.reason.starts_with("auto: "),
+        "{}",
+        auto.decision.describe()
+    );
     let Some(ctx) = gpu() else { return };
     let mut r = GpuRenderer::new(ctx).expect("a renderer");
     let e = r
@@ -61,7 +65,7 @@ fn the_backend_call_gives_the_same_image_on_both_backends() {
         &|_, _| {},
     )
     .expect("cpu");
-    assert_eq!(cpu.backend, UsedBackend::Cpu);
+    assert_eq!(cpu.decision.backend, UsedBackend::Cpu);
     assert_eq!(
         cpu.rendered,
         skyglow_core::render(&sky, &Camera::AllSky, 12, 12, &uniform, &|_, _| {})
@@ -82,7 +86,7 @@ fn the_backend_call_gives_the_same_image_on_both_backends() {
     )
     .expect("gpu");
     assert_eq!(done.into_inner(), 12, "progress reaches the last row");
-    assert!(matches!(on_gpu.backend, UsedBackend::Gpu(_)));
+    assert!(matches!(on_gpu.decision.backend, UsedBackend::Gpu(_)));
     assert_eq!(on_gpu.rendered.image.in_sky, cpu.rendered.image.in_sky);
     let stats =
         skyglow_gpu::parity::compare_images(&on_gpu.rendered.image, &cpu.rendered.image, 1e-6);
@@ -195,4 +199,38 @@ fn a_lost_device_is_an_error_not_a_panic() {
         "{e}"
     );
     eprintln!("after destroy: {e}");
+}
+
+/// wgpu's GL backend is refused for compute, however the device came: Mesa's GL gave wrong images
+/// (docs/gpu-backends.md). Runs wherever wgpu finds a GL adapter (Mesa's llvmpipe on Linux, with
+/// or without Vulkan), and skips loudly elsewhere.
+#[test]
+fn an_opengl_device_is_refused_for_compute() {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::GL,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    });
+    let Ok(adapter) = pollster::block_on(instance.request_adapter(&Default::default())) else {
+        skipped(
+            "no OpenGL adapter to refuse",
+            "wgpu's GL backend found none",
+        );
+        return;
+    };
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_limits: adapter.limits(),
+        ..Default::default()
+    }))
+    .expect("a GL device");
+    let name = adapter.get_info().name;
+    let e = GpuContext::from_parts(adapter, device, queue).expect_err("GL is refused");
+    let GpuError::GlComputeNotTrusted { adapter: label } = &e else {
+        panic!("not the GL refusal: {e}");
+    };
+    assert!(label.contains(&name) && label.contains("[Gl"), "{label}");
+    let text = e.to_string();
+    assert!(
+        text.contains("GL compute is not trusted") && text.contains("--backend cpu"),
+        "{text}"
+    );
 }

@@ -2,23 +2,45 @@
 #![allow(dead_code)]
 
 use skyglow_gpu::GpuContext;
+use std::io::Write as _;
 
-/// The process-wide GPU context, or `None` with a loud message when there is no adapter.
-/// With `SKYGLOW_REQUIRE_GPU=1` (CI), a missing adapter fails the test instead.
+/// Say loudly that a test skipped, past the test harness's capture of `eprintln!` (which would
+/// hide it for a passing test): a `SKIPPED:` line per test on the process's own stderr, and the
+/// reason and the remedy once per test binary.
+pub fn skipped(what: &str, why: &str) {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    let test = std::thread::current()
+        .name()
+        .unwrap_or("a GPU test")
+        .to_string();
+    let mut err = std::io::stderr().lock();
+    ONCE.call_once(|| {
+        let _ = writeln!(
+            err,
+            "SKIPPED: the GPU tests below: {what}: {why}\n\
+             SKIPPED: install mesa-vulkan-drivers libvulkan1 for lavapipe, or set \
+             SKYGLOW_REQUIRE_GPU=1 to make this a failure"
+        );
+    });
+    let _ = writeln!(err, "SKIPPED: {test}: {what}");
+}
+
+/// Whether CI asked for the GPU tests to fail rather than skip (`SKYGLOW_REQUIRE_GPU=1`).
+pub fn gpu_required() -> bool {
+    std::env::var("SKYGLOW_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}
+
+/// The process-wide GPU context, or `None` with a loud `SKIPPED:` line when there is no usable
+/// adapter (none at all, or only an OpenGL one, which the context refuses). With
+/// `SKYGLOW_REQUIRE_GPU=1` (CI), a missing adapter fails the test instead.
 pub fn gpu() -> Option<&'static GpuContext> {
     match GpuContext::global() {
         Ok(ctx) => Some(ctx),
         Err(e) => {
-            if std::env::var("SKYGLOW_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+            if gpu_required() {
                 panic!("SKYGLOW_REQUIRE_GPU=1 but there is no usable GPU adapter: {e}");
             }
-            eprintln!(
-                "\n**************************************************************\n\
-                 SKIPPED: no GPU adapter ({e}).\n\
-                 Install mesa-vulkan-drivers libvulkan1, or set SKYGLOW_REQUIRE_GPU=1\n\
-                 to make this a failure.\n\
-                 **************************************************************\n"
-            );
+            skipped("no usable GPU adapter", &e.to_string());
             None
         }
     }
