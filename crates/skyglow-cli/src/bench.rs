@@ -3,6 +3,7 @@
 //! log-log plot of error against time, and a table.
 
 use crate::args::BenchArgs;
+use crate::out::say;
 use crate::render::parse_size;
 use crate::scene_arg;
 use anyhow::{Context, Result};
@@ -72,7 +73,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
             .reference_tolerance
             .unwrap_or(if args.quick || disks { 1e-5 } else { 1e-7 }),
     });
-    eprintln!(
+    say!(
         "bench: {} at {width}x{height} all-sky; reference ({}) at {} of {total_sky} sky pixels (every {stride}th in x and y)",
         named.name,
         reference_method.describe(),
@@ -82,7 +83,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let (reference, _) = render_pixels(&sky, &camera, width, height, &reference_method, &pixels);
     let (reference_all_on, _) =
         render_pixels(&all_on, &camera, width, height, &reference_method, &pixels);
-    eprintln!("reference computed in {:.1} s", t0.elapsed().as_secs_f64());
+    say!("reference computed in {:.1} s", t0.elapsed().as_secs_f64());
 
     let settings = ladder(args.quick);
     let bar = ProgressBar::new(settings.len() as u64 + 1);
@@ -121,7 +122,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     ));
     bar.finish_and_clear();
     if args.no_gpu {
-        eprintln!("gpu: skipped (--no-gpu)");
+        say!("gpu: skipped (--no-gpu)");
     } else {
         // A GPU frame of a method whose CPU frame was too long to time whole is skipped too: on a
         // software adapter it would take as long.
@@ -134,10 +135,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
             &sky, &camera, width, height, &pixels, &reference, runs, &too_long,
         ) {
             Ok((adapter, gpu)) => {
-                eprintln!("gpu: timed on {adapter}");
+                say!("gpu: timed on {adapter}");
                 rows.extend(gpu);
             }
-            Err(e) => eprintln!("gpu: not timed ({e})"),
+            Err(e) => say!("gpu: not timed ({e})"),
         }
     }
 
@@ -154,9 +155,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
         &rows_for_plot(&rows),
         &format!("{} · {width}x{height} all-sky", named.name),
     )?;
-    print!("{}", table(&rows));
-    print!("{}", summary(&rows, &plan, plan_error));
-    eprintln!("wrote {} and {}", csv_path.display(), plot_path.display());
+    crate::out::stdout(&(table(&rows) + &summary(&rows, &plan, plan_error)))?;
+    say!("wrote {} and {}", csv_path.display(), plot_path.display());
     Ok(())
 }
 
@@ -204,7 +204,7 @@ fn gpu_rows(
     ] {
         let Some(value) = value else { continue };
         if skip.contains(&value.name()) {
-            eprintln!("{method}: skipped (its CPU frame passed the frame budget)");
+            say!("{method}: skipped (its CPU frame passed the frame budget)");
             continue;
         }
         // Warm-up: the first frame compiles the pipeline on some drivers.

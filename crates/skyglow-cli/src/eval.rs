@@ -7,6 +7,7 @@ use serde_json::json;
 use skyglow_core::plan::Views;
 use skyglow_core::units::{cd_m2_to_mag_arcsec2, cd_m2_to_nanolamberts};
 use skyglow_core::{Direction, RenderPlan, Sky};
+use std::fmt::Write as _;
 
 pub fn run(args: EvalArgs) -> Result<()> {
     if !(args.zenith.is_finite() && (0.0..=90.0).contains(&args.zenith)) {
@@ -37,6 +38,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         .error_estimate_cd_m2
         .is_finite()
         .then_some(e.error_estimate_cd_m2);
+    let mut text = String::new();
     if args.json {
         let per_city: Vec<_> = sky
             .cities
@@ -59,29 +61,32 @@ pub fn run(args: EvalArgs) -> Result<()> {
             "natural_sky_added": false,
             "plan": sky.plan,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        writeln!(text, "{}", serde_json::to_string_pretty(&out)?)?;
     } else {
-        println!("scene      {}", named.name);
-        println!(
+        writeln!(text, "scene      {}", named.name)?;
+        writeln!(
+            text,
             "direction  zenith {}°, azimuth {}°",
             args.zenith, args.azimuth
-        );
-        println!("method     {}", method.describe());
-        println!(
+        )?;
+        writeln!(text, "method     {}", method.describe())?;
+        writeln!(
+            text,
             "luminance  {:.6e} cd/m2 = {:.6e} nL (artificial light only)",
             e.luminance_cd_m2, nl
-        );
+        )?;
         match mag {
-            Some(m) => println!("           {m:.3} mag/arcsec2 (V)"),
-            None => println!("           no light: no magnitude"),
+            Some(m) => writeln!(text, "           {m:.3} mag/arcsec2 (V)")?,
+            None => writeln!(text, "           no light: no magnitude")?,
         }
         if let Some(err) = error {
-            println!("error      ±{err:.2e} cd/m2 (estimate)");
+            writeln!(text, "error      ±{err:.2e} cd/m2 (estimate)")?;
         }
-        println!("evaluations {}", e.evaluations);
+        writeln!(text, "evaluations {}", e.evaluations)?;
         for (c, l) in sky.cities.iter().zip(&e.per_city_cd_m2) {
-            println!("  {:20} {:.6e} cd/m2", c.name, l);
+            writeln!(text, "  {:20} {:.6e} cd/m2", c.name, l)?;
         }
     }
+    crate::out::stdout(&text)?;
     Ok(())
 }

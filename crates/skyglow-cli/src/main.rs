@@ -5,6 +5,7 @@ mod args;
 mod bench;
 mod eval;
 mod far_sites;
+mod out;
 mod plan;
 mod plot;
 mod render;
@@ -22,8 +23,10 @@ fn main() -> std::process::ExitCode {
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        // The reader of stdout has gone (`skyglow plan | head`): it has what it wanted.
+        Err(e) if out::is_broken_pipe(&e) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            out::say!("error: {e:#}");
             std::process::ExitCode::FAILURE
         }
     }

@@ -9,11 +9,12 @@ use skyglow_core::plan::Views;
 pub fn run(args: PlanArgs) -> Result<()> {
     let named = scene_arg::resolve(args.scene.as_deref())?;
     let plan = RenderPlan::new(&named.scene, &Views::hemisphere());
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&plan)?);
+    let text = if args.json {
+        serde_json::to_string_pretty(&plan)? + "\n"
     } else {
-        print!("{}", describe(&named.name, &plan));
-    }
+        describe(&named.name, &plan)
+    };
+    crate::out::stdout(&text)?;
     Ok(())
 }
 

@@ -1,6 +1,7 @@
 //! `skyglow render`: an image of the sky to OpenEXR and, optionally, a false-colour PNG.
 
 use crate::args::{CameraName, RenderArgs};
+use crate::out::say;
 use crate::scene_arg;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -91,7 +92,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         UsedBackend::Cpu => "the CPU".to_string(),
         UsedBackend::Gpu(adapter) => format!("the GPU ({})", adapter.label()),
     };
-    eprintln!("backend: {}", result.decision.describe());
+    say!("backend: {}", result.decision.describe());
     let seconds = start.elapsed().as_secs_f64();
     let image = &rendered.image;
     if let Some(bad) = image
@@ -118,7 +119,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             .context("writing the PNG")?;
     }
     let sky_pixels = image.in_sky.iter().filter(|&&s| s).count().max(1);
-    eprintln!(
+    say!(
         "rendered {width}x{height} ({}) with {} in {seconds:.3} s on {used}: {:.1} evaluations per sky pixel; wrote {}{}",
         camera.name(),
         method.describe(),

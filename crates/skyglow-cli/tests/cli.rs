@@ -408,6 +408,50 @@ fn an_opengl_adapter_is_refused_by_gpu_and_passed_over_by_auto() {
     assert!(auto_line.contains("is an OpenGL one"), "{auto_line}");
 }
 
+/// A reader that goes away (`skyglow plan towns-1000 | head`) ends the command quietly with
+/// status 0, as Unix tools do; a closed stderr loses render's messages, not the render.
+#[test]
+fn a_closed_stdout_or_stderr_ends_quietly_with_status_0() {
+    use std::process::Stdio;
+    let eval = ["eval", "--zenith", "60", "--azimuth", "45"];
+    for args in [
+        &["plan", "towns-1000"][..],
+        &["plan", "towns-1000", "--json"],
+        &eval,
+        &[&eval[..], &["--json"]].concat(),
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_skyglow"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the skyglow binary runs");
+        // The reader goes away before the first write: every write to stdout fails (EPIPE).
+        drop(child.stdout.take());
+        let o = child.wait_with_output().expect("it ends");
+        assert!(
+            o.status.success(),
+            "{args:?}: {:?}: {}",
+            o.status,
+            stderr(&o)
+        );
+        assert_eq!(stderr(&o), "", "{args:?} should end quietly");
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("sky.exr");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skyglow"))
+        .args(["render", "--size", "16x16", "--backend", "cpu", "-o"])
+        .arg(&path)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the skyglow binary runs");
+    drop(child.stderr.take());
+    let status = child.wait().expect("it ends");
+    assert!(status.success(), "render with a closed stderr: {status:?}");
+    assert!(path.exists(), "the render was written");
+}
+
 /// `skyglow plan --json` follows its contract: every effect with enabled, forced, reason and
 /// estimated_error; every city with a model of point, disk or culled.
 #[test]
