@@ -58,10 +58,7 @@ impl Backend {
     /// context was made on, or why none could be made. `Err` only for `gpu` without a usable
     /// adapter.
     pub fn decide(self, adapter: Result<&AdapterSummary, &GpuError>) -> Result<Decision, GpuError> {
-        let cpu = |reason: String| Decision {
-            backend: UsedBackend::Cpu,
-            reason,
-        };
+        let cpu = Decision::cpu;
         let gpu = |a: &AdapterSummary, reason: String| Decision {
             backend: UsedBackend::Gpu(a.clone()),
             reason,
@@ -146,11 +143,17 @@ pub struct Decision {
 }
 
 impl Decision {
-    fn asked_for_cpu() -> Decision {
+    /// The CPU, because of `reason`.
+    pub fn cpu(reason: impl Into<String>) -> Decision {
         Decision {
             backend: UsedBackend::Cpu,
-            reason: "asked for with --backend cpu".to_string(),
+            reason: reason.into(),
         }
+    }
+
+    /// The CPU, as `--backend cpu` asked (no GPU is looked for).
+    pub fn asked_for_cpu() -> Decision {
+        Decision::cpu("asked for with --backend cpu")
     }
 
     /// `cpu (why)` or `gpu: <adapter label> (why)`: what follows `backend: ` in the one line
@@ -184,10 +187,7 @@ pub fn render_with_backend(
 ) -> Result<BackendRender, GpuError> {
     let cpu = |reason: String| BackendRender {
         rendered: skyglow_core::render::render(sky, camera, width, height, method, progress),
-        decision: Decision {
-            backend: UsedBackend::Cpu,
-            reason,
-        },
+        decision: Decision::cpu(reason),
         timing: None,
     };
     let (decision, ctx) = backend.resolve()?;

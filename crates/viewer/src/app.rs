@@ -137,7 +137,8 @@ pub struct ViewerApp {
 }
 
 impl ViewerApp {
-    /// The app for `state`, rendering with `backend` (`note`: why it is not the one asked for).
+    /// The app for `state`, rendering with `backend` (`note`: a message for the window, such as
+    /// which backend renders and why).
     pub fn new(
         ctx: &egui::Context,
         mut state: ViewerState,

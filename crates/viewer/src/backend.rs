@@ -1,14 +1,15 @@
 //! Render backends: what turns a prepared sky and a frame into an image. Today the CPU, in two
 //! stages: right away, every pixel integrated on its own (rows in parallel on rayon); then, once
 //! a background thread has built them, the fast method's tables (microseconds per pixel). The GPU
-//! renderer of `skyglow-gpu` plugs in as another [`Backend`] on eframe's wgpu device (see
-//! [`select_backend`]).
+//! renderer of `skyglow-gpu` plugs in as another [`Backend`] on eframe's wgpu device, where
+//! skyglow-gpu's backend policy picks it (see [`select_backend`]).
 
 use crate::view::FrameSpec;
 use rayon::prelude::*;
 use skyglow_core::sky::Direction;
 use skyglow_core::tables::FastSky;
 use skyglow_core::{Image, Method, Rendered, Sky};
+use skyglow_gpu::Decision;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -214,87 +215,82 @@ impl Backend for CpuBackend {
     }
 }
 
-/// Which backend the viewer was asked for (`--backend`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum BackendChoice {
-    /// The GPU when it is available, else the CPU.
-    Auto,
-    /// The CPU.
-    Cpu,
-    /// The GPU, or the CPU with a message saying why not.
-    Gpu,
-}
-
-impl BackendChoice {
-    /// The choice called `name` (`auto`, `cpu` or `gpu`).
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "auto" => Some(BackendChoice::Auto),
-            "cpu" => Some(BackendChoice::Cpu),
-            "gpu" => Some(BackendChoice::Gpu),
-            _ => None,
-        }
-    }
-}
-
-/// The backend for `choice`, given eframe's wgpu render state (`None` under the glow renderer),
-/// and a message for the window when the choice could not be honoured.
+/// The backend for `choice` (`--backend`, skyglow-gpu's policy: `auto` takes a hardware GPU
+/// only, nothing computes on OpenGL), given eframe's wgpu render state (`None` under the glow
+/// renderer), and the one line that says what it chose and why (`backend: cpu (...)`), for the
+/// window and stderr.
 ///
-/// This is where the GPU renderer plugs in. Built with `--features gpu`, `gpu` (and `auto` on a
-/// real GPU) run `skyglow_gpu::GpuRenderer` on eframe's own device and queue, shared with egui
-/// ([`gpu::GpuBackend`]); without the feature, or without a wgpu device, the CPU renders.
+/// This is where the GPU renderer plugs in. Built with `--features gpu`, it runs
+/// `skyglow_gpu::GpuRenderer` on eframe's own device and queue, shared with egui
+/// ([`gpu::GpuBackend`]), where the policy picks the GPU; otherwise the CPU renders.
 pub fn select_backend(
-    choice: BackendChoice,
+    choice: skyglow_gpu::Backend,
     wgpu: Option<&eframe::egui_wgpu::RenderState>,
     cpu: CpuBackend,
-) -> (Box<dyn Backend>, Option<String>) {
-    let Some(state) = wgpu else {
-        let note = (choice == BackendChoice::Gpu).then(|| {
-            "the GPU backend needs the wgpu renderer (started with glow): rendering on the CPU"
-                .to_string()
-        });
-        return (Box::new(cpu), note);
+) -> (Box<dyn Backend>, String) {
+    let decision = match (choice, wgpu) {
+        (skyglow_gpu::Backend::Cpu, _) => Ok(Decision::asked_for_cpu()),
+        (_, None) => Ok(Decision::cpu(
+            "the window runs on glow: there is no wgpu device to compute on",
+        )),
+        (_, Some(state)) => return gpu_backend(choice, state, cpu),
     };
-    gpu_backend(choice, state, cpu)
+    (Box::new(cpu), said(choice, decision))
+}
+
+/// The line for the window: the decision, or why `--backend gpu` renders on the CPU after all
+/// (the viewer carries on rather than exit).
+fn said(choice: skyglow_gpu::Backend, decision: Result<Decision, skyglow_gpu::GpuError>) -> String {
+    match decision {
+        Ok(d) => format!("backend: {}", d.describe()),
+        Err(e) => format!("backend: cpu (--backend {} refused: {e})", choice.name()),
+    }
 }
 
 #[cfg(not(feature = "gpu"))]
 fn gpu_backend(
-    choice: BackendChoice,
+    choice: skyglow_gpu::Backend,
     state: &eframe::egui_wgpu::RenderState,
     cpu: CpuBackend,
-) -> (Box<dyn Backend>, Option<String>) {
-    let note = (choice == BackendChoice::Gpu).then(|| {
-        format!(
-            "this build has no GPU backend (build with `--features gpu`; device: {}): rendering on the CPU",
-            state.adapter.get_info().name
-        )
-    });
-    (Box::new(cpu), note)
+) -> (Box<dyn Backend>, String) {
+    let reason = format!(
+        "this build has no GPU renderer (build with `--features gpu`; the window's device: {})",
+        state.adapter.get_info().name
+    );
+    (Box::new(cpu), said(choice, Ok(Decision::cpu(reason))))
 }
 
 #[cfg(feature = "gpu")]
 fn gpu_backend(
-    choice: BackendChoice,
+    choice: skyglow_gpu::Backend,
     state: &eframe::egui_wgpu::RenderState,
     cpu: CpuBackend,
-) -> (Box<dyn Backend>, Option<String>) {
-    let info = state.adapter.get_info();
-    // `auto` keeps a software adapter (lavapipe) for egui alone: it computes on the same cores.
-    if choice == BackendChoice::Cpu
-        || (choice == BackendChoice::Auto && info.device_type == eframe::wgpu::DeviceType::Cpu)
-    {
-        return (Box::new(cpu), None);
-    }
-    match gpu::GpuBackend::on(state, cpu.clone()) {
-        Ok(backend) => (Box::new(backend), None),
-        Err(e) => (
-            Box::new(cpu),
-            Some(format!(
-                "the GPU backend failed on {}: {e}; rendering on the CPU",
-                info.name
-            )),
+) -> (Box<dyn Backend>, String) {
+    // from_parts refuses an OpenGL device: egui may draw on GL, skyglow does not compute on it.
+    let ctx = skyglow_gpu::GpuContext::from_parts(
+        state.adapter.clone(),
+        state.device.clone(),
+        state.queue.clone(),
+    );
+    let decision = choice.decide(ctx.as_ref().map(|c| c.summary()));
+    let (
+        Ok(ctx),
+        Ok(
+            d @ Decision {
+                backend: skyglow_gpu::UsedBackend::Gpu(_),
+                ..
+            },
         ),
+    ) = (ctx, &decision)
+    else {
+        return (Box::new(cpu), said(choice, decision));
+    };
+    match gpu::GpuBackend::on(&ctx, cpu.clone()) {
+        Ok(backend) => (Box::new(backend), said(choice, Ok(d.clone()))),
+        Err(e) => {
+            let reason = format!("the GPU renderer failed on {}: {e}", ctx.summary().label());
+            (Box::new(cpu), said(choice, Ok(Decision::cpu(reason))))
+        }
     }
 }
 
@@ -316,16 +312,10 @@ pub mod gpu {
     }
 
     impl GpuBackend {
-        /// The GPU renderer on eframe's adapter, device and queue.
-        pub fn on(state: &eframe::egui_wgpu::RenderState, cpu: CpuBackend) -> Result<Self, String> {
-            let ctx = GpuContext::from_parts(
-                state.adapter.clone(),
-                state.device.clone(),
-                state.queue.clone(),
-            )
-            .map_err(|e| e.to_string())?;
+        /// The GPU renderer on `ctx` (eframe's adapter, device and queue).
+        pub fn on(ctx: &GpuContext, cpu: CpuBackend) -> Result<Self, String> {
             let label = ctx.summary().label();
-            let renderer = GpuRenderer::new(&ctx).map_err(|e| e.to_string())?;
+            let renderer = GpuRenderer::new(ctx).map_err(|e| e.to_string())?;
             Ok(GpuBackend {
                 renderer: Arc::new(Mutex::new(renderer)),
                 label,
@@ -413,6 +403,22 @@ mod tests {
 
     fn sky() -> Arc<Sky> {
         Arc::new(Sky::new(&Scene::default()))
+    }
+
+    #[test]
+    fn without_a_wgpu_device_every_choice_renders_on_the_cpu_and_says_why() {
+        for (choice, why) in [
+            (skyglow_gpu::Backend::Cpu, "asked for with --backend cpu"),
+            (skyglow_gpu::Backend::Auto, "the window runs on glow"),
+            (skyglow_gpu::Backend::Gpu, "the window runs on glow"),
+        ] {
+            let (backend, said) = select_backend(choice, None, CpuBackend::default());
+            assert!(backend.name().starts_with("cpu"), "{}", backend.name());
+            assert!(
+                said.starts_with("backend: cpu (") && said.contains(why),
+                "{said}"
+            );
+        }
     }
 
     #[test]

@@ -6,7 +6,7 @@ use clap::Parser;
 use eframe::egui;
 use skyglow_core::methods::METHOD_NAMES;
 use skyglow_viewer::app::{AppOptions, Outcome, ViewerApp};
-use skyglow_viewer::backend::{BackendChoice, CpuBackend, select_backend};
+use skyglow_viewer::backend::{CpuBackend, select_backend};
 use skyglow_viewer::display::DisplayMode;
 use skyglow_viewer::screenshot::ScreenshotPlan;
 use skyglow_viewer::state::ViewerState;
@@ -39,8 +39,11 @@ struct Args {
     /// The window's renderer.
     #[arg(long, default_value = "wgpu", value_parser = ["wgpu", "glow"])]
     renderer: String,
-    /// Where the sky is rendered (the GPU backend is not built yet: auto means the CPU).
-    #[arg(long, default_value = "auto", value_parser = ["auto", "cpu", "gpu"])]
+    /// Where the sky is rendered: auto (a hardware GPU on Vulkan, Metal or DX12, else the CPU),
+    /// gpu (any usable adapter, lavapipe too; never OpenGL) or cpu. The GPU renderer is built
+    /// with `--features gpu`; without it, the CPU renders. The window says what was chosen and
+    /// why.
+    #[arg(long, default_value = "auto", value_parser = skyglow_gpu::BACKEND_NAMES)]
     backend: String,
     /// The camera to start with.
     #[arg(long, default_value = "allsky", value_parser = ["allsky", "perspective"])]
@@ -111,7 +114,8 @@ fn run(args: Args) -> anyhow::Result<Option<String>> {
     state
         .set_method(&args.method)
         .map_err(|e| anyhow!("--method: {e}"))?;
-    let choice = BackendChoice::from_name(&args.backend).ok_or_else(|| anyhow!("backend"))?;
+    let choice =
+        skyglow_gpu::Backend::from_name(&args.backend).ok_or_else(|| anyhow!("backend"))?;
     let threads = args.threads.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
     });
@@ -155,7 +159,8 @@ fn run(args: Args) -> anyhow::Result<Option<String>> {
                 }
                 None => "glow".to_string(),
             };
-            let (backend, note) = select_backend(choice, wgpu, cpu);
+            let (backend, said) = select_backend(choice, wgpu, cpu);
+            eprintln!("skyglow-viewer: {said}");
             let app_options = AppOptions {
                 screenshot,
                 exit_after_render,
@@ -167,7 +172,7 @@ fn run(args: Args) -> anyhow::Result<Option<String>> {
                 &cc.egui_ctx,
                 state,
                 backend,
-                note,
+                Some(said),
                 app_options,
             )))
         }),

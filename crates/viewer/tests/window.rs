@@ -235,6 +235,23 @@ fn window_screenshot_rendered_by_the_gpu_backend_on_eframes_device_glows_toward_
         "1000x600",
     ];
     let (image, sidecar) = screenshot(&xvfb, dir.path(), &extra, None);
+    // eframe draws on OpenGL where there is no Vulkan driver; skyglow does not compute on GL.
+    if !sidecar.backend.starts_with("gpu:") && sidecar.renderer.starts_with("wgpu (Gl") {
+        assert!(
+            std::env::var_os("SKYGLOW_REQUIRE_GPU").is_none_or(|v| v.is_empty()),
+            "SKYGLOW_REQUIRE_GPU is set but the window's device is OpenGL ({}): install \
+             mesa-vulkan-drivers libvulkan1",
+            sidecar.renderer
+        );
+        let _ = writeln!(
+            std::io::stderr(),
+            "\n*** SKIPPED: the GPU backend's window test: the window's device is OpenGL ({}), \
+             which skyglow does not compute on; install mesa-vulkan-drivers libvulkan1, or set \
+             SKYGLOW_REQUIRE_GPU=1 to make this a failure ***\n",
+            sidecar.renderer
+        );
+        return;
+    }
     assert!(sidecar.backend.starts_with("gpu:"), "{}", sidecar.backend);
     assert!(sidecar.method.ends_with("gpu"), "{}", sidecar.method);
     check(&image, &sidecar);
