@@ -7,8 +7,10 @@
 //!
 //! * [`GpuContext`]: instance, adapter and device, built once ([`GpuContext::global`]) or around a
 //!   device that already exists ([`GpuContext::from_parts`], for the viewer).
-//! * [`GpuRenderer`]: the pipelines and buffers; [`GpuRenderer::render`] gives the same
-//!   [`skyglow_core::Image`] as `skyglow_core::render::render`, tiled to the adapter's limits.
+//! * [`GpuRenderer`]: the pipelines and buffers; [`GpuRenderer::render`] gives a
+//!   [`skyglow_core::Image`] like `skyglow_core::render::render`'s, tiled to the adapter's limits,
+//!   equal to it within the f32 parity tolerances of `tests/render_parity.rs` (`fast` is its
+//!   direct rule: the GPU has no tables).
 //! * [`Backend`]: the `--backend cpu|gpu|auto` policy ([`Backend::decide`]: `auto` takes only a
 //!   hardware adapter, nothing runs on OpenGL), and [`render_with_backend`], a render that follows
 //!   it.

@@ -637,8 +637,8 @@ impl GpuRenderer {
         )))
     }
 
-    /// Render `sky` through `camera` at width × height with `method`: the same image as
-    /// `skyglow_core::render::render`, from the GPU.
+    /// Render `sky` through `camera` at width × height with `method` on the GPU: the image of
+    /// `skyglow_core::render::render` within the f32 parity tolerances (`fast`: its direct rule).
     pub fn render(
         &mut self,
         sky: &Sky,
