@@ -3,6 +3,7 @@
 //! on), 55 directions from the zenith to the horizon toward, across and away from it; every
 //! method against the reference at 1e-9, per direction (the tables: built once, then looked up).
 
+use crate::out::say;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use skyglow_core::methods::{FastParams, PaperParams, ReferenceParams};
@@ -136,9 +137,12 @@ pub fn run(output: &Path) -> Result<()> {
                 max_error: errors.iter().copied().fold(0.0, f64::max),
                 mean_error: errors.iter().sum::<f64>() / errors.len() as f64,
             };
-            eprintln!(
+            say!(
                 "{:6} km  {:55} max {:.2e}  {:.1} evaluations a direction",
-                d, row.label, row.max_error, row.evaluations_per_direction
+                d,
+                row.label,
+                row.max_error,
+                row.evaluations_per_direction
             );
             rows.push(row);
         }
@@ -182,6 +186,6 @@ pub fn run(output: &Path) -> Result<()> {
             std::io::Write::write_all(w, text.as_bytes()).map_err(|e| e.to_string())
         })?;
     }
-    print!("{md}");
+    crate::out::stdout(&md)?;
     Ok(())
 }
