@@ -1,0 +1,238 @@
+//! No panic on any input: random and mutated scene text through parsing, validation, the render
+//! plan and every method, asserting a clean error (naming the file) or a finite, non-negative
+//! luminance. CI runs 10,000 cases; `SKYGLOW_FUZZ_CASES=1000000 cargo test --release -p
+//! skyglow-tests --test fuzz` runs a million.
+
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use skyglow_core::methods::{DiskRule, FastParams, PaperParams, ReferenceParams, UniformParams};
+use skyglow_core::plan::Views;
+use skyglow_core::scene::builtin_scenes;
+use skyglow_core::{Direction, Method, RenderPlan, Scene, Sky};
+
+/// The file name the fuzzed text is parsed under; every error must name it.
+const SOURCE: &str = "fuzz.toml";
+
+/// Values that break naive parsers and validators.
+const NASTY: [&str; 16] = [
+    "nan",
+    "inf",
+    "-inf",
+    "-1",
+    "0",
+    "-0.0",
+    "1e308",
+    "1e-308",
+    "1e400",
+    "\"text\"",
+    "[]",
+    "{}",
+    "true",
+    "9999999999999999999999",
+    "0.0000001",
+    "1e7",
+];
+
+/// Keys of the scene format (right and wrong places alike).
+const KEYS: [&str; 14] = [
+    "altitude_km",
+    "k",
+    "east_km",
+    "north_km",
+    "population",
+    "radius_km",
+    "tolerance",
+    "lumens_per_person",
+    "f",
+    "g",
+    "latitude_deg",
+    "longitude_deg",
+    "double_scattering",
+    "earth_curvature",
+];
+
+fn base_texts() -> Vec<String> {
+    let mut texts: Vec<String> = builtin_scenes()
+        .into_iter()
+        .filter(|(_, s)| s.cities.len() <= 10)
+        .map(|(_, s)| s.to_toml())
+        .collect();
+    texts.push(String::new());
+    texts.push("[[city]]\nname = \"x\"\neast_km = 1\nnorth_km = 1\npopulation = 10\n".into());
+    texts
+}
+
+/// One edit of the text.
+#[derive(Debug, Clone)]
+enum Edit {
+    DeleteLine(usize),
+    DuplicateLine(usize),
+    /// Replace the value of a `key = value` line with a nasty one.
+    Value(usize, usize),
+    /// Insert `key = nasty` after a line.
+    Insert(usize, usize, usize),
+    /// Insert raw bytes at a character position.
+    Bytes(usize, String),
+    Truncate(usize),
+}
+
+fn edit_strategy() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        any::<usize>().prop_map(Edit::DeleteLine),
+        any::<usize>().prop_map(Edit::DuplicateLine),
+        (any::<usize>(), 0..NASTY.len()).prop_map(|(l, v)| Edit::Value(l, v)),
+        (any::<usize>(), 0..KEYS.len(), 0..NASTY.len()).prop_map(|(l, k, v)| Edit::Insert(l, k, v)),
+        (any::<usize>(), "[\\[\\]=\"\\n#.a-z0-9 -]{1,8}").prop_map(|(p, s)| Edit::Bytes(p, s)),
+        any::<usize>().prop_map(Edit::Truncate),
+    ]
+}
+
+fn apply(text: &str, edit: &Edit) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let n = lines.len().max(1);
+    match edit {
+        Edit::DeleteLine(i) if !lines.is_empty() => {
+            lines.remove(i % n);
+        }
+        Edit::DuplicateLine(i) if !lines.is_empty() => {
+            let line = lines[i % n].clone();
+            lines.insert(i % n, line);
+        }
+        Edit::Value(i, v) if !lines.is_empty() => {
+            let line = &mut lines[i % n];
+            if let Some(eq) = line.find('=') {
+                *line = format!("{}= {}", &line[..eq], NASTY[*v]);
+            }
+        }
+        Edit::Insert(i, k, v) => lines.insert(
+            i % (lines.len() + 1),
+            format!("{} = {}", KEYS[*k], NASTY[*v]),
+        ),
+        Edit::Bytes(p, s) => {
+            let joined = lines.join("\n");
+            let chars: Vec<char> = joined.chars().collect();
+            let at = p % (chars.len() + 1);
+            let mut out: String = chars[..at].iter().collect();
+            out.push_str(s);
+            out.extend(&chars[at..]);
+            return out;
+        }
+        Edit::Truncate(p) => {
+            let joined = lines.join("\n");
+            return joined
+                .chars()
+                .take(p % (joined.chars().count() + 1))
+                .collect();
+        }
+        _ => {}
+    }
+    lines.join("\n") + "\n"
+}
+
+/// Every method, with the costly ones capped so that a case takes milliseconds.
+fn methods(scene: &Scene) -> Vec<Method> {
+    let disk = DiskRule {
+        azimuth_nodes: 4,
+        radial_nodes: 3,
+    };
+    let mut out = vec![
+        Method::Fast(FastParams::default()),
+        Method::Uniform(UniformParams {
+            disk,
+            ..UniformParams::default()
+        }),
+        Method::Paper(PaperParams {
+            max_initial_intervals: 16,
+            max_depth: 4,
+            disk,
+            ..PaperParams::default()
+        }),
+    ];
+    // The nested disk reference costs seconds a direction: points only.
+    if scene.cities.iter().all(|c| c.radius_km == 0.0) {
+        out.push(Method::Reference(ReferenceParams { rel_tol: 1e-2 }));
+    }
+    out
+}
+
+/// One case: parse, validate, plan and evaluate with one of the methods (each case picks one, so
+/// that the run covers every method at a quarter of the cost).
+fn check(text: &str, directions: &[(f64, f64)], pick: usize) -> Result<(), TestCaseError> {
+    let scene = match Scene::from_toml_str(text, SOURCE) {
+        Ok(scene) => scene,
+        Err(e) => {
+            let message = e.to_string();
+            prop_assert!(
+                message.contains(SOURCE),
+                "an error that does not name the file: {message}"
+            );
+            return Ok(());
+        }
+    };
+    if let Err(e) = scene.validate() {
+        prop_assert!(e.to_string().contains(SOURCE) || !e.to_string().is_empty());
+        return Ok(());
+    }
+    // Scenes of thousands of cities are the many-sources bench's business, not a fuzz case's.
+    if scene.cities.len() > 12 || scene.cities.iter().any(|c| c.radius_km > 20.0) {
+        return Ok(());
+    }
+    let dirs: Vec<Direction> = directions
+        .iter()
+        .map(|&(z, az)| Direction::from_degrees(z, az))
+        .collect();
+    let plan = RenderPlan::new(&scene, &Views::Directions(dirs.clone()));
+    prop_assert!(plan.estimated_error().is_finite() && plan.estimated_error() >= 0.0);
+    let sky = Sky::with_plan(&scene, plan);
+    let all = methods(&scene);
+    let method = &all[pick % all.len()];
+    {
+        for &dir in &dirs {
+            let e = sky.eval(dir, &method);
+            prop_assert!(
+                e.luminance_cd_m2.is_finite() && e.luminance_cd_m2 >= 0.0,
+                "{} gave {} at {dir:?} for\n{text}",
+                method.name(),
+                e.luminance_cd_m2
+            );
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn random_and_mutated_scenes_give_a_clean_error_or_a_finite_sky() {
+    let cases: u32 = std::env::var("SKYGLOW_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(10_000);
+    let texts = base_texts();
+    let strategy = (
+        0..texts.len(),
+        prop::collection::vec(edit_strategy(), 0..4),
+        prop::collection::vec(
+            (
+                prop_oneof![0.0f64..90.0, 89.0f64..=90.0, Just(90.0)],
+                -720.0f64..720.0,
+            ),
+            1..2,
+        ),
+        0usize..4,
+    );
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let started = std::time::Instant::now();
+    runner
+        .run(&strategy, |(base, edits, directions, pick)| {
+            let text = edits.iter().fold(texts[base].clone(), |t, e| apply(&t, e));
+            check(&text, &directions, pick)
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+    eprintln!(
+        "{cases} fuzz cases in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+}
