@@ -186,16 +186,14 @@ fn check(text: &str, directions: &[(f64, f64)], pick: usize) -> Result<(), TestC
     let sky = Sky::with_plan(&scene, plan);
     let all = methods(&scene);
     let method = &all[pick % all.len()];
-    {
-        for &dir in &dirs {
-            let e = sky.eval(dir, &method);
-            prop_assert!(
-                e.luminance_cd_m2.is_finite() && e.luminance_cd_m2 >= 0.0,
-                "{} gave {} at {dir:?} for\n{text}",
-                method.name(),
-                e.luminance_cd_m2
-            );
-        }
+    for &dir in &dirs {
+        let e = sky.eval(dir, method);
+        prop_assert!(
+            e.luminance_cd_m2.is_finite() && e.luminance_cd_m2 >= 0.0,
+            "{} gave {} at {dir:?} for\n{text}",
+            method.name(),
+            e.luminance_cd_m2
+        );
     }
     Ok(())
 }
