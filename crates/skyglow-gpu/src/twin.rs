@@ -315,9 +315,20 @@ pub fn flat_column_km(k: f32, start_height_km: f32, length_km: f32, cos_zenith: 
     (-k * start_height_km).exp() * length_km * one_minus_exp_ratio(k * length_km * cos_zenith)
 }
 
+/// The integrand of [`curved_column_km`] in w (core: its `factor` closure): e^{−w²} · 2w (r0 +
+/// Δr) / √((w² + w_c²)/k · (Δr + r0 (1 + sin ζ))), with Δr = w²/k, given w_c² and r0 (1 + sin ζ).
+#[inline]
+pub fn curved_column_factor(k: f32, r0: f32, w_branch_sq: f32, far_radius: f32, w: f32) -> f32 {
+    let y = w * w;
+    let dr = y / k;
+    (-y).exp() * 2.0 * w * (r0 + dr) / ((y + w_branch_sq) / k * (dr + far_radius)).sqrt()
+}
+
 /// Twin of `extinction::curved_column_km`: the column integrated over height, by the substitution
-/// w² = k (h − h0), which makes it ∫ e^{−w²} 2w (dt/dh) dw/k with dt/dh = (r0 + Δh)/√(r0²μ² +
-/// 2 r0 Δh + Δh²), one `nodes`-point Gauss–Legendre rule up to `max_efolds` e-folds.
+/// w² = k (h − h0), up to `max_efolds` e-folds, with the core's panels: one `nodes`-point
+/// Gauss–Legendre rule over [0, W] when the branch point w_c = √(k r0 μ² / (1 + sin ζ)) is at or
+/// beyond W/2 or below 1e-10 W; otherwise `nodes` points over [0, 2 w_c] and then panels growing
+/// fourfold to W with ⌈nodes/2⌉ points each (at most 17 of them: 4¹⁷ · 2e-10 > 1).
 pub fn curved_column_km(
     k: f32,
     sphere_radius_km: f32,
@@ -332,22 +343,42 @@ pub fn curved_column_km(
     }
     let r0 = sphere_radius_km + start_height_km;
     let mu = cos_zenith.clamp(0.0, 1.0);
+    let sin_zeta = (1.0 - mu * mu).sqrt();
     let l = length_km;
     // Height gained over the path, without cancellation.
     let q2 = r0 * r0 + l * l + 2.0 * l * r0 * mu;
     let rise = (l * l + 2.0 * l * r0 * mu) / (q2.sqrt() + r0);
     let w_end = (k * rise).min(max_efolds).sqrt();
-    let r0mu2 = r0 * r0 * mu * mu;
-    let half = 0.5 * w_end;
-    let mut sum = 0.0f32;
+    // w_c² = k r0 (1 − sin ζ), without cancellation.
+    let w_branch_sq = k * r0 * mu * mu / (1.0 + sin_zeta);
+    let far_radius = r0 * (1.0 + sin_zeta);
+    let w_branch = w_branch_sq.sqrt();
+    let single = w_branch >= 0.5 * w_end || w_branch < 1.0e-10 * w_end;
+    // The first panel: the whole range, or [0, 2 w_c].
+    let first_end = if single { w_end } else { 2.0 * w_branch };
+    let half = 0.5 * first_end;
+    let mut panel = 0.0f32;
     for i in 0..nodes {
         let [x, wt] = gauss_legendre_node(nodes, i);
-        let w = half + half * x;
-        let y = w * w;
-        let dr = y / k;
-        sum += wt * (-y).exp() * 2.0 * w * (r0 + dr) / (r0mu2 + 2.0 * r0 * dr + dr * dr).sqrt();
+        panel += wt * curved_column_factor(k, r0, w_branch_sq, far_radius, half + half * x);
     }
-    (-k * start_height_km).exp() * sum * half / k
+    let mut integral = panel * half;
+    // The graded panels (none when `single`: then first_end = w_end).
+    let graded = nodes.div_ceil(2);
+    let mut lower = first_end;
+    while lower < w_end {
+        let upper = (4.0 * lower).min(w_end);
+        let half = 0.5 * (upper - lower);
+        let mid = 0.5 * (lower + upper);
+        let mut panel = 0.0f32;
+        for i in 0..graded {
+            let [x, wt] = gauss_legendre_node(graded, i);
+            panel += wt * curved_column_factor(k, r0, w_branch_sq, far_radius, mid + half * x);
+        }
+        integral += panel * half;
+        lower = upper;
+    }
+    (-k * start_height_km).exp() * integral / k
 }
 
 // ---------------------------------------------------------------------------------------------

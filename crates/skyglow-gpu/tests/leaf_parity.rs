@@ -102,6 +102,18 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
             }
         }
     }
+    // Grazing columns, where the core splits the range at the branch point w_c (several graded
+    // panels), as a far city's light and a near-horizontal line of sight see them.
+    let mut grazing_columns = Vec::new();
+    for k in [0.104f32, 0.716, 0.952] {
+        for h0 in [0.0f32, 2.0] {
+            for l in [100.0f32, 200.0, 300.0, 600.0, 1000.0] {
+                for mu in [0.0f32, 1e-4, 3e-4, 1e-3, 1e-2] {
+                    grazing_columns.push([k, 6371.0, h0, l, mu, 20.0, 36.0, 0.0]);
+                }
+            }
+        }
+    }
     let mut phases = Vec::new();
     for w in [
         0.0f64, 1.0, 5.0, 9.999, 10.001, 45.0, 89.999, 90.001, 110.0, 123.999, 124.001, 170.0,
@@ -147,6 +159,11 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
         .iter()
         .position(|c| c.disk_radius_km > 0.0)
         .expect("the hard scene has a disk city") as f32;
+    // The disk leaf integrates every element of a disk in one invocation. With the graded loop of
+    // the curved columns, lavapipe counts about six loop iterations per evaluation against its
+    // 65535 (see extinction.wgsl): the default 12 x 8 rule's 17,280 evaluations at 89° no longer
+    // fit, the hard scenes' 4 x 3 rule's do. (The renderer takes one element per invocation.)
+    let disk_method = GpuMethod::new(&hard_method("uniform").expect("uniform")).expect("gpu");
     let mut disks = Vec::new();
     for z in radians(&[0.0, 45.0, 80.0, 89.0]) {
         for b in radians(&[0.0, 1.0, 45.0, 179.0]) {
@@ -196,6 +213,20 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
                 p99: 1e-6,
                 max: 1e-5,
                 reason: "20 GL nodes of exp and sqrt",
+            },
+        ),
+        (
+            "curved_column_km (grazing)",
+            Case {
+                leaf: Leaf::CurvedColumn,
+                cities: &curved,
+                camera: none_cam,
+                method: uniform,
+                inputs: grazing_columns,
+                floor: 1e-30,
+                p99: 1e-6,
+                max: 1e-5,
+                reason: "a 20-node panel to 2 w_c and up to 17 graded 10-node panels of exp and sqrt",
             },
         ),
         (
@@ -288,12 +319,12 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
                 leaf: Leaf::Disk,
                 cities: &hard,
                 camera: none_cam,
-                method: uniform,
+                method: disk_method,
                 inputs: disks,
                 floor: 1e-6,
                 p99: 1e-4,
                 max: 1e-2,
-                reason: "60 elements' line integrals, each like uniform's",
+                reason: "up to 84 elements' line integrals (4 x 3 per piece), each like uniform's",
             },
         ),
     ];

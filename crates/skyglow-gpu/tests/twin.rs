@@ -58,7 +58,11 @@ fn scalar_tables() -> Vec<(Table, f64, f64, &'static str)> {
     for k in [0.104, 0.716, 0.952] {
         for h0 in [0.0, 1.0, 5.0] {
             for l in [0.01, 1.0, 30.0, 100.0, 300.0, 1000.0, 1.0e4] {
-                for mu in [0.0, 1e-6, 1.7e-3, 0.0349, 0.087, 0.5, 1.0] {
+                // Grazing paths (1e-4 to 1e-2) are where the core splits the column at its
+                // branch point into graded panels.
+                for mu in [
+                    0.0, 1e-6, 1e-4, 3e-4, 1e-3, 1.7e-3, 1e-2, 0.0349, 0.087, 0.5, 1.0,
+                ] {
                     let (k, h0, l, mu) = (r32(k), r32(h0), r32(l), r32(mu));
                     let want = flat_column_km(k, h0, l, mu);
                     let got = f64::from(twin::flat_column_km(
@@ -128,7 +132,8 @@ fn scalar_tables() -> Vec<(Table, f64, f64, &'static str)> {
             curved,
             1e-6,
             1e-5,
-            "f32 heights of a 6371 km sphere (|P| - R without cancellation) and 12-node panels",
+            "f32 heights of a 6371 km sphere (|P| - R without cancellation); grazing paths in \
+             graded panels from the branch point, as the core",
         ),
         (
             phase,
