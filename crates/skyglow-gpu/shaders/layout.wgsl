@@ -58,7 +58,7 @@ struct GpuMethod {
     fast_max_panel_width: f32,
     fast_tail_fraction: f32,
     uniform_spread: u32,
-    pad0: u32,
+    fast_ladder_ratio: f32,
 }
 
 // Twin of layout::GpuFrame.

@@ -101,6 +101,31 @@ fn leaf_eval(a: vec4<f32>, b: vec4<f32>) -> array<vec4<f32>, 4> {
             out[0] = vec4<f32>(p.luminance_cd_m2, f32(p.evaluations), f32(p.in_sky),
                                f32(p.incomplete));
         }
+        case LEAF_LADDER: {
+            let f = line_integrand_new(o, a.x, a.y, a.z, a.w);
+            let points = line_integrand_breakpoints(o, f);
+            let first_far = fast_first_far(f, points);
+            var ladder = line_integrand_ladder(f, points, first_far, b.x);
+            var walked: array<f32, 16>;
+            var count = 1u;
+            var sum = ladder.last;
+            var recent = vec3<f32>(0.0, 0.0, 0.0);
+            while !ladder.done {
+                if !ladder_next(&ladder) {
+                    continue;
+                }
+                if count <= 10u {
+                    walked[count + 1u] = ladder.last;
+                }
+                recent = vec3<f32>(recent.y, recent.z, ladder.last);
+                sum += ladder.last;
+                count += 1u;
+            }
+            out[0] = vec4<f32>(f32(count), first_far, walked[2], walked[3]);
+            out[1] = vec4<f32>(walked[4], walked[5], walked[6], walked[7]);
+            out[2] = vec4<f32>(walked[8], walked[9], walked[10], walked[11]);
+            out[3] = vec4<f32>(recent, sum);
+        }
         default: {}
     }
     return out;

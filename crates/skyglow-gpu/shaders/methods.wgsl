@@ -178,46 +178,98 @@ fn fast_to_w(f: LineIntegrand, u: f32) -> f32 {
     return asinh_f32((u - f.line.closest_approach_km) / f.line.miss_distance_km);
 }
 
-// Twin of methods::fast::direct_line_integral (twin::fast_direct_line_integral): breakpoint
-// panels, the first far panel and the doublings through one loop with one panel call.
+// Twin of twin::fast_first_far (core: first_far in methods::fast::direct_line_integral): the
+// end of a bounded atmosphere, else past every breakpoint and beyond the element.
+fn fast_first_far(f: LineIntegrand, points: Breakpoints) -> f32 {
+    if f.end_bounded {
+        return f.end_km;
+    }
+    let last = points.points[points.count - 1u];
+    return max(max(last, f.line.start_km + 1.0), 2.0 * f.line.element_distance_km + 1.0);
+}
+
+// Twin of twin::Ladder: a walk over the breakpoints merged with the ladder from the start.
+struct Ladder {
+    points: Breakpoints,
+    next_breakpoint: u32,
+    step: f32,
+    ratio: f32,
+    start: f32,
+    upper: f32,
+    last: f32,
+    done: bool,
+}
+
+// Twin of twin::line_integrand_ladder (core: the start of
+// LineIntegrand::breakpoints_with_ladder): the walk on the start, its first rung 0.1 km or a
+// tenth of the distance to the element after it.
+fn line_integrand_ladder(f: LineIntegrand, points: Breakpoints, upper: f32, ratio: f32) -> Ladder {
+    let start = f.line.start_km;
+    return Ladder(points, 1u, clamp(0.1 * f.line.element_distance_km, 1.0e-4, 0.1),
+                  max(ratio, 1.1), start, upper, start, start >= upper);
+}
+
+// Twin of twin::ladder_next (core: the merge, sort and dedup of breakpoints_with_ladder): one
+// step to the smaller of the next breakpoint and the next rung, or to the upper end; whether it is
+// a new point (then it is ladder.last).
+fn ladder_next(ladder: ptr<function, Ladder>) -> bool {
+    let upper = (*ladder).upper;
+    let count = (*ladder).points.count;
+    let next = (*ladder).next_breakpoint;
+    var breakpoint = upper;
+    if next < count {
+        breakpoint = min((*ladder).points.points[next], upper);
+    }
+    let rung = (*ladder).start + (*ladder).step;
+    let v = min(breakpoint, min(rung, upper));
+    if next < count && (*ladder).points.points[next] <= v {
+        (*ladder).next_breakpoint = next + 1u;
+    }
+    if rung <= v {
+        (*ladder).step *= (*ladder).ratio;
+    }
+    if v >= upper {
+        (*ladder).done = true;
+    }
+    let last = (*ladder).last;
+    if abs(v - last) <= 1.0e-6 * max(abs(last), 1.0e-9) {
+        return false;
+    }
+    (*ladder).last = v;
+    return true;
+}
+
+// Twin of methods::fast::direct_line_integral (twin::fast_direct_line_integral): the panels
+// between the breakpoints merged with the ladder, then the doublings, through one loop with one
+// panel call.
 fn fast_direct_line_integral(o: GpuOptics, f: LineIntegrand, m: GpuMethod) -> LineResult {
     let line = f.line;
     if !line.visible {
         return LineResult(0.0, 0u, 0u);
     }
     let points = line_integrand_breakpoints(o, f);
+    let first_far = fast_first_far(f, points);
+    var ladder = line_integrand_ladder(f, points, first_far, m.fast_ladder_ratio);
     var total = KahanSum(0.0, 0.0);
     var evaluations = 0u;
-    var next_point = 1u;
     var doublings = 0u;
-    var upper = line.start_km;
+    var upper = first_far;
     var finished = false;
     loop {
         var ua: f32;
         var ub: f32;
-        if next_point < points.count {
-            ua = points.points[next_point - 1u];
-            ub = points.points[next_point];
-            next_point += 1u;
-            upper = ub;
+        if !ladder.done {
+            let lower = ladder.last;
+            if !ladder_next(&ladder) {
+                continue;
+            }
+            ua = lower;
+            ub = ladder.last;
         } else if f.end_bounded {
             finished = true;
             break;
-        } else if doublings == 0u {
-            // Up to the first far point in panels that at most double (core: the same loop).
-            let first = max(max(upper, line.start_km + 1.0), 2.0 * line.element_distance_km + 1.0);
-            if first <= upper {
-                doublings = 1u;
-                continue;
-            }
-            ua = upper;
-            ub = min(max(2.0 * upper, upper + 1.0), first);
-            upper = ub;
-            if ub >= first {
-                doublings = 1u;
-            }
         } else {
-            if doublings > FAST_MAX_DOUBLINGS
+            if doublings >= FAST_MAX_DOUBLINGS
                 || line_integrand_tail_bound(o, f, upper) <= m.fast_tail_fraction * abs(total.sum) {
                 finished = true;
                 break;

@@ -56,11 +56,15 @@ pub enum Leaf {
     /// (x, y, width, height) = a, all cities → render_pixel (luminance, evaluations, in_sky,
     /// incomplete).
     Pixel = 12,
+    /// (z, β, D, A) = a, (ratio) = b, city → the walk of line_integrand_ladder / ladder_next up
+    /// to fast_first_far: the number of points, first_far, the points after the start (up to
+    /// ten), the last three and the sum of all.
+    Ladder = 13,
 }
 
 impl Leaf {
     /// Every leaf.
-    pub const ALL: [Leaf; 13] = [
+    pub const ALL: [Leaf; 14] = [
         Leaf::Scalars,
         Leaf::FlatColumn,
         Leaf::CurvedColumn,
@@ -74,6 +78,7 @@ impl Leaf {
         Leaf::Camera,
         Leaf::City,
         Leaf::Pixel,
+        Leaf::Ladder,
     ];
 
     /// The WGSL constant naming this leaf's tag.
@@ -92,6 +97,7 @@ impl Leaf {
             Leaf::Camera => "LEAF_CAMERA",
             Leaf::City => "LEAF_CITY",
             Leaf::Pixel => "LEAF_PIXEL",
+            Leaf::Ladder => "LEAF_LADDER",
         }
     }
 }
@@ -284,6 +290,43 @@ pub fn twin_leaf(
                     0.0,
                 ],
             );
+        }
+        Leaf::Ladder => {
+            let f = line_integrand_new(o, ax, ay, az, aw);
+            let points = line_integrand_breakpoints(o, &f);
+            let first_far = fast_first_far(&f, &points);
+            let mut ladder = line_integrand_ladder(&f, &points, first_far, bx);
+            // The walked points after the start: [count, first_far, p1..p10, last three, sum].
+            let mut walked = [0.0f32; 16];
+            let mut count = 1u32;
+            let mut sum = ladder.last;
+            let mut recent = [0.0f32; 3];
+            while !ladder.done {
+                if !ladder_next(&mut ladder) {
+                    continue;
+                }
+                if count <= 10 {
+                    walked[count as usize + 1] = ladder.last;
+                }
+                recent = [recent[1], recent[2], ladder.last];
+                sum += ladder.last;
+                count += 1;
+            }
+            walked[0] = count as f32;
+            walked[1] = first_far;
+            walked[12..15].copy_from_slice(&recent);
+            walked[15] = sum;
+            for k in 0..4 {
+                put(
+                    k,
+                    [
+                        walked[4 * k],
+                        walked[4 * k + 1],
+                        walked[4 * k + 2],
+                        walked[4 * k + 3],
+                    ],
+                );
+            }
         }
     }
     out

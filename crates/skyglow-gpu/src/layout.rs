@@ -386,8 +386,8 @@ pub struct GpuMethod {
     /// `UniformParams::spread_to` is set: the samples spread to the end that the `paper_*`
     /// fields describe (1), or keep the spacing D · fraction (0).
     pub uniform_spread: u32,
-    /// Padding to 16 bytes.
-    pub pad0: u32,
+    /// `DirectRule::ladder_ratio`, at least 1.1 (the core's floor).
+    pub fast_ladder_ratio: f32,
 }
 
 /// Why a method cannot run on the GPU.
@@ -457,6 +457,7 @@ impl GpuMethod {
             fast_nodes: rule.nodes as u32,
             fast_max_panel_width: rule.max_panel_width as f32,
             fast_tail_fraction: rule.tail_fraction as f32,
+            fast_ladder_ratio: rule.ladder_ratio.max(1.1) as f32,
             ..GpuMethod::base(tag::METHOD_FAST, p.disk_rule())
         }
     }

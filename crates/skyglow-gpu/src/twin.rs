@@ -972,47 +972,124 @@ pub fn fast_to_w(f: &LineIntegrand, u: f32) -> f32 {
     asinh_f32((u - f.line.closest_approach_km) / f.line.miss_distance_km)
 }
 
-/// Twin of `methods::fast::direct_line_integral`: the panels between breakpoints, then (for an
-/// unbounded atmosphere) the first far panel and the doublings until the tail bound is met, all
-/// through one loop with one panel call, so that the shader has one copy of the integrand.
+/// The first far point of the fast method (core: `first_far` in `fast::direct_line_integral`):
+/// the end of a bounded atmosphere, else past every breakpoint and beyond the element, where the
+/// tail bound starts to work.
+pub fn fast_first_far(f: &LineIntegrand, points: &Breakpoints) -> f32 {
+    if f.end_bounded {
+        return f.end_km;
+    }
+    let line = &f.line;
+    let last = points.points[points.count as usize - 1];
+    last.max(line.start_km + 1.0)
+        .max(2.0 * line.element_distance_km + 1.0)
+}
+
+/// A walk over the breakpoints merged with the geometric ladder from the start (core: the list
+/// `LineIntegrand::breakpoints_with_ladder(upper, ratio)`), one point at a time: two increasing
+/// sequences merged without storing the ladder.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ladder {
+    /// The breakpoints, increasing.
+    pub points: Breakpoints,
+    /// The next breakpoint not yet merged.
+    pub next_breakpoint: u32,
+    /// The next rung is at `start + step`.
+    pub step: f32,
+    /// Each step is this many times the last.
+    pub ratio: f32,
+    /// Where the line starts (the first point), km.
+    pub start: f32,
+    /// The last point of the list, km.
+    pub upper: f32,
+    /// The point last walked to, km.
+    pub last: f32,
+    /// Whether `upper` has been reached.
+    pub done: bool,
+}
+
+/// Twin of the start of `LineIntegrand::breakpoints_with_ladder`: the walk stands on the first
+/// breakpoint (the start), its first rung 0.1 km or a tenth of the distance to the element after
+/// it (at least 0.1 m).
+pub fn line_integrand_ladder(
+    f: &LineIntegrand,
+    points: &Breakpoints,
+    upper: f32,
+    ratio: f32,
+) -> Ladder {
+    let start = f.line.start_km;
+    Ladder {
+        points: *points,
+        next_breakpoint: 1,
+        step: (0.1 * f.line.element_distance_km).clamp(1.0e-4, 0.1),
+        ratio: ratio.max(1.1),
+        start,
+        upper,
+        last: start,
+        done: start >= upper,
+    }
+}
+
+/// One step of the walk (core: the merge, sort and dedup of `breakpoints_with_ladder`): to the
+/// smaller of the next breakpoint and the next rung (past both when they are equal), or to
+/// `upper` once both are beyond it. Returns whether that is a new point, that is, not within the
+/// breakpoints' 1e-6 (relative) of the last one; then it is `ladder.last`.
+pub fn ladder_next(ladder: &mut Ladder) -> bool {
+    let upper = ladder.upper;
+    let mut breakpoint = upper;
+    if ladder.next_breakpoint < ladder.points.count {
+        breakpoint = ladder.points.points[ladder.next_breakpoint as usize].min(upper);
+    }
+    let rung = ladder.start + ladder.step;
+    let v = breakpoint.min(rung.min(upper));
+    if ladder.next_breakpoint < ladder.points.count
+        && ladder.points.points[ladder.next_breakpoint as usize] <= v
+    {
+        ladder.next_breakpoint += 1;
+    }
+    if rung <= v {
+        ladder.step *= ladder.ratio;
+    }
+    if v >= upper {
+        ladder.done = true;
+    }
+    let last = ladder.last;
+    if (v - last).abs() <= 1.0e-6 * last.abs().max(1.0e-9) {
+        return false;
+    }
+    ladder.last = v;
+    true
+}
+
+/// Twin of `methods::fast::direct_line_integral`: the panels between the points of the
+/// breakpoints merged with the ladder up to the first far point, then (for an unbounded
+/// atmosphere) the doublings until the tail bound is met, all through one loop with one panel
+/// call, so that the shader has one copy of the integrand.
 pub fn fast_direct_line_integral(o: &GpuOptics, f: &LineIntegrand, m: &GpuMethod) -> LineResult {
     let line = &f.line;
     if !line.visible {
         return LineResult::default();
     }
     let points = line_integrand_breakpoints(o, f);
+    let first_far = fast_first_far(f, &points);
+    let mut ladder = line_integrand_ladder(f, &points, first_far, m.fast_ladder_ratio);
     let mut total = KahanSum::default();
     let mut evaluations = 0u32;
-    let mut next_point = 1u32;
-    // Beyond the breakpoints: 0 = the first far panel is next, then doublings 1, 2, ...
     let mut doublings = 0u32;
-    let mut upper = line.start_km;
+    let mut upper = first_far;
     let finished = loop {
         let (ua, ub);
-        if next_point < points.count {
-            ua = points.points[next_point as usize - 1];
-            ub = points.points[next_point as usize];
-            next_point += 1;
-            upper = ub;
-        } else if f.end_bounded {
-            break true;
-        } else if doublings == 0 {
-            // Up to the first far point in panels that at most double (core: the same loop).
-            let first = upper
-                .max(line.start_km + 1.0)
-                .max(2.0 * line.element_distance_km + 1.0);
-            if first <= upper {
-                doublings = 1;
+        if !ladder.done {
+            let lower = ladder.last;
+            if !ladder_next(&mut ladder) {
                 continue;
             }
-            ua = upper;
-            ub = (2.0 * upper).max(upper + 1.0).min(first);
-            upper = ub;
-            if ub >= first {
-                doublings = 1;
-            }
+            ua = lower;
+            ub = ladder.last;
+        } else if f.end_bounded {
+            break true;
         } else {
-            if doublings > FAST_MAX_DOUBLINGS
+            if doublings >= FAST_MAX_DOUBLINGS
                 || line_integrand_tail_bound(o, f, upper) <= m.fast_tail_fraction * total.sum.abs()
             {
                 break true;

@@ -111,7 +111,7 @@ fn rust_layouts() -> Vec<RustLayout> {
             fast_max_panel_width,
             fast_tail_fraction,
             uniform_spread,
-            pad0
+            fast_ladder_ratio
         }),
         members!(GpuFrame {
             virtual_width,

@@ -7,6 +7,7 @@ mod common;
 
 use bytemuck::Zeroable;
 use common::{TABLE_HEADER, Table, gpu, rel};
+use skyglow_core::methods::FastParams;
 use skyglow_core::{Camera, Method, Scene, Sky};
 use skyglow_gpu::harness::{Leaf, LeafHarness, LeafInput, twin_leaf};
 use skyglow_gpu::layout::{GpuCamera, GpuCity, GpuMethod, tag};
@@ -147,6 +148,19 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
     }
     let integrand_inputs = line_inputs(&[0.0, 2.0], &[[0.7, 30.0, 0.0], [80.0, 2100.0, 0.0]]);
     let breakpoint_inputs = line_inputs(&[0.0, 2.0], &[[0.0; 3]]);
+    let ladder_inputs = line_inputs(&[0.0, 2.0], &[[3.0, 0.0, 0.0], [2.0, 0.0, 0.0]]);
+    // Far cities (the light of a line of sight hundreds of km before its closest approach, the
+    // case the ladder is for), with the fast method at 0.01 and at 1e-3.
+    let mut far_lines = Vec::new();
+    for z in radians(&[0.0, 30.0, 60.0, 80.0, 85.0, 88.0, 89.0, 89.5, 89.9]) {
+        for b in radians(&[0.0, 2.0, 30.0, 90.0, 180.0]) {
+            for d in [300.0f32, 450.0, 600.0, 800.0, 1000.0] {
+                for a in [0.0f32, 1.0] {
+                    far_lines.push([z, b, d, a, 3.0, 0.0, 0.0, 0.0]);
+                }
+            }
+        }
+    }
     let mut line_integrals = Vec::new();
     for z in radians(&[0.0, 60.0, 85.0, 89.0, 89.9]) {
         for b in radians(&[0.0, 0.5, 10.0, 90.0, 180.0]) {
@@ -314,6 +328,35 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
             },
         ),
         (
+            "line_integrand_ladder / ladder_next (curved)",
+            Case {
+                leaf: Leaf::Ladder,
+                cities: &curved,
+                camera: none_cam,
+                method: uniform,
+                inputs: ladder_inputs.clone(),
+                floor: 1e-3,
+                p99: 1e-5,
+                max: 1e-3,
+                reason: "the breakpoints' f32 (u* − s_min cot ω, scale heights / cos z); the rungs \
+                     are sums and products, exact on both sides",
+            },
+        ),
+        (
+            "line_integrand_ladder / ladder_next (flat)",
+            Case {
+                leaf: Leaf::Ladder,
+                cities: &flat,
+                camera: none_cam,
+                method: uniform,
+                inputs: ladder_inputs,
+                floor: 1e-3,
+                p99: 1e-5,
+                max: 1e-3,
+                reason: "as above, up to the end of the flat atmosphere",
+            },
+        ),
+        (
             "disk_integrate_fixed / outer / chord (uniform)",
             Case {
                 leaf: Leaf::Disk,
@@ -348,6 +391,26 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
                 max: 2e-2,
                 reason: "the samplers follow their samples; a paper split decided by a hair moves \
                      the sum by that trapezoid's error",
+            },
+        ));
+    }
+    for (label, tolerance) in [
+        ("fast_direct_line_integral (far cities, 0.01)", 0.01),
+        ("fast_direct_line_integral (far cities, 1e-3)", 1e-3),
+    ] {
+        let method = GpuMethod::new(&Method::Fast(FastParams { tolerance })).expect("gpu");
+        cases.push((
+            label,
+            Case {
+                leaf: Leaf::LineIntegral,
+                cities: &curved,
+                camera: none_cam,
+                method,
+                inputs: far_lines.clone(),
+                floor: 1e-6,
+                p99: 1e-4,
+                max: 2e-2,
+                reason: "as the samplers above: the ladder's panels follow the breakpoints' f32",
             },
         ));
     }

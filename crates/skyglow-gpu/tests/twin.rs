@@ -256,7 +256,8 @@ fn line_integral_tables() -> Vec<(Table, Table)> {
         for curved in [true, false] {
             for k in [0.0, 1.0, 5.0] {
                 for a in [0.0, 5.0] {
-                    for d in [0.01, 1.0, 10.0, 100.0, 1000.0] {
+                    // 300 to 1000 km: far cities, whose light the fast rule's ladder resolves.
+                    for d in [0.01, 1.0, 10.0, 100.0, 300.0, 600.0, 1000.0] {
                         let sky = sky(r32(d), r32(a), k, curved, AerosolPhase::Garstang1991);
                         let c = &sky.cities[0];
                         let g = GpuCity::from(c);
