@@ -12,7 +12,8 @@ mod common;
 use common::{core_render_right_limit, gpu};
 use skyglow_core::plan::RenderPlan;
 use skyglow_core::render::{Evaluator, no_progress, render_with};
-use skyglow_core::{Camera, Method, Scene, Sky};
+use skyglow_core::scene::City;
+use skyglow_core::{Camera, EffectSetting, Method, Scene, Sky};
 use skyglow_gpu::parity::{ParityStats, compare_images};
 use skyglow_gpu::scenes::{hard_flat_scene, hard_method, hard_scene, horizon_camera};
 use skyglow_gpu::{Frame, GpuRenderer, RendererOptions};
@@ -30,7 +31,7 @@ struct Tolerance {
     reason: &'static str,
 }
 
-const TOLERANCES: [Tolerance; 9] = [
+const TOLERANCES: [Tolerance; 10] = [
     Tolerance {
         scene: "default",
         method: "uniform",
@@ -97,6 +98,14 @@ const TOLERANCES: [Tolerance; 9] = [
         max: 5e-4,
         reason: "as uniform",
     },
+    Tolerance {
+        scene: "far-city",
+        method: "fast",
+        p99: 5e-5,
+        max: 5e-4,
+        reason: "as the default scene's fast: the ladder's panels from u0, grazing columns split \
+                 at their branch point, 600 km lines of sight in f32",
+    },
 ];
 
 fn tolerance(scene: &str, method: &str) -> &'static Tolerance {
@@ -117,12 +126,26 @@ fn scene(name: &str, method: &str) -> (Scene, Camera, usize, usize) {
         "hard" => (hard_scene(), horizon_camera(), 32, 16),
         "hard-flat" if paper => (hard_flat_scene(), horizon_camera(), 24, 12),
         "hard-flat" => (hard_flat_scene(), horizon_camera(), 32, 16),
+        "far-city" => (far_city_scene(), horizon_camera(), 48, 16),
         other => panic!("no scene {other}"),
     }
 }
 
+/// One city of 10,000,000 people 600 km north of the observer, on a curved Earth at K = 1: its
+/// light comes from hundreds of km before the closest approach of each line of sight (the hump
+/// that the direct rule's ladder resolves) along grazing paths (the columns' branch point).
+fn far_city_scene() -> Scene {
+    let mut scene = Scene {
+        cities: vec![City::point("far", 0.0, 600.0, 1.0e7)],
+        ..Scene::default()
+    };
+    scene.atmosphere.k = 1.0;
+    scene.effects.earth_curvature = EffectSetting::On;
+    scene
+}
+
 fn method(scene: &str, name: &str) -> Method {
-    if scene == "default" {
+    if scene == "default" || scene == "far-city" {
         Method::from_name(name).expect("a method")
     } else {
         hard_method(name).expect("a method")
@@ -171,6 +194,13 @@ fn parity(scene_name: &str, method_name: &str) -> Result<String, String> {
         raw_stats.max,
     );
     check(&stats, t).map_err(|e| format!("{scene_name}/{method_name}: {e}\n{line}"))?;
+    if method_name == "fast" {
+        // The direct rule never samples u0, so the unmodified core (`Sky::eval` per direction)
+        // is held to the same row.
+        check(&raw_stats, t).map_err(|e| {
+            format!("{scene_name}/{method_name} against the unmodified core: {e}\n{line}")
+        })?;
+    }
     Ok(line)
 }
 
@@ -242,6 +272,11 @@ fn the_hard_flat_scene_renders_on_the_gpu_as_on_the_cpu() {
             .map(|m| parity("hard-flat", m))
             .into(),
     );
+}
+
+#[test]
+fn a_far_city_renders_on_the_gpu_as_on_the_cpu() {
+    report(vec![parity("far-city", "fast")]);
 }
 
 #[test]
