@@ -28,8 +28,13 @@ struct PointGeometry {
 // Twin of SightLine::new (twin::sight_line_new).
 fn sight_line_new(zenith: f32, beta: f32, distance_km: f32, observer_height_km: f32,
                   earth: u32, sphere_radius_km: f32) -> SightLine {
-    let sin_z = sin(zenith);
-    let cos_z = cos(zenith);
+    // HORIZON_ZENITH is the horizon itself: a horizontal line, as the core's at pi/2.
+    var sin_z = sin(zenith);
+    var cos_z = cos(zenith);
+    if zenith >= HORIZON_ZENITH {
+        sin_z = 1.0;
+        cos_z = 0.0;
+    }
     let sin_b = sin(beta);
     let cos_b = cos(beta);
     let v = vec3<f32>(sin_z * cos_b, sin_z * sin_b, cos_z);

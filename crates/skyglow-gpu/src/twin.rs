@@ -172,7 +172,14 @@ pub fn sight_line_new(
     earth: u32,
     sphere_radius_km: f32,
 ) -> SightLine {
-    let (sin_z, cos_z) = zenith.sin_cos();
+    // HORIZON_ZENITH is the horizon itself (cameras clamp every zenith from f32's π/2 up to it):
+    // the line is horizontal there, as the core's at π/2 (whose cosine is 6e-17), not tilted up
+    // by its cosine, 7.5e-8.
+    let (sin_z, cos_z) = if zenith >= HORIZON_ZENITH {
+        (1.0, 0.0)
+    } else {
+        zenith.sin_cos()
+    };
     let (sin_b, cos_b) = beta.sin_cos();
     let v = [sin_z * cos_b, sin_z * sin_b, cos_z];
     let d = distance_km;
@@ -1404,7 +1411,8 @@ pub struct PixelDirection {
 }
 
 /// The largest f32 zenith angle below π/2 (f32's π/2 is above it, and its cosine negative): a
-/// pixel on the horizon looks along it, so that cos z ≥ 0 as in the core.
+/// pixel on the horizon looks along it, so that cos z ≥ 0 as in the core, and its line of sight
+/// is horizontal (see [`sight_line_new`]).
 pub const HORIZON_ZENITH: f32 = 1.570_796_2;
 
 /// a mod 2π into [0, 2π) (core: `rem_euclid(TAU)`).
