@@ -371,46 +371,56 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
             },
         ),
     ];
-    for name in ["uniform", "paper", "fast"] {
-        let method = GpuMethod::new(&hard_method(name).expect("a method")).expect("gpu");
-        let label: &'static str = match name {
-            "uniform" => "uniform_line_integral",
-            "paper" => "paper_line_integral",
-            _ => "fast_direct_line_integral",
-        };
-        cases.push((
-            label,
-            Case {
-                leaf: Leaf::LineIntegral,
-                cities: &curved,
-                camera: none_cam,
-                method,
-                inputs: line_integrals.clone(),
-                floor: 1e-6,
-                p99: 1e-4,
-                max: 2e-2,
-                reason: "the samplers follow their samples; a paper split decided by a hair moves \
-                     the sum by that trapezoid's error",
-            },
-        ));
-    }
-    for (label, tolerance) in [
-        ("fast_direct_line_integral (far cities, 0.01)", 0.01),
-        ("fast_direct_line_integral (far cities, 1e-3)", 1e-3),
+    let split = "the samplers follow their samples; a paper split decided by a hair moves the sum \
+                 by that trapezoid's error";
+    let ladder = "as the samplers above: the ladder's panels follow the breakpoints' f32";
+    let coarse = |name: &str| hard_method(name).expect("a method");
+    let fast = |tolerance: f64| Method::Fast(FastParams { tolerance });
+    for (label, method, inputs, reason) in [
+        (
+            "uniform_line_integral",
+            coarse("uniform"),
+            &line_integrals,
+            split,
+        ),
+        (
+            "paper_line_integral",
+            coarse("paper"),
+            &line_integrals,
+            split,
+        ),
+        (
+            "fast_direct_line_integral",
+            coarse("fast"),
+            &line_integrals,
+            split,
+        ),
+        // Far cities, the case the ladder is for, at the default tolerance and a tight one.
+        (
+            "fast_direct_line_integral (far cities, 0.01)",
+            fast(0.01),
+            &far_lines,
+            ladder,
+        ),
+        (
+            "fast_direct_line_integral (far cities, 1e-3)",
+            fast(1e-3),
+            &far_lines,
+            ladder,
+        ),
     ] {
-        let method = GpuMethod::new(&Method::Fast(FastParams { tolerance })).expect("gpu");
         cases.push((
             label,
             Case {
                 leaf: Leaf::LineIntegral,
                 cities: &curved,
                 camera: none_cam,
-                method,
-                inputs: far_lines.clone(),
+                method: GpuMethod::new(&method).expect("gpu"),
+                inputs: inputs.clone(),
                 floor: 1e-6,
                 p99: 1e-4,
                 max: 2e-2,
-                reason: "as the samplers above: the ladder's panels follow the breakpoints' f32",
+                reason,
             },
         ));
     }
