@@ -59,6 +59,10 @@ struct GpuMethod {
     fast_tail_fraction: f32,
     uniform_spread: u32,
     fast_ladder_ratio: f32,
+    paper_midpoint_kept: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 // Twin of layout::GpuFrame.

@@ -64,6 +64,15 @@ struct PaperInterval {
     depth: u32,
 }
 
+// Twin of twin::paper_unsplit_integral: an interval the midpoint test did not split, as two
+// trapezoids (or, with paper_midpoint_kept 0, the ends' one).
+fn paper_unsplit_integral(iv: PaperInterval, fm: f32, m: GpuMethod) -> f32 {
+    if m.paper_midpoint_kept != 0u {
+        return 0.25 * (iv.b - iv.a) * (iv.fa + 2.0 * fm + iv.fb);
+    }
+    return 0.5 * (iv.b - iv.a) * (iv.fa + iv.fb);
+}
+
 // Twin of methods::paper::line_integral (twin::paper_line_integral): one loop, an explicit stack
 // and one evaluation per step, the core's samples in the core's order.
 fn paper_line_integral(o: GpuOptics, f: LineIntegrand, zenith: f32, beta: f32, distance_km: f32,
@@ -134,7 +143,7 @@ fn paper_line_integral(o: GpuOptics, f: LineIntegrand, zenith: f32, beta: f32, d
                 stack[top + 1u] = left;
                 top += 2u;
             } else {
-                kahan_add(&total, 0.5 * (iv.b - iv.a) * (iv.fa + iv.fb));
+                kahan_add(&total, paper_unsplit_integral(iv, fu, m));
             }
         } else {
             if next_end > 0u {

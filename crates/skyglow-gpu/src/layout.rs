@@ -388,6 +388,14 @@ pub struct GpuMethod {
     pub uniform_spread: u32,
     /// `DirectRule::ladder_ratio`, at least 1.1 (the core's floor).
     pub fast_ladder_ratio: f32,
+    /// `PaperParams::midpoint_kept`: 1 integrates an unsplit midpoint (two trapezoids), 0 not.
+    pub paper_midpoint_kept: u32,
+    /// Padding to a multiple of 16 bytes.
+    pub pad0: u32,
+    /// Padding.
+    pub pad1: u32,
+    /// Padding.
+    pub pad2: u32,
 }
 
 /// Why a method cannot run on the GPU.
@@ -447,6 +455,7 @@ impl GpuMethod {
             paper_upper_end_value: value as f32,
             paper_max_path_km: p.max_path_km.min(f64::from(UNBOUNDED_KM)) as f32,
             paper_max_initial_intervals: p.max_initial_intervals.min(u32::MAX as usize) as u32,
+            paper_midpoint_kept: u32::from(p.midpoint_kept),
             ..GpuMethod::base(tag::METHOD_PAPER, p.disk)
         }
     }

@@ -798,6 +798,16 @@ pub fn paper_range_end(f: &LineIntegrand, distance_km: f32, m: &GpuMethod) -> f3
     end.min(m.paper_max_path_km)
 }
 
+/// The integral of an interval whose midpoint value `fm` did not split it: two trapezoids, or, in
+/// the literal reading (`paper_midpoint_kept` 0), the ends' trapezoid (core: `Sampler::interval`).
+pub fn paper_unsplit_integral(iv: &PaperInterval, fm: f32, m: &GpuMethod) -> f32 {
+    if m.paper_midpoint_kept != 0 {
+        0.25 * (iv.b - iv.a) * (iv.fa + 2.0 * fm + iv.fb)
+    } else {
+        0.5 * (iv.b - iv.a) * (iv.fa + iv.fb)
+    }
+}
+
 /// The smallest midpoint value the paper sampler refines on (cd km⁻³): see `paper_line_integral`.
 pub const PAPER_MIN_VALUE: f32 = 1.0e-30;
 
@@ -915,8 +925,7 @@ pub fn paper_line_integral(
                 };
                 top += 2;
             } else {
-                // The midpoint was looked at but the paper keeps the trapezoid of the ends.
-                kahan_add(&mut total, 0.5 * (iv.b - iv.a) * (iv.fa + iv.fb));
+                kahan_add(&mut total, paper_unsplit_integral(&iv, fu, m));
             }
         } else {
             if next_end > 0 {

@@ -111,7 +111,11 @@ fn rust_layouts() -> Vec<RustLayout> {
             fast_max_panel_width,
             fast_tail_fraction,
             uniform_spread,
-            fast_ladder_ratio
+            fast_ladder_ratio,
+            paper_midpoint_kept,
+            pad0,
+            pad1,
+            pad2
         }),
         members!(GpuFrame {
             virtual_width,
