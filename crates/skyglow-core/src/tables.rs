@@ -182,13 +182,39 @@ pub struct CityTable {
     tolerance: f64,
 }
 
-/// The elevation of a city's horizon edge at relative azimuth β (0 where there is none).
+/// The elevation of a city's horizon edge at relative azimuth β (0 where there is none): below
+/// it there is no light at all.
 #[inline]
 fn edge_elevation(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
     match edge_tan_chi {
         Some(t) => (-beta.cos() * t).max(0.0).atan(),
         None => 0.0,
     }
+}
+
+/// Half the width (in −cos β) over which [`table_edge`] rounds the edge's corner at β = 90°.
+const EDGE_ROUNDING: f64 = 0.15;
+
+/// The edge the table's elevation axis starts from: [`edge_elevation`] with its corner at β = 90°
+/// (where the edge leaves the horizon with slope tan χ) rounded into a parabola, so that the table's
+/// coordinates are smooth. The edge's kink made ln b kinked along β = 90° in those coordinates,
+/// which Catmull-Rom follows only to first order: a city 300 km away missed 1 % there at every
+/// step and its table was bypassed. Never above the true edge, so every lit direction is in the
+/// table; between the two the table holds the zeros of the unlit sky.
+#[inline]
+fn table_edge(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
+    let Some(t) = edge_tan_chi else {
+        return 0.0;
+    };
+    let x = -beta.cos();
+    let ramp = if x <= 0.0 {
+        0.0
+    } else if x < 2.0 * EDGE_ROUNDING {
+        x * x / (4.0 * EDGE_ROUNDING)
+    } else {
+        x - EDGE_ROUNDING
+    };
+    (ramp * t).atan()
 }
 
 /// Catmull–Rom weights for the four nodes around fraction t of a cell.
@@ -278,7 +304,7 @@ impl CityTable {
             |index: usize| elevation_warp.inverse((index as f64 - 1.0) * step_elevation);
         let direction = |row: usize, column: usize| {
             let beta = node(column, step_beta);
-            let elevation = elevation_node(row) + edge_elevation(edge_tan_chi, beta);
+            let elevation = elevation_node(row) + table_edge(edge_tan_chi, beta);
             let (zenith, beta) = if elevation > FRAC_PI_2 {
                 (elevation - FRAC_PI_2, beta + PI)
             } else {
@@ -460,6 +486,7 @@ impl CityTable {
             }
         }
         let above_edge = elevation - edge_elevation(self.edge_tan_chi, beta);
+        let above_table_edge = elevation - table_edge(self.edge_tan_chi, beta);
         if above_edge < 0.0 {
             // Below the city's horizon plane all the way: no light at all (model.md 4, u0 rules).
             return Some(0.0);
@@ -475,7 +502,7 @@ impl CityTable {
             // change by a factor of a few within one cell: evaluated directly.
             return None;
         }
-        Some(((self.interpolate(beta, above_edge)).exp() - self.floor).max(0.0))
+        Some(((self.interpolate(beta, above_table_edge)).exp() - self.floor).max(0.0))
     }
 
     /// The relative error of the interpolation at the centres of a spread of cells, against the
@@ -555,12 +582,14 @@ impl CityTable {
         for column in (0..real_columns - 1).step_by(first_row_stride) {
             let beta = self.warp.inverse((column as f64 + 0.5) * self.step_beta);
             let beta_top = self.warp.inverse((column as f64 + 1.0) * self.step_beta);
-            points.push((beta, strip, strip, beta_top));
+            let above_table_edge = strip + edge_elevation(self.edge_tan_chi, beta)
+                - table_edge(self.edge_tan_chi, beta);
+            points.push((beta, above_table_edge, strip, beta_top));
         }
         points
             .par_iter()
             .map(|&(beta, above_edge, top, beta_top)| {
-                let elevation = above_edge + edge_elevation(self.edge_tan_chi, beta);
+                let elevation = above_edge + table_edge(self.edge_tan_chi, beta);
                 let zenith = FRAC_PI_2 - elevation;
                 let Some(table) = self.lookup(zenith, self.azimuth_rad + beta) else {
                     return (top, beta_top, 0.0);
