@@ -230,6 +230,20 @@ pub(crate) fn catmull_rom(t: f64) -> [f64; 4] {
     ]
 }
 
+/// The direction at relative azimuth β and elevation e (radians) from a city at `azimuth_rad`; an
+/// elevation past 90° (the table's top rows, above a horizon edge) is the other side of the zenith.
+fn direction_at(azimuth_rad: f64, beta: f64, elevation: f64) -> Direction {
+    let (zenith, beta) = if elevation > FRAC_PI_2 {
+        (elevation - FRAC_PI_2, beta + PI)
+    } else {
+        (FRAC_PI_2 - elevation, beta)
+    };
+    Direction {
+        zenith_rad: zenith.max(0.0),
+        azimuth_rad: azimuth_rad + beta,
+    }
+}
+
 /// Unit vector of elevation e and relative azimuth β.
 #[inline]
 fn unit(elevation: f64, beta: f64) -> [f64; 3] {
@@ -305,15 +319,7 @@ impl CityTable {
         let direction = |row: usize, column: usize| {
             let beta = node(column, step_beta);
             let elevation = elevation_node(row) + table_edge(edge_tan_chi, beta);
-            let (zenith, beta) = if elevation > FRAC_PI_2 {
-                (elevation - FRAC_PI_2, beta + PI)
-            } else {
-                (FRAC_PI_2 - elevation, beta)
-            };
-            Direction {
-                zenith_rad: zenith.max(0.0),
-                azimuth_rad: city.azimuth_rad + beta,
-            }
+            direction_at(city.azimuth_rad, beta, elevation)
         };
         // Row 0 lies below the horizon: it is extrapolated below.
         let raw: Vec<f64> = match city.disk() {
@@ -589,18 +595,19 @@ impl CityTable {
         points
             .par_iter()
             .map(|&(beta, above_edge, top, beta_top)| {
-                let elevation = above_edge + table_edge(self.edge_tan_chi, beta);
-                let zenith = FRAC_PI_2 - elevation;
-                let Some(table) = self.lookup(zenith, self.azimuth_rad + beta) else {
+                // A point past the zenith (the top rows above a horizon edge) is checked where it
+                // is, on the other side: its zenith angle taken as negative, the lookup clamped it
+                // to the zenith while the direct rule mirrored it, and the check found misses of a
+                // few % that no refinement could mend.
+                let dir = direction_at(
+                    self.azimuth_rad,
+                    beta,
+                    above_edge + table_edge(self.edge_tan_chi, beta),
+                );
+                let Some(table) = self.lookup(dir.zenith_rad, dir.azimuth_rad) else {
                     return (top, beta_top, 0.0);
                 };
-                let r = city.integral(
-                    Direction {
-                        zenith_rad: zenith,
-                        azimuth_rad: self.azimuth_rad + beta,
-                    },
-                    method,
-                );
+                let r = city.integral(dir, method);
                 evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
                 // Relative error; in the faint band (where the lookup promises only an absolute bound,
                 // 2 FAINT_OF_PEAK of the peak, see FastSky::luminance) the share of that bound used,

@@ -230,10 +230,16 @@ fn far_city_tables_keep_the_tolerance() {
                     failures.push(format!("D {d} z {z} az {az}: tables at {t} off by {e:.2e}"));
                 }
             }
+            let bypassed = fast.tables().iter().flatten().filter(|t| t.bypass).count();
             eprintln!(
-                "D {d} tolerance {t}: worst {worst:.2e}, estimate {:.2e}",
+                "D {d} tolerance {t}: worst {worst:.2e}, estimate {:.2e}, {bypassed} table(s) bypassed",
                 fast.estimated_error()
             );
+            // A bypassed table is still right (its city is integrated directly), but 10 to 20
+            // times slower: a far city's table must hold its tolerance.
+            if bypassed > 0 {
+                failures.push(format!("D {d}: the table at {t} was bypassed"));
+            }
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
