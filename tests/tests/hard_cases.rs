@@ -12,7 +12,7 @@ use skyglow_core::{Camera, Direction, Method};
 use skyglow_tests::{literal_sky, luminance, replay};
 
 /// Pixels dimmer than this are not held to relative tolerances, cd/m² (as in the bench).
-const FLOOR: f64 = skyglow_core::bench::ERROR_FLOOR_CD_M2;
+const FLOOR: f64 = skyglow_core::compare::ERROR_FLOOR_CD_M2;
 
 fn reference() -> Method {
     Method::Reference(ReferenceParams { rel_tol: 1e-6 })

@@ -33,7 +33,7 @@ fn plan_error(scene: &Scene, camera: &Camera) -> (f64, u64, u64, RenderPlan) {
             }
             let a = auto.eval(d, &method);
             let b = all.eval(d, &method);
-            let floor = skyglow_core::bench::ERROR_FLOOR_CD_M2;
+            let floor = skyglow_core::compare::ERROR_FLOOR_CD_M2;
             let rel = if b.luminance_cd_m2 > floor {
                 (a.luminance_cd_m2 - b.luminance_cd_m2).abs() / b.luminance_cd_m2
             } else {

@@ -3,14 +3,13 @@
 //! log-log plot of error against time, and a table.
 
 use crate::args::BenchArgs;
+use crate::ladder::{Measurement, PixelSet, Setting, ladder, measure, render_pixels};
 use crate::out::say;
 use crate::render::parse_size;
 use crate::scene_arg;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use skyglow_core::bench::{
-    ERROR_FLOOR_CD_M2, ErrorStats, Measurement, PixelSet, Setting, ladder, measure, render_pixels,
-};
+use skyglow_core::compare::{ERROR_FLOOR_CD_M2, ErrorStats};
 use skyglow_core::methods::{FastParams, ReferenceParams, UniformParams, UpperEnd};
 use skyglow_core::plan::{CityModel, Views};
 use skyglow_core::{Camera, Method, RenderPlan, Sky};

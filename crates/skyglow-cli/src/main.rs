@@ -5,6 +5,7 @@ mod args;
 mod bench;
 mod eval;
 mod far_sites;
+mod ladder;
 mod out;
 mod plan;
 mod plot;

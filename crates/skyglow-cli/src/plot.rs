@@ -35,7 +35,7 @@ fn colour(method: &str) -> RGBColor {
 
 /// Draw the plot to a PNG (written whole or not at all).
 pub fn accuracy_vs_time(path: &Path, points: &[Point], title: &str) -> Result<()> {
-    skyglow_core::output::register_font();
+    skyglow_output::register_font();
     let (w, h) = (900u32, 620u32);
     let mut buffer = vec![255u8; (w * h * 3) as usize];
     let floor = 1e-7;
@@ -135,6 +135,6 @@ pub fn accuracy_vs_time(path: &Path, points: &[Point], title: &str) -> Result<()
             .map_err(|e| anyhow!("plot: {e}"))?;
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
-    skyglow_core::output::write_png_rgb(path, &buffer, w, h)?;
+    skyglow_output::write_png_rgb(path, &buffer, w, h)?;
     Ok(())
 }

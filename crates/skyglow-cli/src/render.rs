@@ -5,10 +5,11 @@ use crate::out::say;
 use crate::scene_arg;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use skyglow_core::output::{MagnitudeRange, write_exr, write_false_colour_png};
+use skyglow_core::output::write_exr;
 use skyglow_core::plan::Views;
 use skyglow_core::{Camera, RenderPlan, Sky};
 use skyglow_gpu::{UsedBackend, render_with_backend};
+use skyglow_output::{MagnitudeRange, write_false_colour_png};
 use std::time::Instant;
 
 /// The largest image side accepted, pixels.

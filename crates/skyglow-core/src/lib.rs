@@ -16,8 +16,8 @@
 //! ```
 
 pub mod atmosphere;
-pub mod bench;
 pub mod camera;
+pub mod compare;
 pub mod disk;
 pub mod emission;
 pub mod error;

@@ -3,7 +3,7 @@
 //! render happens on the worker thread.
 
 use crate::backend::Backend;
-use crate::display::{DisplayMode, Palette, Scale, colourize};
+use crate::display::{DisplayMode, Scale, colourize};
 use crate::map::{self, MapState};
 use crate::screenshot::{self, ScreenshotPlan, Sidecar};
 use crate::state::{CityEdit, Effect, ExportKind, MessageKind, ViewerState};
@@ -121,7 +121,6 @@ pub struct ViewerApp {
     submitted: Option<RenderRequest>,
     texture: Option<SkyTexture>,
     texture_display: Option<crate::display::DisplaySettings>,
-    palette: Palette,
     paths: Paths,
     name_draft: Option<(usize, String)>,
     map: MapState,
@@ -180,7 +179,6 @@ impl ViewerApp {
             submitted: None,
             texture: None,
             texture_display: None,
-            palette: Palette::from_core(),
             paths: Paths {
                 scene: scene_path,
                 exr: format!("{stem}.exr"),
@@ -274,7 +272,7 @@ impl ViewerApp {
         if !self.state.render.image_changed && self.texture_display == Some(display) {
             return;
         }
-        let (rgba, scale) = colourize(&shown.image, &display, &self.palette);
+        let (rgba, scale) = colourize(&shown.image, &display);
         let image =
             ColorImage::from_rgba_unmultiplied([shown.image.width, shown.image.height], &rgba);
         match &mut self.texture {
@@ -1003,7 +1001,7 @@ impl ViewerApp {
                     Color32::from_gray(v)
                 }
                 _ => {
-                    let [r, g, b] = self.palette.colour(t);
+                    let [r, g, b] = skyglow_output::magma(t);
                     Color32::from_rgb(r, g, b)
                 }
             }

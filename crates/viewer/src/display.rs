@@ -1,14 +1,14 @@
-//! How an image of luminance becomes pixels: false colour in mag/arcsec² (the core's colour map,
-//! so the window and the exported PNG agree) or a tone-mapped luminance view.
+//! How an image of luminance becomes pixels: false colour in mag/arcsec² (skyglow-output's colour
+//! map, so the window and the exported PNG agree) or a tone-mapped luminance view.
 
 use skyglow_core::Image;
-use skyglow_core::output::{MagnitudeRange, false_colour_rgb};
-use skyglow_core::units::{cd_m2_to_mag_arcsec2, mag_arcsec2_to_cd_m2};
+use skyglow_core::units::cd_m2_to_mag_arcsec2;
+use skyglow_output::{MagnitudeRange, magma};
 
 /// The two ways of showing the sky.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DisplayMode {
-    /// mag/arcsec² of the artificial light, in the core's false-colour map.
+    /// mag/arcsec² of the artificial light, in skyglow-output's false-colour map.
     FalseColour,
     /// Luminance, tone-mapped to grey (Reinhard's x / (1 + x) after an exposure).
     ToneMapped,
@@ -65,57 +65,9 @@ impl Default for DisplaySettings {
 /// Colour of pixels that do not look at the sky (transparent: the panel shows through).
 pub const OFF_SKY: [u8; 4] = [0, 0, 0, 0];
 
-/// The false-colour map, sampled from the core's own renderer of false-colour images.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Palette {
-    /// Colours from faint (index 0) to bright.
-    colours: Vec<[u8; 3]>,
-}
-
-impl Palette {
-    /// Entries of the table.
-    const SIZE: usize = 512;
-
-    /// The core's colour map, read back from a one-pixel-wide image that runs through its range.
-    pub fn from_core() -> Self {
-        let range = MagnitudeRange {
-            bright: 10.0,
-            faint: 20.0,
-        };
-        let n = Self::SIZE;
-        let luminance = (0..n)
-            .map(|i| {
-                let t = i as f64 / (n - 1) as f64;
-                mag_arcsec2_to_cd_m2(range.faint - t * (range.faint - range.bright)) as f32
-            })
-            .collect();
-        let ramp = Image {
-            width: 1,
-            height: n,
-            luminance_cd_m2: luminance,
-            in_sky: vec![true; n],
-        };
-        let (rgb, stride, _) = false_colour_rgb(&ramp, range, "");
-        let colours = (0..n)
-            .map(|i| {
-                let o = i * stride as usize * 3;
-                [rgb[o], rgb[o + 1], rgb[o + 2]]
-            })
-            .collect();
-        Palette { colours }
-    }
-
-    /// The colour of brightness `t` in [0, 1] (1 = brightest).
-    pub fn colour(&self, t: f64) -> [u8; 3] {
-        let last = self.colours.len() - 1;
-        let i = (t.clamp(0.0, 1.0) * last as f64).round() as usize;
-        self.colours[i.min(last)]
-    }
-
-    /// The colour of `mag_arcsec2` in `range`.
-    pub fn colour_of_mag(&self, mag_arcsec2: f64, range: MagnitudeRange) -> [u8; 3] {
-        self.colour((range.faint - mag_arcsec2) / (range.faint - range.bright))
-    }
+/// The colour of `mag_arcsec2` in `range`: skyglow-output's false-colour map, the PNG's own.
+pub fn colour_of_mag(mag_arcsec2: f64, range: MagnitudeRange) -> [u8; 3] {
+    magma((range.faint - mag_arcsec2) / (range.faint - range.bright))
 }
 
 /// How an image was mapped to colours, for the legend.
@@ -179,7 +131,7 @@ pub fn covering_range(image: &Image) -> MagnitudeRange {
 }
 
 /// The image as RGBA pixels (row-major, top-left first) and the scale used.
-pub fn colourize(image: &Image, settings: &DisplaySettings, palette: &Palette) -> (Vec<u8>, Scale) {
+pub fn colourize(image: &Image, settings: &DisplaySettings) -> (Vec<u8>, Scale) {
     let mut rgba = Vec::with_capacity(image.luminance_cd_m2.len() * 4);
     match settings.mode {
         DisplayMode::FalseColour => {
@@ -194,8 +146,8 @@ pub fn colourize(image: &Image, settings: &DisplaySettings, palette: &Palette) -
                     continue;
                 }
                 let [r, g, b] = match cd_m2_to_mag_arcsec2(f64::from(*l)) {
-                    Some(m) => palette.colour_of_mag(m, range),
-                    None => palette.colour(0.0),
+                    Some(m) => colour_of_mag(m, range),
+                    None => magma(0.0),
                 };
                 rgba.extend_from_slice(&[r, g, b, 255]);
             }
@@ -246,9 +198,8 @@ mod tests {
 
     #[test]
     fn the_palette_runs_from_dark_to_bright_as_the_cores_png() {
-        let palette = Palette::from_core();
         let lumas: Vec<f64> = (0..=10)
-            .map(|i| luma(&palette.colour(f64::from(i) / 10.0)))
+            .map(|i| luma(&magma(f64::from(i) / 10.0)))
             .collect();
         assert!(lumas.windows(2).all(|w| w[1] > w[0]), "{lumas:?}");
         assert!(lumas[0] < 10.0 && lumas[10] > 200.0, "{lumas:?}");
@@ -256,13 +207,12 @@ mod tests {
 
     #[test]
     fn brighter_sky_is_drawn_brighter_in_both_modes() {
-        let palette = Palette::from_core();
         for mode in DisplayMode::ALL {
             let settings = DisplaySettings {
                 mode,
                 ..DisplaySettings::default()
             };
-            let (rgba, _) = colourize(&ramp_image(), &settings, &palette);
+            let (rgba, _) = colourize(&ramp_image(), &settings);
             let l: Vec<f64> = rgba.chunks(4).map(luma).collect();
             assert!(l[0] < l[1] && l[1] < l[2], "{mode:?}: {l:?}");
             assert_eq!(&rgba[12..16], &OFF_SKY, "below the horizon is transparent");

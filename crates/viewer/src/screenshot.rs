@@ -6,9 +6,10 @@
 use crate::worker::FrameReport;
 use serde::{Deserialize, Serialize};
 use skyglow_core::Scene;
-use skyglow_core::output::{write_atomically, write_png_rgb};
+use skyglow_core::output::write_atomically;
 use skyglow_core::sky::Direction;
 use skyglow_core::units::cd_m2_to_mag_arcsec2;
+use skyglow_output::write_png_rgb;
 use std::path::{Path, PathBuf};
 
 /// Zenith angle of the two directions the sidecar locates: well inside the all-sky disk, low

@@ -6,10 +6,11 @@ use crate::display::{DisplayMode, DisplaySettings};
 use crate::view::{FrameSpec, SkyView};
 use crate::worker::{FrameReport, PreparedReport, ProbeReport, RenderRequest, WorkerEvent};
 use skyglow_core::methods::{FastParams, PaperParams, ReferenceParams, UniformParams};
-use skyglow_core::output::{MagnitudeRange, write_exr, write_false_colour_png};
+use skyglow_core::output::write_exr;
 use skyglow_core::scene::{CityOutput, CityPosition};
 use skyglow_core::{AerosolPhase, City, EffectSetting, KReference, Method, RenderPlan, Scene};
 use skyglow_core::{Problem, SceneError};
+use skyglow_output::{MagnitudeRange, write_false_colour_png};
 use std::path::{Path, PathBuf};
 
 /// How serious a message is.

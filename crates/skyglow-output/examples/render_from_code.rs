@@ -1,10 +1,11 @@
 //! Build a scene in code, evaluate one direction and render an all-sky image to EXR and PNG.
 //!
-//!     cargo run --release -p skyglow-core --example render_from_code -- /tmp/sky
+//!     cargo run --release -p skyglow-output --example render_from_code -- /tmp/sky
 
-use skyglow_core::output::{MagnitudeRange, write_exr, write_false_colour_png};
+use skyglow_core::output::write_exr;
 use skyglow_core::render::no_progress;
 use skyglow_core::{Camera, City, Direction, Method, Scene, Sky, render};
+use skyglow_output::{MagnitudeRange, write_false_colour_png};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let stem = std::env::args().nth(1).unwrap_or_else(|| "sky".to_string());
