@@ -5,7 +5,7 @@ use skyglow_core::{Direction, Method, RenderPlan, Scene, Sky};
 
 /// A sky with the scene's effects taken literally ("auto" as on): the model, no plan.
 pub fn literal_sky(scene: &Scene) -> Sky {
-    Sky::with_plan(scene, RenderPlan::fixed(scene))
+    Sky::prepare(scene, &RenderPlan::fixed(scene))
 }
 
 /// The command that replays one direction of a scene: the scene as TOML, then `skyglow eval`.

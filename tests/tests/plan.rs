@@ -16,8 +16,8 @@ const SIZE: usize = 32;
 fn plan_error(scene: &Scene, camera: &Camera) -> (f64, u64, u64, RenderPlan) {
     let views = Views::of_camera(camera, SIZE, SIZE);
     let plan = RenderPlan::new(scene, &views);
-    let auto = Sky::with_plan(scene, plan.clone());
-    let all = Sky::with_plan(scene, RenderPlan::everything(scene));
+    let auto = Sky::prepare(scene, &plan);
+    let all = Sky::prepare(scene, &RenderPlan::everything(scene));
     let method = Method::Fast(FastParams {
         tolerance: 0.1 * scene.render.tolerance,
     });
@@ -232,7 +232,7 @@ fn a_forced_effect_is_honoured_even_where_auto_would_drop_it() {
     disk.effects.extended_cities = EffectSetting::On;
     let plan = RenderPlan::for_scene(&disk);
     assert_eq!(plan.cities[0].model, CityModel::Disk);
-    let sky = Sky::with_plan(&disk, plan);
+    let sky = Sky::prepare(&disk, &plan);
     assert!(sky.cities[0].disk_radius_km.is_some());
 }
 
@@ -252,8 +252,8 @@ fn what_the_plan_drops_is_not_computed() {
         ..Scene::default()
     };
     let plan = RenderPlan::for_scene(&scene);
-    let auto = Sky::with_plan(&scene, plan);
-    let all = Sky::with_plan(&scene, RenderPlan::everything(&scene));
+    let auto = Sky::prepare(&scene, &plan);
+    let all = Sky::prepare(&scene, &RenderPlan::everything(&scene));
     let method = Method::from_name("reference").expect("reference");
     let dir = skyglow_core::Direction::from_degrees(60.0, 30.0);
     let (a, b) = (auto.eval(dir, &method), all.eval(dir, &method));

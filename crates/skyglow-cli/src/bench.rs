@@ -45,8 +45,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let views = Views::of_camera(&camera, width, height);
     let plan = RenderPlan::new(&named.scene, &views);
-    let sky = Sky::with_plan(&named.scene, plan.clone());
-    let all_on = Sky::with_plan(&named.scene, RenderPlan::everything(&named.scene));
+    let sky = Sky::prepare(&named.scene, &plan);
+    let all_on = Sky::prepare(&named.scene, &RenderPlan::everything(&named.scene));
     let disks = plan.cities.iter().any(|c| c.model == CityModel::Disk);
     let budget = if args.quick { 4.0 } else { args.frame_budget_s };
     let runs = if args.quick { 1 } else { 3 };

@@ -27,9 +27,9 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let dir = Direction::from_degrees(args.zenith, args.azimuth);
     // The plan for this one direction (the reference simulates everything not forced off).
     let views = Views::Directions(vec![dir]);
-    let sky = Sky::with_plan(
+    let sky = Sky::prepare(
         &named.scene,
-        RenderPlan::for_method(&named.scene, &views, &method),
+        &RenderPlan::for_method(&named.scene, &views, &method),
     );
     let e = sky.eval(dir, &method);
     let nl = cd_m2_to_nanolamberts(e.luminance_cd_m2);

@@ -91,7 +91,7 @@ pub fn run(output: &Path) -> Result<()> {
     let mut rows = Vec::new();
     for &d in &DISTANCES_KM {
         let scene = far_scene(d);
-        let sky = Sky::with_plan(&scene, RenderPlan::fixed(&scene));
+        let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
         let truth = Method::Reference(ReferenceParams { rel_tol: 1e-9 });
         let reference: Vec<f64> = dirs
             .par_iter()

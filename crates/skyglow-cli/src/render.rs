@@ -63,9 +63,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let method = scene_arg::method(&args.method, &mut named.scene)?;
     // The plan for the directions this camera renders (not the whole hemisphere).
     let views = Views::of_camera(&camera, width, height);
-    let sky = Sky::with_plan(
+    let sky = Sky::prepare(
         &named.scene,
-        RenderPlan::for_method(&named.scene, &views, &method),
+        &RenderPlan::for_method(&named.scene, &views, &method),
     );
     let bar = ProgressBar::new(height as u64);
     bar.set_style(

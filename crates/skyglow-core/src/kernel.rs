@@ -203,7 +203,7 @@ mod tests {
             ],
             ..Scene::default()
         };
-        let sky = Sky::with_plan(&scene, crate::plan::RenderPlan::everything(&scene));
+        let sky = Sky::prepare(&scene, &crate::plan::RenderPlan::everything(&scene));
         let method = Method::Fast(FastParams { tolerance: 0.01 });
         for city in &sky.cities {
             let disk = city.disk().expect("a disk");

@@ -9,7 +9,7 @@
 //!
 //! // The built-in default scene: the paper's three point cities, standard atmosphere.
 //! let scene = Scene::default();
-//! let sky = Sky::new(&scene);
+//! let sky = Sky::prepare(&scene, &skyglow_core::RenderPlan::for_scene(&scene));
 //! let zenith = sky.eval(Direction::from_degrees(0.0, 0.0), &Method::from_name("reference").unwrap());
 //! assert!(zenith.luminance_cd_m2 > 0.0);
 //! println!("zenith: {:.3e} cd/m2 from {} integrand evaluations", zenith.luminance_cd_m2, zenith.evaluations);
@@ -28,6 +28,7 @@ pub mod kernel;
 pub mod methods;
 pub mod output;
 pub mod plan;
+pub mod prepared;
 pub mod quadrature;
 pub mod render;
 pub mod scene;

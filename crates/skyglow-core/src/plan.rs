@@ -13,8 +13,8 @@
 //! then zero).
 
 use crate::methods::{FastParams, Method};
+use crate::prepared::{Direction, Effects, PreparedCity};
 use crate::scene::{EffectSetting, Scene};
-use crate::sky::{Direction, Sky};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
@@ -182,11 +182,11 @@ fn probe_method(tolerance: f64) -> Method {
 }
 
 /// Each city's line (or disk) integral at each probe, in cd km⁻²: `[probe][city]`.
-fn probe(sky: &Sky, probes: &[Direction], method: &Method) -> Vec<Vec<f64>> {
+fn probe(cities: &[PreparedCity], probes: &[Direction], method: &Method) -> Vec<Vec<f64>> {
     probes
         .par_iter()
         .map(|&dir| {
-            sky.cities
+            cities
                 .iter()
                 .map(|c| c.integral(dir, method).value.max(0.0))
                 .collect()
@@ -308,29 +308,17 @@ impl RenderPlan {
         // Probe: everything on (with the aerosol decision), then one simplification at a time.
         let probes = views.probes(scene);
         let method = probe_method(tolerance);
-        let variant = |ds: bool, curved: bool, disks: bool| {
-            let mut s = scene.clone();
-            s.effects.aerosol_scattering = if aerosol_scattering.enabled {
-                EffectSetting::On
-            } else {
-                EffectSetting::Off
+        let variant = |ds: bool, curved: bool, disks: bool| -> Vec<PreparedCity> {
+            let effects = Effects {
+                aerosol_scattering: aerosol_scattering.enabled,
+                double_scattering: ds,
+                earth_curvature: curved,
             };
-            s.effects.double_scattering = if ds {
-                EffectSetting::On
-            } else {
-                EffectSetting::Off
-            };
-            s.effects.earth_curvature = if curved {
-                EffectSetting::On
-            } else {
-                EffectSetting::Off
-            };
-            s.effects.extended_cities = if disks {
-                EffectSetting::On
-            } else {
-                EffectSetting::Off
-            };
-            Sky::with_plan(&s, RenderPlan::fixed(&s))
+            scene
+                .cities
+                .iter()
+                .map(|c| PreparedCity::new(scene, c, effects, disks && c.radius_km > 0.0))
+                .collect()
         };
         let full = probe(&variant(true, true, true), &probes, &method);
         let all: Vec<usize> = (0..n).collect();

@@ -1,123 +1,11 @@
-//! A scene prepared for evaluation: each city's bearing, emission, coefficients and optics, as the
-//! render plan decided them. Evaluating a direction sums the cities' line (or disk) integrals.
+//! A scene prepared for evaluation under a render plan decided first: each city's bearing,
+//! emission, coefficients and optics, as the plan decided them. Evaluating a direction sums the cities' line (or disk) integrals.
 
-use crate::disk::Disk;
-use crate::emission::Emission;
-use crate::extinction::ColumnRule;
-use crate::geometry::{Earth, ElementPosition};
-use crate::integrand::{LineIntegrand, Optics};
-use crate::methods::{LineContext, Method, line_integral};
+use crate::methods::Method;
 use crate::plan::{CityModel, RenderPlan};
-use crate::quadrature::Integral;
-use crate::scene::{CityOutput, Scene};
+pub use crate::prepared::{Direction, Effects, PreparedCity, wrap_angle};
+use crate::scene::Scene;
 use crate::units::CD_M2_PER_CD_KM2;
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
-
-/// A view direction.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Direction {
-    /// Zenith angle, radians (0 = zenith, π/2 = horizon).
-    pub zenith_rad: f64,
-    /// Azimuth clockwise from north, radians (π/2 = east).
-    pub azimuth_rad: f64,
-}
-
-impl Direction {
-    /// A direction from degrees.
-    pub fn from_degrees(zenith_deg: f64, azimuth_deg: f64) -> Self {
-        Direction {
-            zenith_rad: zenith_deg.to_radians(),
-            azimuth_rad: azimuth_deg.to_radians(),
-        }
-    }
-
-    /// Whether the direction is in the sky (zenith angle at most 90°).
-    pub fn is_above_horizon(&self) -> bool {
-        self.zenith_rad <= FRAC_PI_2 + 1e-12
-    }
-}
-
-/// Wrap an angle to [−π, π].
-pub fn wrap_angle(angle: f64) -> f64 {
-    let a = (angle + PI).rem_euclid(TAU) - PI;
-    if a < -PI { a + TAU } else { a }
-}
-
-/// One city, ready to be evaluated.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PreparedCity {
-    /// Its name.
-    pub name: String,
-    /// Azimuth from the observer, radians clockwise from north.
-    pub azimuth_rad: f64,
-    /// Ground distance of its centre, km.
-    pub distance_km: f64,
-    /// Height of the observer above the city's ground, km.
-    pub observer_height_km: f64,
-    /// Disk radius when it is integrated as a disk.
-    pub disk_radius_km: Option<f64>,
-    /// Its optics: emission, coefficients and the effects in use.
-    pub optics: Optics,
-}
-
-impl PreparedCity {
-    /// The element at the city's centre.
-    pub fn centre(&self) -> ElementPosition {
-        ElementPosition {
-            distance_km: self.distance_km,
-            observer_height_km: self.observer_height_km,
-        }
-    }
-
-    /// This city's line (or disk) integral in direction `dir`, cd km⁻².
-    pub fn integral(&self, dir: Direction, method: &Method) -> Integral {
-        if !dir.is_above_horizon() {
-            return Integral::default();
-        }
-        let zenith = dir.zenith_rad;
-        let beta = wrap_angle(dir.azimuth_rad - self.azimuth_rad);
-        let element = |rho: f64, alpha: f64| {
-            self.element_integral(zenith, wrap_angle(beta - alpha), rho, method)
-        };
-        match self.disk() {
-            None => element(self.distance_km, 0.0),
-            Some(disk) => match method {
-                Method::Reference(p) => disk.integrate_adaptive(beta, zenith, p.rel_tol, &element),
-                other => disk.integrate_fixed(beta, zenith, other.disk_rule(), &element),
-            },
-        }
-    }
-
-    /// The disk this city is integrated over, if it is extended.
-    pub fn disk(&self) -> Option<Disk> {
-        self.disk_radius_km.map(|radius_km| Disk {
-            centre_distance_km: self.distance_km,
-            radius_km,
-        })
-    }
-
-    /// The line integral (cd km⁻² per unit of the city's output) of one element of this city at
-    /// ground distance `rho_km`, seen at relative azimuth `beta_element` (radians) and `zenith`.
-    pub fn element_integral(
-        &self,
-        zenith: f64,
-        beta_element: f64,
-        rho_km: f64,
-        method: &Method,
-    ) -> Integral {
-        let position = ElementPosition {
-            distance_km: rho_km,
-            observer_height_km: self.observer_height_km,
-        };
-        let integrand = LineIntegrand::new(&self.optics, zenith, beta_element, position);
-        let context = LineContext {
-            zenith,
-            beta: beta_element,
-            position,
-        };
-        line_integral(method, &integrand, &context)
-    }
-}
 
 /// The luminance of one direction.
 #[derive(Debug, Clone, PartialEq)]
@@ -144,76 +32,33 @@ pub struct Sky {
 }
 
 impl Sky {
-    /// The scene prepared with its own render plan for the whole sky.
-    pub fn new(scene: &Scene) -> Sky {
-        Sky::with_plan(scene, RenderPlan::for_scene(scene))
-    }
-
-    /// The scene prepared with its render plan for the directions `views`.
-    pub fn for_views(scene: &Scene, views: &crate::plan::Views) -> Sky {
-        Sky::with_plan(scene, RenderPlan::new(scene, views))
-    }
-
-    /// The scene prepared with a given plan.
-    pub fn with_plan(scene: &Scene, plan: RenderPlan) -> Sky {
+    /// The scene prepared under `plan` (decided first, e.g. by [`RenderPlan::for_method`]).
+    pub fn prepare(scene: &Scene, plan: &RenderPlan) -> Sky {
         let fx = &plan.effects;
-        let atmosphere = &scene.atmosphere;
-        let mut cities = Vec::with_capacity(scene.cities.len());
-        let mut simulated = Vec::with_capacity(scene.cities.len());
-        for (i, city) in scene.cities.iter().enumerate() {
-            let bearing = scene.bearing(city);
-            let f = city.f.unwrap_or(scene.emission.f);
-            let g = city.g.unwrap_or(scene.emission.g);
-            let emission = match city.output {
-                CityOutput::Population { population } => {
-                    let lumens = city
-                        .lumens_per_person
-                        .unwrap_or(scene.emission.lumens_per_person);
-                    Emission::from_total_output(lumens * population, f, g)
-                }
-                CityOutput::UpwardFlux { upward_flux_lm } => {
-                    Emission::from_upward_flux(upward_flux_lm, f, g).unwrap_or(Emission {
-                        lambertian_cd: 0.0,
-                        psi4_cd: 0.0,
-                    })
-                }
-            };
-            let earth = if fx.earth_curvature.enabled {
-                Earth::Curved {
-                    sphere_radius_km: atmosphere.earth_radius_km + city.altitude_km,
-                }
-            } else {
-                Earth::Flat
-            };
-            let optics = Optics {
-                emission,
-                coefficients: atmosphere
-                    .coefficients_at(city.altitude_km, fx.aerosol_scattering.enabled),
-                aerosol_phase: atmosphere.aerosol_phase,
-                double_scattering: fx.double_scattering.enabled,
-                earth,
-                column_rule: ColumnRule::REFERENCE,
-                flat_top_km: atmosphere.flat_earth_top_km,
-            };
-            let decision = plan
-                .cities
-                .get(i)
-                .map(|d| d.model)
-                .unwrap_or(CityModel::Point);
-            cities.push(PreparedCity {
-                name: city.name.clone(),
-                azimuth_rad: bearing.azimuth_rad,
-                distance_km: bearing.distance_km,
-                observer_height_km: scene.observer.altitude_km - city.altitude_km,
-                disk_radius_km: (decision == CityModel::Disk).then_some(city.radius_km),
-                optics,
-            });
-            simulated.push(decision != CityModel::Culled);
-        }
+        let effects = Effects {
+            aerosol_scattering: fx.aerosol_scattering.enabled,
+            double_scattering: fx.double_scattering.enabled,
+            earth_curvature: fx.earth_curvature.enabled,
+        };
+        let models: Vec<CityModel> = (0..scene.cities.len())
+            .map(|i| {
+                plan.cities
+                    .get(i)
+                    .map(|d| d.model)
+                    .unwrap_or(CityModel::Point)
+            })
+            .collect();
         Sky {
-            cities,
-            simulated,
-            plan,
+            cities: scene
+                .cities
+                .iter()
+                .zip(&models)
+                .map(|(city, &model)| {
+                    PreparedCity::new(scene, city, effects, model == CityModel::Disk)
+                })
+                .collect(),
+            simulated: models.iter().map(|&m| m != CityModel::Culled).collect(),
+            plan: plan.clone(),
         }
     }
 

@@ -23,7 +23,7 @@ fn far_scene(distance_km: f64, population: f64, k: f64, curved: bool) -> Scene {
 }
 
 fn fixed_sky(scene: &Scene) -> Sky {
-    Sky::with_plan(scene, RenderPlan::fixed(scene))
+    Sky::prepare(scene, &RenderPlan::fixed(scene))
 }
 
 /// Below this luminance (cd/m²; 1e-8 of the natural sky's 1.7e-4) a direction is not held to a
@@ -297,8 +297,8 @@ fn random_scenes_keep_the_tolerance_through_the_plan_and_the_tables() {
         let started = std::time::Instant::now();
         let t = if seed % 4 == 3 { 1e-3 } else { 1e-2 };
         let scene = random_scene(seed, t);
-        let sky = Sky::with_plan(&scene, RenderPlan::new(&scene, &Views::hemisphere()));
-        let truth = Sky::with_plan(&scene, RenderPlan::everything(&scene));
+        let sky = Sky::prepare(&scene, &RenderPlan::new(&scene, &Views::hemisphere()));
+        let truth = Sky::prepare(&scene, &RenderPlan::everything(&scene));
         let fast = FastSky::build(&sky, &FastParams { tolerance: t });
         let mut rng = Rng(seed + 77);
         let mut directions: Vec<(f64, f64)> = (0..24)

@@ -37,7 +37,7 @@ fn compare(sky: &Sky, method: &Method, directions: &[(f64, f64)], truth: &[f64])
 #[test]
 fn paper_uniform_and_fast_against_reference_on_the_default_scene() {
     let scene = Scene::default();
-    let sky = Sky::with_plan(&scene, skyglow_core::RenderPlan::fixed(&scene));
+    let sky = Sky::prepare(&scene, &skyglow_core::RenderPlan::fixed(&scene));
     let mut directions = Vec::new();
     for z in [0.0, 20.0, 40.0, 60.0, 75.0, 85.0, 88.0, 89.5] {
         for az in (0..12).map(|i| i as f64 * 30.0 + 7.0) {

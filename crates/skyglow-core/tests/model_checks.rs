@@ -349,7 +349,7 @@ fn the_reference_error_estimate_covers_its_error_against_a_tighter_run() {
         if curved {
             scene.effects.earth_curvature = EffectSetting::On;
         }
-        let sky = skyglow_core::Sky::with_plan(&scene, skyglow_core::RenderPlan::fixed(&scene));
+        let sky = skyglow_core::Sky::prepare(&scene, &skyglow_core::RenderPlan::fixed(&scene));
         let dir = skyglow_core::Direction::from_degrees(z, b);
         let a = sky.eval(dir, &loose);
         let t = sky.eval(dir, &tight);

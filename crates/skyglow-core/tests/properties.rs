@@ -10,7 +10,7 @@ fn reference() -> Method {
 }
 
 fn luminance(scene: &Scene, zenith_deg: f64, azimuth_deg: f64) -> f64 {
-    Sky::with_plan(scene, skyglow_core::RenderPlan::fixed(scene))
+    Sky::prepare(scene, &skyglow_core::RenderPlan::fixed(scene))
         .eval(
             Direction::from_degrees(zenith_deg, azimuth_deg),
             &reference(),

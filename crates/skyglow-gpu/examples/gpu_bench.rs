@@ -40,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "hard-flat" => (hard_flat_scene(), horizon_camera()),
             other => return Err(format!("unknown scene {other}").into()),
         };
-        let sky = Sky::with_plan(&scene, RenderPlan::everything(&scene));
+        let sky = Sky::prepare(&scene, &RenderPlan::everything(&scene));
         for method_name in ["uniform", "paper", "fast"] {
             let method = if name == "default" {
                 Method::from_name(method_name)

@@ -21,7 +21,7 @@
 //! use skyglow_core::{Camera, Method, Scene, Sky};
 //! use skyglow_gpu::{GpuContext, GpuRenderer};
 //!
-//! let sky = Sky::new(&Scene::default());
+//! let sky = Sky::prepare(&Scene::default(), &skyglow_core::RenderPlan::for_scene(&Scene::default()));
 //! let method = Method::from_name("paper").expect("a method");
 //! let mut renderer = GpuRenderer::new(GpuContext::global()?)?;
 //! let (rendered, timing) = renderer.render_timed(&sky, &Camera::AllSky, 128, 128, &method)?;

@@ -14,7 +14,10 @@ use skyglow_gpu::{
 
 #[test]
 fn the_reference_method_is_a_typed_error_on_the_gpu_and_runs_on_the_cpu_under_auto() {
-    let sky = Sky::new(&Scene::default());
+    let sky = Sky::prepare(
+        &Scene::default(),
+        &skyglow_core::RenderPlan::for_scene(&Scene::default()),
+    );
     let reference = Method::from_name("reference").expect("reference");
     let auto = render_with_backend(
         Backend::Auto,
@@ -53,7 +56,10 @@ fn the_reference_method_is_a_typed_error_on_the_gpu_and_runs_on_the_cpu_under_au
 
 #[test]
 fn the_backend_call_gives_the_same_image_on_both_backends() {
-    let sky = Sky::new(&Scene::default());
+    let sky = Sky::prepare(
+        &Scene::default(),
+        &skyglow_core::RenderPlan::for_scene(&Scene::default()),
+    );
     let uniform = Method::from_name("uniform").expect("uniform");
     let cpu = render_with_backend(
         Backend::Cpu,
@@ -110,7 +116,10 @@ fn the_backend_call_gives_the_same_image_on_both_backends() {
 #[test]
 fn frames_that_make_no_sense_are_errors() {
     let Some(ctx) = gpu() else { return };
-    let sky = Sky::new(&Scene::default());
+    let sky = Sky::prepare(
+        &Scene::default(),
+        &skyglow_core::RenderPlan::for_scene(&Scene::default()),
+    );
     let fast = Method::from_name("fast").expect("fast");
     let mut r = GpuRenderer::new(ctx).expect("a renderer");
     let frame = Frame::whole(Camera::AllSky, 8, 8);
@@ -144,7 +153,10 @@ fn frames_that_make_no_sense_are_errors() {
 #[test]
 fn buffers_beyond_the_adapters_binding_limit_are_typed_errors() {
     let Some(ctx) = gpu() else { return };
-    let sky = Sky::new(&skyglow_gpu::scenes::hard_scene());
+    let sky = Sky::prepare(
+        &skyglow_gpu::scenes::hard_scene(),
+        &skyglow_core::RenderPlan::for_scene(&skyglow_gpu::scenes::hard_scene()),
+    );
     let uniform = skyglow_gpu::scenes::hard_method("uniform").expect("uniform");
     // An adapter that allowed 256 bytes per binding cannot hold the four cities (320 bytes); one
     // that allowed 512 holds them, but not the 63 items of one pixel (1008 bytes).
@@ -182,7 +194,10 @@ fn a_lost_device_is_an_error_not_a_panic() {
     let Some(_) = gpu() else { return };
     // A device of its own, so that losing it harms no other test.
     let ctx = GpuContext::new().expect("a second device");
-    let sky = Sky::new(&Scene::default());
+    let sky = Sky::prepare(
+        &Scene::default(),
+        &skyglow_core::RenderPlan::for_scene(&Scene::default()),
+    );
     let fast = Method::from_name("fast").expect("fast");
     let mut r = GpuRenderer::new(&ctx).expect("a renderer");
     r.render(&sky, &Camera::AllSky, 4, 4, &fast)

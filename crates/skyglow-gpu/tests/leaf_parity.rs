@@ -75,9 +75,18 @@ fn every_leaf_function_on_the_gpu_matches_its_f32_twin() {
     let none_cam = GpuCamera::zeroed();
     let uniform = GpuMethod::new(&Method::from_name("uniform").expect("uniform")).expect("gpu");
 
-    let default_sky = Sky::new(&Scene::default());
-    let flat_sky = Sky::new(&hard_flat_scene());
-    let hard_sky = Sky::new(&hard_scene());
+    let default_sky = Sky::prepare(
+        &Scene::default(),
+        &skyglow_core::RenderPlan::for_scene(&Scene::default()),
+    );
+    let flat_sky = Sky::prepare(
+        &hard_flat_scene(),
+        &skyglow_core::RenderPlan::for_scene(&hard_flat_scene()),
+    );
+    let hard_sky = Sky::prepare(
+        &hard_scene(),
+        &skyglow_core::RenderPlan::for_scene(&hard_scene()),
+    );
     let curved: Vec<GpuCity> = default_sky.cities.iter().map(GpuCity::from).collect();
     let flat: Vec<GpuCity> = flat_sky.cities.iter().map(GpuCity::from).collect();
     let hard: Vec<GpuCity> = hard_sky.cities.iter().map(GpuCity::from).collect();
@@ -487,11 +496,14 @@ fn the_leaf_comparison_catches_a_one_percent_error() {
     // The comparator can fail: the twin's outputs scaled by 1.01 are far outside every row.
     let Some(ctx) = gpu() else { return };
     let h = LeafHarness::new(ctx).expect("the leaf harness builds");
-    let cities: Vec<GpuCity> = Sky::new(&Scene::default())
-        .cities
-        .iter()
-        .map(GpuCity::from)
-        .collect();
+    let cities: Vec<GpuCity> = Sky::prepare(
+        &Scene::default(),
+        &skyglow_core::RenderPlan::for_scene(&Scene::default()),
+    )
+    .cities
+    .iter()
+    .map(GpuCity::from)
+    .collect();
     let m = GpuMethod::new(&Method::from_name("uniform").expect("uniform")).expect("gpu");
     let inputs: Vec<LeafInput> = [0.1f32, 0.7, 3.0]
         .iter()

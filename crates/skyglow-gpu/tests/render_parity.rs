@@ -169,7 +169,7 @@ fn parity(scene_name: &str, method_name: &str) -> Result<String, String> {
     };
     let (scene, camera, w, h) = scene(scene_name, method_name);
     // Every effect on and every city simulated: parity of the whole model, not of a plan.
-    let sky = Sky::with_plan(&scene, RenderPlan::everything(&scene));
+    let sky = Sky::prepare(&scene, &RenderPlan::everything(&scene));
     let method = method(scene_name, method_name);
     let raw = cpu_render(&sky, &method, &camera, w, h);
     let cpu = core_render_right_limit(&sky, &method, &camera, w, h);
@@ -283,7 +283,7 @@ fn a_far_city_renders_on_the_gpu_as_on_the_cpu() {
 fn every_camera_renders_the_cpus_sky_mask_and_image() {
     let Some(ctx) = gpu() else { return };
     let scene = Scene::default();
-    let sky = Sky::with_plan(&scene, RenderPlan::everything(&scene));
+    let sky = Sky::prepare(&scene, &RenderPlan::everything(&scene));
     let method = Method::from_name("fast").expect("fast");
     let mut renderer = GpuRenderer::new(ctx).expect("a renderer");
     for camera in [
@@ -332,7 +332,7 @@ fn the_parity_check_catches_a_one_percent_error() {
     // The comparator and the tolerance table can fail: 1 % more light everywhere is caught.
     let Some(ctx) = gpu() else { return };
     let scene = Scene::default();
-    let sky = Sky::with_plan(&scene, RenderPlan::everything(&scene));
+    let sky = Sky::prepare(&scene, &RenderPlan::everything(&scene));
     let method = Method::from_name("fast").expect("fast");
     let cpu = cpu_render(&sky, &method, &Camera::AllSky, 16, 16);
     let mut gpu = GpuRenderer::new(ctx)
@@ -350,7 +350,7 @@ fn the_parity_check_catches_a_one_percent_error() {
 fn tiles_and_windows_give_the_same_pixels_as_one_dispatch() {
     let Some(ctx) = gpu() else { return };
     let scene = hard_scene();
-    let sky = Sky::with_plan(&scene, RenderPlan::everything(&scene));
+    let sky = Sky::prepare(&scene, &RenderPlan::everything(&scene));
     let method = hard_method("uniform").expect("uniform");
     let camera = horizon_camera();
     let (w, h) = (20, 10);

@@ -28,7 +28,7 @@ fn sky(d: f64, a: f64, k: f64, curved: bool, phase: AerosolPhase) -> Sky {
         EffectSetting::Off
     };
     scene.cities = vec![City::point("X", 0.0, d, 1.0e5)];
-    Sky::new(&scene)
+    Sky::prepare(&scene, &skyglow_core::RenderPlan::for_scene(&scene))
 }
 
 /// `x` rounded to f32 and back: the core is given exactly the inputs the twin gets, so that the

@@ -20,7 +20,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     scene.atmosphere.k = 0.5;
     scene.validate()?;
 
-    let sky = Sky::new(&scene);
+    let sky = Sky::prepare(&scene, &skyglow_core::RenderPlan::for_scene(&scene));
     let method = Method::from_name("fast").ok_or("no fast method")?;
     let towards_city = sky.eval(Direction::from_degrees(80.0, 270.0), &method);
     println!(

@@ -402,7 +402,10 @@ mod tests {
     use skyglow_core::{Camera, Scene};
 
     fn sky() -> Arc<Sky> {
-        Arc::new(Sky::new(&Scene::default()))
+        Arc::new(Sky::prepare(
+            &Scene::default(),
+            &skyglow_core::RenderPlan::for_scene(&Scene::default()),
+        ))
     }
 
     #[test]

@@ -195,7 +195,10 @@ mod tests {
     #[test]
     fn the_default_scene_is_brightest_toward_a_city_and_darker_opposite() {
         let scene = Scene::default();
-        let sky = std::sync::Arc::new(Sky::new(&scene));
+        let sky = std::sync::Arc::new(Sky::prepare(
+            &scene,
+            &skyglow_core::RenderPlan::for_scene(&scene),
+        ));
         let method = Method::from_name("fast").expect("a method");
         let spec = SkyView::default().frame(64, 64);
         let mut backend = CpuBackend::default();

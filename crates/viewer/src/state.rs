@@ -801,7 +801,10 @@ mod tests {
             6,
         );
         let request = state.render_request(frame);
-        let sky = std::sync::Arc::new(Sky::new(&request.scene));
+        let sky = std::sync::Arc::new(Sky::prepare(
+            &request.scene,
+            &skyglow_core::RenderPlan::for_scene(&request.scene),
+        ));
         let prepared = CpuBackend::default()
             .prepare(&sky, &request.method)
             .expect("prepared");

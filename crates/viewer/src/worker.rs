@@ -475,7 +475,10 @@ impl Worker {
             return Ok(());
         }
         let started = Instant::now();
-        let sky = Arc::new(Sky::new(&request.scene));
+        let sky = Arc::new(Sky::prepare(
+            &request.scene,
+            &skyglow_core::RenderPlan::for_scene(&request.scene),
+        ));
         let prepared = self.backend.prepare(&sky, &request.method)?;
         let slow = self.backend.slow_preparation(&sky, &request.method);
         self.send(WorkerEvent::Prepared(Box::new(PreparedReport {

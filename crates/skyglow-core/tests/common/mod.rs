@@ -79,7 +79,7 @@ pub fn scene_for(row: &ReferenceRow) -> Scene {
 /// Luminance in nL of `scene` in direction (z, β) (the city is due north, so azimuth = β).
 pub fn nanolamberts(scene: &Scene, zenith_deg: f64, beta_deg: f64, method: &Method) -> f64 {
     // The scene's effects taken literally ("auto" as on), as model.md's tables are computed.
-    let sky = Sky::with_plan(scene, skyglow_core::RenderPlan::fixed(scene));
+    let sky = Sky::prepare(scene, &skyglow_core::RenderPlan::fixed(scene));
     let e = sky.eval(Direction::from_degrees(zenith_deg, beta_deg), method);
     skyglow_core::units::cd_m2_to_nanolamberts(e.luminance_cd_m2)
 }

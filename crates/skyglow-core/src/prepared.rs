@@ -1,0 +1,177 @@
+//! One city prepared for evaluation: its bearing, emission, coefficients and optics under a set of
+//! effects. The render plan probes with prepared cities and a `Sky` holds them, so both depend on
+//! this module and neither on the other's construction.
+
+use crate::disk::Disk;
+use crate::emission::Emission;
+use crate::extinction::ColumnRule;
+use crate::geometry::{Earth, ElementPosition};
+use crate::integrand::{LineIntegrand, Optics};
+use crate::methods::{LineContext, Method, line_integral};
+use crate::quadrature::Integral;
+use crate::scene::{City, CityOutput, Scene};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// The effects a city is prepared with (the plan's decisions, or a probe's variant).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Effects {
+    /// Aerosol scattering.
+    pub aerosol_scattering: bool,
+    /// Double scattering.
+    pub double_scattering: bool,
+    /// A curved Earth.
+    pub earth_curvature: bool,
+}
+
+/// A view direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Direction {
+    /// Zenith angle, radians (0 = zenith, π/2 = horizon).
+    pub zenith_rad: f64,
+    /// Azimuth clockwise from north, radians (π/2 = east).
+    pub azimuth_rad: f64,
+}
+
+impl Direction {
+    /// A direction from degrees.
+    pub fn from_degrees(zenith_deg: f64, azimuth_deg: f64) -> Self {
+        Direction {
+            zenith_rad: zenith_deg.to_radians(),
+            azimuth_rad: azimuth_deg.to_radians(),
+        }
+    }
+
+    /// Whether the direction is in the sky (zenith angle at most 90°).
+    pub fn is_above_horizon(&self) -> bool {
+        self.zenith_rad <= FRAC_PI_2 + 1e-12
+    }
+}
+
+/// Wrap an angle to [−π, π].
+pub fn wrap_angle(angle: f64) -> f64 {
+    let a = (angle + PI).rem_euclid(TAU) - PI;
+    if a < -PI { a + TAU } else { a }
+}
+
+/// One city, ready to be evaluated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreparedCity {
+    /// Its name.
+    pub name: String,
+    /// Azimuth from the observer, radians clockwise from north.
+    pub azimuth_rad: f64,
+    /// Ground distance of its centre, km.
+    pub distance_km: f64,
+    /// Height of the observer above the city's ground, km.
+    pub observer_height_km: f64,
+    /// Disk radius when it is integrated as a disk.
+    pub disk_radius_km: Option<f64>,
+    /// Its optics: emission, coefficients and the effects in use.
+    pub optics: Optics,
+}
+
+impl PreparedCity {
+    /// `city` of `scene` prepared with `effects`, integrated as a disk of its radius when
+    /// `as_disk`, else as a point.
+    pub fn new(scene: &Scene, city: &City, effects: Effects, as_disk: bool) -> PreparedCity {
+        let atmosphere = &scene.atmosphere;
+        let bearing = scene.bearing(city);
+        let f = city.f.unwrap_or(scene.emission.f);
+        let g = city.g.unwrap_or(scene.emission.g);
+        let emission = match city.output {
+            CityOutput::Population { population } => {
+                let lumens = city
+                    .lumens_per_person
+                    .unwrap_or(scene.emission.lumens_per_person);
+                Emission::from_total_output(lumens * population, f, g)
+            }
+            CityOutput::UpwardFlux { upward_flux_lm } => {
+                Emission::from_upward_flux(upward_flux_lm, f, g).unwrap_or(Emission {
+                    lambertian_cd: 0.0,
+                    psi4_cd: 0.0,
+                })
+            }
+        };
+        let earth = if effects.earth_curvature {
+            Earth::Curved {
+                sphere_radius_km: atmosphere.earth_radius_km + city.altitude_km,
+            }
+        } else {
+            Earth::Flat
+        };
+        let optics = Optics {
+            emission,
+            coefficients: atmosphere.coefficients_at(city.altitude_km, effects.aerosol_scattering),
+            aerosol_phase: atmosphere.aerosol_phase,
+            double_scattering: effects.double_scattering,
+            earth,
+            column_rule: ColumnRule::REFERENCE,
+            flat_top_km: atmosphere.flat_earth_top_km,
+        };
+        PreparedCity {
+            name: city.name.clone(),
+            azimuth_rad: bearing.azimuth_rad,
+            distance_km: bearing.distance_km,
+            observer_height_km: scene.observer.altitude_km - city.altitude_km,
+            disk_radius_km: as_disk.then_some(city.radius_km),
+            optics,
+        }
+    }
+
+    /// The element at the city's centre.
+    pub fn centre(&self) -> ElementPosition {
+        ElementPosition {
+            distance_km: self.distance_km,
+            observer_height_km: self.observer_height_km,
+        }
+    }
+
+    /// This city's line (or disk) integral in direction `dir`, cd km⁻².
+    pub fn integral(&self, dir: Direction, method: &Method) -> Integral {
+        if !dir.is_above_horizon() {
+            return Integral::default();
+        }
+        let zenith = dir.zenith_rad;
+        let beta = wrap_angle(dir.azimuth_rad - self.azimuth_rad);
+        let element = |rho: f64, alpha: f64| {
+            self.element_integral(zenith, wrap_angle(beta - alpha), rho, method)
+        };
+        match self.disk() {
+            None => element(self.distance_km, 0.0),
+            Some(disk) => match method {
+                Method::Reference(p) => disk.integrate_adaptive(beta, zenith, p.rel_tol, &element),
+                other => disk.integrate_fixed(beta, zenith, other.disk_rule(), &element),
+            },
+        }
+    }
+
+    /// The disk this city is integrated over, if it is extended.
+    pub fn disk(&self) -> Option<Disk> {
+        self.disk_radius_km.map(|radius_km| Disk {
+            centre_distance_km: self.distance_km,
+            radius_km,
+        })
+    }
+
+    /// The line integral (cd km⁻² per unit of the city's output) of one element of this city at
+    /// ground distance `rho_km`, seen at relative azimuth `beta_element` (radians) and `zenith`.
+    pub fn element_integral(
+        &self,
+        zenith: f64,
+        beta_element: f64,
+        rho_km: f64,
+        method: &Method,
+    ) -> Integral {
+        let position = ElementPosition {
+            distance_km: rho_km,
+            observer_height_km: self.observer_height_km,
+        };
+        let integrand = LineIntegrand::new(&self.optics, zenith, beta_element, position);
+        let context = LineContext {
+            zenith,
+            beta: beta_element,
+            position,
+        };
+        line_integral(method, &integrand, &context)
+    }
+}
