@@ -1,6 +1,7 @@
 //! Cameras: which direction each pixel looks in. All-sky (equidistant fisheye, zenith at the
 //! centre, north up, east left as seen from below), panorama (azimuth across, zenith angle down) and
-//! perspective (yaw, pitch, field of view).
+//! perspective (yaw, pitch, field of view); the way back, direction to pixel
+//! ([`Camera::position`]); and the [`Frame`], a window of an image of a camera.
 
 use crate::sky::Direction;
 use std::f64::consts::{FRAC_PI_2, TAU};
@@ -95,19 +96,7 @@ impl Camera {
             } => {
                 let focal = 0.5 * h / (0.5 * fov_deg.to_radians()).tan();
                 let (sx, sy) = (px - 0.5 * w, 0.5 * h - py);
-                let (yaw, pitch) = (yaw_deg.to_radians(), pitch_deg.to_radians());
-                // Camera basis in the local east-north-up frame.
-                let forward = [
-                    yaw.sin() * pitch.cos(),
-                    yaw.cos() * pitch.cos(),
-                    pitch.sin(),
-                ];
-                let right = [yaw.cos(), -yaw.sin(), 0.0];
-                let up = [
-                    -yaw.sin() * pitch.sin(),
-                    -yaw.cos() * pitch.sin(),
-                    pitch.cos(),
-                ];
+                let [forward, right, up] = perspective_basis(yaw_deg, pitch_deg);
                 let d: Vec<f64> = (0..3)
                     .map(|i| focal * forward[i] + sx * right[i] + sy * up[i])
                     .collect();
@@ -124,6 +113,170 @@ impl Camera {
                 })
             }
         }
+    }
+
+    /// Where `dir` appears in a width × height image, in continuous pixel coordinates (x right,
+    /// y down; the centre of pixel (x, y) is at (x + 0.5, y + 0.5)): the inverse of
+    /// [`Camera::direction`]. `None` when it is behind a perspective camera. The position may lie
+    /// outside the image.
+    pub fn position(&self, dir: Direction, width: usize, height: usize) -> Option<[f64; 2]> {
+        let (w, h) = (width as f64, height as f64);
+        match *self {
+            Camera::AllSky => {
+                // Radius ∝ zenith angle, north up, east left.
+                let radius = 0.5 * w.min(h);
+                let r = dir.zenith_rad / FRAC_PI_2;
+                let dx = -r * dir.azimuth_rad.sin();
+                let dy = r * dir.azimuth_rad.cos();
+                Some([0.5 * w + dx * radius, 0.5 * h - dy * radius])
+            }
+            Camera::Perspective {
+                yaw_deg,
+                pitch_deg,
+                fov_deg,
+            } => {
+                let focal = 0.5 * h / (0.5 * fov_deg.to_radians()).tan();
+                let [forward, right, up] = perspective_basis(yaw_deg, pitch_deg);
+                let (sz, cz) = dir.zenith_rad.sin_cos();
+                let d = [sz * dir.azimuth_rad.sin(), sz * dir.azimuth_rad.cos(), cz];
+                let dot = |a: [f64; 3]| a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
+                let f = dot(forward);
+                if f <= 1e-9 {
+                    return None;
+                }
+                Some([
+                    0.5 * w + focal * dot(right) / f,
+                    0.5 * h - focal * dot(up) / f,
+                ])
+            }
+            Camera::Panorama { top_zenith_deg } => {
+                let top = top_zenith_deg.to_radians();
+                Some([
+                    dir.azimuth_rad.rem_euclid(TAU) / TAU * w,
+                    (dir.zenith_rad - top) / (FRAC_PI_2 - top) * h,
+                ])
+            }
+        }
+    }
+}
+
+/// A perspective camera's forward, right and up vectors in the local east-north-up frame.
+fn perspective_basis(yaw_deg: f64, pitch_deg: f64) -> [[f64; 3]; 3] {
+    let (yaw, pitch) = (yaw_deg.to_radians(), pitch_deg.to_radians());
+    [
+        [
+            yaw.sin() * pitch.cos(),
+            yaw.cos() * pitch.cos(),
+            pitch.sin(),
+        ],
+        [yaw.cos(), -yaw.sin(), 0.0],
+        [
+            -yaw.sin() * pitch.sin(),
+            -yaw.cos() * pitch.sin(),
+            pitch.cos(),
+        ],
+    ]
+}
+
+/// What a render covers: the pixels `[x0, x0 + width) × [y0, y0 + height)` of a
+/// `virtual_width × virtual_height` image of `camera`. A whole image is the window at (0, 0) of
+/// its own size; a zoomed view is a window into a larger image, so that it renders only what it
+/// shows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// The camera.
+    pub camera: Camera,
+    /// Width of the whole (virtual) image, pixels.
+    pub virtual_width: usize,
+    /// Height of the whole (virtual) image, pixels.
+    pub virtual_height: usize,
+    /// Left edge of the window in the virtual image.
+    pub x0: usize,
+    /// Top edge of the window in the virtual image.
+    pub y0: usize,
+    /// Width of the window (the rendered image), pixels.
+    pub width: usize,
+    /// Height of the window (the rendered image), pixels.
+    pub height: usize,
+}
+
+impl Frame {
+    /// The whole width × height image of `camera`.
+    pub fn whole(camera: Camera, width: usize, height: usize) -> Frame {
+        Frame {
+            camera,
+            virtual_width: width,
+            virtual_height: height,
+            x0: 0,
+            y0: 0,
+            width,
+            height,
+        }
+    }
+
+    /// The same frame at 1/`scale` of the resolution (each side at least one pixel).
+    pub fn scaled(&self, scale: usize) -> Frame {
+        let s = scale.max(1);
+        let div = |v: usize| v.div_ceil(s).max(1);
+        Frame {
+            camera: self.camera,
+            virtual_width: div(self.virtual_width),
+            virtual_height: div(self.virtual_height),
+            x0: self.x0 / s,
+            y0: self.y0 / s,
+            width: div(self.width),
+            height: div(self.height),
+        }
+        .clamped()
+    }
+
+    fn clamped(mut self) -> Frame {
+        self.width = self.width.min(self.virtual_width);
+        self.height = self.height.min(self.virtual_height);
+        self.x0 = self.x0.min(self.virtual_width - self.width);
+        self.y0 = self.y0.min(self.virtual_height - self.height);
+        self
+    }
+
+    /// Pixels in the window.
+    pub fn pixels(&self) -> usize {
+        self.width * self.height
+    }
+
+    /// The direction through the centre of pixel (x, y) of the window, `None` off the sky.
+    pub fn direction(&self, x: usize, y: usize) -> Option<Direction> {
+        self.camera
+            .direction(
+                self.x0 + x,
+                self.y0 + y,
+                self.virtual_width,
+                self.virtual_height,
+            )
+            .filter(Direction::is_above_horizon)
+    }
+
+    /// The direction at a continuous position (u, v) in [0, 1]² of the window (0, 0 = top left).
+    pub fn direction_at(&self, u: f64, v: f64) -> Option<Direction> {
+        if !(0.0..=1.0).contains(&u) || !(0.0..=1.0).contains(&v) {
+            return None;
+        }
+        let x = ((u * self.width as f64) as usize).min(self.width.saturating_sub(1));
+        let y = ((v * self.height as f64) as usize).min(self.height.saturating_sub(1));
+        self.direction(x, y)
+    }
+
+    /// Where `dir` appears in the window, as a continuous position (u, v) in [0, 1]² (0, 0 = top
+    /// left); `None` when it is behind the camera, below the horizon or outside the window.
+    pub fn position_of(&self, dir: Direction) -> Option<[f64; 2]> {
+        if !dir.is_above_horizon() {
+            return None;
+        }
+        let [px, py] = self
+            .camera
+            .position(dir, self.virtual_width, self.virtual_height)?;
+        let u = (px - self.x0 as f64) / self.width as f64;
+        let v = (py - self.y0 as f64) / self.height as f64;
+        ((0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v)).then_some([u, v])
     }
 }
 

@@ -37,7 +37,7 @@ pub mod tables;
 pub mod units;
 
 pub use atmosphere::{AerosolPhase, Atmosphere, KReference};
-pub use camera::Camera;
+pub use camera::{Camera, Frame};
 pub use error::{OutputError, Problem, SceneError};
 pub use methods::Method;
 pub use plan::RenderPlan;

@@ -23,77 +23,53 @@ use skyglow_core::{Camera, Method, Sky};
 use std::collections::HashMap;
 use std::time::Instant;
 
-/// Which part of which image to render: a window of a larger (virtual) image, so that a zoomed
-/// view renders only what it shows. A whole image is the window at (0, 0) of its own size.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Frame {
-    /// The camera.
-    pub camera: Camera,
-    /// Width of the whole (virtual) image, pixels.
-    pub virtual_width: usize,
-    /// Height of the whole (virtual) image, pixels.
-    pub virtual_height: usize,
-    /// Left edge of the window in the virtual image.
-    pub x0: usize,
-    /// Top edge of the window in the virtual image.
-    pub y0: usize,
-    /// Width of the window (the rendered image), pixels.
-    pub width: usize,
-    /// Height of the window (the rendered image), pixels.
-    pub height: usize,
-}
+/// Which part of which image to render: the core's [`Frame`] (a window of a larger, virtual
+/// image, so that a zoomed view renders only what it shows).
+pub use skyglow_core::Frame;
 
-impl Frame {
-    /// The whole width × height image of `camera`.
-    pub fn whole(camera: Camera, width: usize, height: usize) -> Frame {
-        Frame {
-            camera,
-            virtual_width: width,
-            virtual_height: height,
-            x0: 0,
-            y0: 0,
-            width,
-            height,
-        }
+/// `frame` in the shader's 32-bit layout, or why it cannot be rendered.
+fn gpu_frame(frame: Frame) -> Result<GpuFrame, GpuError> {
+    let bad = |m: String| Err(GpuError::InvalidFrame(m));
+    if frame.width == 0 || frame.height == 0 {
+        return bad(format!("{}x{} has no pixels", frame.width, frame.height));
     }
-
-    fn to_gpu(self) -> Result<GpuFrame, GpuError> {
-        let bad = |m: String| Err(GpuError::InvalidFrame(m));
-        if self.width == 0 || self.height == 0 {
-            return bad(format!("{}x{} has no pixels", self.width, self.height));
-        }
-        if self.x0 + self.width > self.virtual_width || self.y0 + self.height > self.virtual_height
-        {
-            return bad(format!(
-                "the window {}x{} at ({}, {}) does not fit in the {}x{} image",
-                self.width, self.height, self.x0, self.y0, self.virtual_width, self.virtual_height
-            ));
-        }
-        let to_u32 = |v: usize| u32::try_from(v).ok();
-        match (
-            to_u32(self.virtual_width),
-            to_u32(self.virtual_height),
-            to_u32(self.x0),
-            to_u32(self.y0),
-            to_u32(self.width),
-            to_u32(self.height),
-            self.width.checked_mul(self.height).and_then(to_u32),
-        ) {
-            (Some(vw), Some(vh), Some(x0), Some(y0), Some(w), Some(h), Some(_)) => Ok(GpuFrame {
-                virtual_width: vw,
-                virtual_height: vh,
-                x0,
-                y0,
-                width: w,
-                height: h,
-                tile_first_pixel: 0,
-                tile_pixels: 0,
-            }),
-            _ => bad(format!(
-                "{}x{} is too large for 32-bit pixel indices",
-                self.virtual_width, self.virtual_height
-            )),
-        }
+    if frame.x0 + frame.width > frame.virtual_width
+        || frame.y0 + frame.height > frame.virtual_height
+    {
+        return bad(format!(
+            "the window {}x{} at ({}, {}) does not fit in the {}x{} image",
+            frame.width,
+            frame.height,
+            frame.x0,
+            frame.y0,
+            frame.virtual_width,
+            frame.virtual_height
+        ));
+    }
+    let to_u32 = |v: usize| u32::try_from(v).ok();
+    match (
+        to_u32(frame.virtual_width),
+        to_u32(frame.virtual_height),
+        to_u32(frame.x0),
+        to_u32(frame.y0),
+        to_u32(frame.width),
+        to_u32(frame.height),
+        frame.width.checked_mul(frame.height).and_then(to_u32),
+    ) {
+        (Some(vw), Some(vh), Some(x0), Some(y0), Some(w), Some(h), Some(_)) => Ok(GpuFrame {
+            virtual_width: vw,
+            virtual_height: vh,
+            x0,
+            y0,
+            width: w,
+            height: h,
+            tile_first_pixel: 0,
+            tile_pixels: 0,
+        }),
+        _ => bad(format!(
+            "{}x{} is too large for 32-bit pixel indices",
+            frame.virtual_width, frame.virtual_height
+        )),
     }
 }
 
@@ -436,7 +412,7 @@ impl GpuRenderer {
     ) -> Result<Option<(Rendered, GpuTiming)>, GpuError> {
         let started = Instant::now();
         let prepared = self.prepared.ok_or(GpuError::NotPrepared)?;
-        let mut gpu_frame = frame.to_gpu()?;
+        let mut gpu_frame = gpu_frame(*frame)?;
         let pixel_bytes = std::mem::size_of::<GpuPixel>() as u64;
         let item_bytes =
             u64::from(prepared.items_per_pixel) * std::mem::size_of::<GpuItem>() as u64;

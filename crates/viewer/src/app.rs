@@ -7,14 +7,13 @@ use crate::display::{DisplayMode, Scale, colourize};
 use crate::map::{self, MapState};
 use crate::screenshot::{self, ScreenshotPlan, Sidecar};
 use crate::state::{CityEdit, Effect, ExportKind, MessageKind, ViewerState};
-use crate::view::{
-    CameraKind, FrameSpec, MAX_ALLSKY_ZOOM, MAX_FOV_DEG, MIN_FOV_DEG, MIN_PITCH_DEG,
-};
+use crate::view::{CameraKind, MAX_ALLSKY_ZOOM, MAX_FOV_DEG, MIN_FOV_DEG, MIN_PITCH_DEG};
 use crate::worker::{RenderRequest, RenderWorker};
 use eframe::egui::{
     self, Align2, Color32, ColorImage, FontId, Pos2, Rect, RichText, Sense, Stroke, TextureHandle,
     TextureOptions, Vec2,
 };
+use skyglow_core::Frame;
 use skyglow_core::methods::METHOD_NAMES;
 use skyglow_core::plan::CityModel;
 use skyglow_core::scene::CityPosition;
@@ -127,7 +126,7 @@ pub struct ViewerApp {
     pinned: Option<Direction>,
     render_scale: f32,
     /// The sky view's rectangle (points) and the full-resolution frame it shows.
-    sky: Option<(Rect, FrameSpec)>,
+    sky: Option<(Rect, Frame)>,
     exports: Vec<Receiver<Result<String, String>>>,
     options: AppOptions,
     shot: Option<ShotJob>,
@@ -246,7 +245,7 @@ impl ViewerApp {
         }
     }
 
-    fn submit_if_changed(&mut self, frame: FrameSpec) {
+    fn submit_if_changed(&mut self, frame: Frame) {
         let request = self.state.render_request(frame);
         if self.submitted.as_ref() != Some(&request)
             && let Some(worker) = &mut self.worker

@@ -4,8 +4,8 @@
 //! renderer of `skyglow-gpu` plugs in as another [`Backend`] on eframe's wgpu device, where
 //! skyglow-gpu's backend policy picks it (see [`select_backend`]).
 
-use crate::view::FrameSpec;
 use rayon::prelude::*;
+use skyglow_core::Frame;
 use skyglow_core::sky::Direction;
 use skyglow_core::tables::FastSky;
 use skyglow_core::{Image, Method, Rendered, Sky};
@@ -46,14 +46,14 @@ pub trait PreparedSky: Send + Sync {
     fn estimated_error(&self) -> Option<f64>;
 
     /// Render `frame`; `Ok(None)` when `cancelled` said so before the end.
-    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Result<Option<Rendered>, String>;
+    fn render(&self, frame: &Frame, cancelled: Cancelled) -> Result<Option<Rendered>, String>;
 }
 
 /// Render `frame` row by row in parallel with `luminance` (cd/m² and evaluations per direction),
 /// stopping between rows once `cancelled` says so. Like `skyglow_core::render::render_with`, but
 /// over a window of a larger image and stoppable, so that a stale frame costs a row per thread.
 pub fn render_rows(
-    frame: &FrameSpec,
+    frame: &Frame,
     cancelled: Cancelled,
     luminance: impl Fn(Direction) -> (f64, u64) + Sync,
 ) -> Option<Rendered> {
@@ -153,7 +153,7 @@ impl PreparedSky for Direct {
         None
     }
 
-    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Result<Option<Rendered>, String> {
+    fn render(&self, frame: &Frame, cancelled: Cancelled) -> Result<Option<Rendered>, String> {
         Ok(run_in(&self.pool, || {
             render_rows(frame, cancelled, |dir| {
                 let e = self.sky.eval(dir, &self.method);
@@ -182,7 +182,7 @@ impl PreparedSky for Tables {
         Some(self.tables.estimated_error())
     }
 
-    fn render(&self, frame: &FrameSpec, cancelled: Cancelled) -> Result<Option<Rendered>, String> {
+    fn render(&self, frame: &Frame, cancelled: Cancelled) -> Result<Option<Rendered>, String> {
         Ok(run_in(&self.pool, || {
             render_rows(frame, cancelled, |dir| self.tables.luminance(dir))
         }))
@@ -298,9 +298,8 @@ fn gpu_backend(
 #[cfg(feature = "gpu")]
 pub mod gpu {
     use super::{Backend, Cancelled, CpuBackend, Preparation, PreparedSky};
-    use crate::view::FrameSpec;
-    use skyglow_core::{Method, Rendered, Sky};
-    use skyglow_gpu::{Frame, GpuContext, GpuRenderer};
+    use skyglow_core::{Frame, Method, Rendered, Sky};
+    use skyglow_gpu::{GpuContext, GpuRenderer};
     use std::sync::{Arc, Mutex};
 
     /// The renderer, shared by the backend and the sky it prepared last.
@@ -369,26 +368,13 @@ pub mod gpu {
             None
         }
 
-        fn render(
-            &self,
-            frame: &FrameSpec,
-            cancelled: Cancelled,
-        ) -> Result<Option<Rendered>, String> {
-            let gpu_frame = Frame {
-                camera: frame.camera,
-                virtual_width: frame.virtual_width,
-                virtual_height: frame.virtual_height,
-                x0: frame.x0,
-                y0: frame.y0,
-                width: frame.width,
-                height: frame.height,
-            };
+        fn render(&self, frame: &Frame, cancelled: Cancelled) -> Result<Option<Rendered>, String> {
             let mut renderer = self
                 .renderer
                 .lock()
                 .map_err(|_| "the GPU renderer was poisoned".to_string())?;
             renderer
-                .render_frame(&gpu_frame, &|_, _| {}, &|| cancelled())
+                .render_frame(frame, &|_, _| {}, &|| cancelled())
                 .map(|r| r.map(|(rendered, _timing)| rendered))
                 .map_err(|e| e.to_string())
         }
@@ -434,7 +420,7 @@ mod tests {
             .prepare(&sky, &method)
             .expect("prepared");
         let got = prepared
-            .render(&FrameSpec::whole(camera, 24, 20), &|| false)
+            .render(&Frame::whole(camera, 24, 20), &|| false)
             .expect("rendered")
             .expect("not cancelled");
         assert_eq!(got.image, expected.image);
@@ -446,7 +432,7 @@ mod tests {
         // A loose tolerance keeps the table build short.
         let method = Method::Fast(FastParams { tolerance: 0.1 });
         let camera = Camera::AllSky;
-        let frame = FrameSpec::whole(camera, 20, 20);
+        let frame = Frame::whole(camera, 20, 20);
         let expected = skyglow_core::render(&sky, &camera, 20, 20, &method, &|_, _| {});
         let build = CpuBackend::default()
             .slow_preparation(&sky, &method)
@@ -495,7 +481,7 @@ mod tests {
         let prepared = CpuBackend::default()
             .prepare(&sky, &method)
             .expect("prepared");
-        let frame = FrameSpec::whole(Camera::AllSky, 16, 16);
+        let frame = Frame::whole(Camera::AllSky, 16, 16);
         assert!(
             prepared
                 .render(&frame, &|| true)

@@ -3,8 +3,9 @@
 //! its knob, the latest render and the messages. The window only reads it and calls its methods.
 
 use crate::display::{DisplayMode, DisplaySettings};
-use crate::view::{FrameSpec, SkyView};
+use crate::view::SkyView;
 use crate::worker::{FrameReport, PreparedReport, ProbeReport, RenderRequest, WorkerEvent};
+use skyglow_core::Frame;
 use skyglow_core::methods::{FastParams, PaperParams, ReferenceParams, UniformParams};
 use skyglow_core::output::write_exr;
 use skyglow_core::scene::{CityOutput, CityPosition};
@@ -522,7 +523,7 @@ impl ViewerState {
     }
 
     /// What the worker should render for a frame.
-    pub fn render_request(&self, frame: FrameSpec) -> RenderRequest {
+    pub fn render_request(&self, frame: Frame) -> RenderRequest {
         RenderRequest {
             scene: self.scene.clone(),
             scene_revision: self.revision,
@@ -793,7 +794,7 @@ mod tests {
 
     /// A small panorama of what the state would render (the worker's path, run here directly).
     fn render(state: &ViewerState) -> Image {
-        let frame = FrameSpec::whole(
+        let frame = Frame::whole(
             Camera::Panorama {
                 top_zenith_deg: 60.0,
             },
@@ -1062,7 +1063,7 @@ mod tests {
             backend: "cpu".into(),
             scale: 1,
             is_final: true,
-            frame: FrameSpec::whole(Camera::AllSky, image.width, image.height),
+            frame: Frame::whole(Camera::AllSky, image.width, image.height),
             image: image.clone(),
             evaluations: 0,
             render_time: std::time::Duration::ZERO,
@@ -1115,7 +1116,7 @@ mod tests {
                 backend: "cpu".into(),
                 scale: if is_final { 1 } else { 8 },
                 is_final,
-                frame: FrameSpec::whole(Camera::AllSky, 1, 1),
+                frame: Frame::whole(Camera::AllSky, 1, 1),
                 image: Image {
                     width: 1,
                     height: 1,

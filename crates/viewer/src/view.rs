@@ -1,8 +1,7 @@
-//! The sky view: which camera, how it is turned and zoomed, and the mapping between the pixels of
-//! a frame and directions in the sky, both ways (the core maps pixels to directions only).
+//! The sky view: which camera, how it is turned and zoomed, and the frame it shows (the core's
+//! `Frame`, which maps its pixels to directions in the sky and back).
 
-use skyglow_core::{Camera, Direction};
-use std::f64::consts::{FRAC_PI_2, TAU};
+use skyglow_core::{Camera, Frame};
 
 /// The cameras the viewer offers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,10 +87,10 @@ impl SkyView {
     }
 
     /// The frame to render for a view of `width` × `height` pixels.
-    pub fn frame(&self, width: usize, height: usize) -> FrameSpec {
+    pub fn frame(&self, width: usize, height: usize) -> Frame {
         let (width, height) = (width.max(1), height.max(1));
         match self.kind {
-            CameraKind::Perspective => FrameSpec::whole(self.camera(), width, height),
+            CameraKind::Perspective => Frame::whole(self.camera(), width, height),
             CameraKind::AllSky => {
                 let vw = ((width as f64 * self.zoom).round() as usize).max(width);
                 let vh = ((height as f64 * self.zoom).round() as usize).max(height);
@@ -104,7 +103,7 @@ impl SkyView {
                 let y0 = (cy - 0.5 * height as f64)
                     .round()
                     .clamp(0.0, (vh - height) as f64);
-                FrameSpec {
+                Frame {
                     camera: Camera::AllSky,
                     virtual_width: vw,
                     virtual_height: vh,
@@ -167,157 +166,10 @@ impl SkyView {
     }
 }
 
-/// What a render covers: the pixels `[x0, x0 + width) × [y0, y0 + height)` of a
-/// `virtual_width × virtual_height` image of `camera`. A whole image is the window at (0, 0) of
-/// its own size; a zoomed all-sky view is a window into a larger image.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrameSpec {
-    /// The camera.
-    pub camera: Camera,
-    /// Width of the whole (virtual) image, pixels.
-    pub virtual_width: usize,
-    /// Height of the whole (virtual) image, pixels.
-    pub virtual_height: usize,
-    /// Left edge of the window in the virtual image.
-    pub x0: usize,
-    /// Top edge of the window in the virtual image.
-    pub y0: usize,
-    /// Width of the window (the rendered image), pixels.
-    pub width: usize,
-    /// Height of the window (the rendered image), pixels.
-    pub height: usize,
-}
-
-impl FrameSpec {
-    /// The whole width × height image of `camera`.
-    pub fn whole(camera: Camera, width: usize, height: usize) -> Self {
-        FrameSpec {
-            camera,
-            virtual_width: width,
-            virtual_height: height,
-            x0: 0,
-            y0: 0,
-            width,
-            height,
-        }
-    }
-
-    /// The same frame at 1/`scale` of the resolution (each side at least one pixel).
-    pub fn scaled(&self, scale: usize) -> Self {
-        let s = scale.max(1);
-        let div = |v: usize| v.div_ceil(s).max(1);
-        FrameSpec {
-            camera: self.camera,
-            virtual_width: div(self.virtual_width),
-            virtual_height: div(self.virtual_height),
-            x0: self.x0 / s,
-            y0: self.y0 / s,
-            width: div(self.width),
-            height: div(self.height),
-        }
-        .clamped()
-    }
-
-    fn clamped(mut self) -> Self {
-        self.width = self.width.min(self.virtual_width);
-        self.height = self.height.min(self.virtual_height);
-        self.x0 = self.x0.min(self.virtual_width - self.width);
-        self.y0 = self.y0.min(self.virtual_height - self.height);
-        self
-    }
-
-    /// Pixels in the window.
-    pub fn pixels(&self) -> usize {
-        self.width * self.height
-    }
-
-    /// The direction through the centre of pixel (x, y) of the window, `None` off the sky.
-    pub fn direction(&self, x: usize, y: usize) -> Option<Direction> {
-        self.camera
-            .direction(
-                self.x0 + x,
-                self.y0 + y,
-                self.virtual_width,
-                self.virtual_height,
-            )
-            .filter(Direction::is_above_horizon)
-    }
-
-    /// The direction at a continuous position (u, v) in [0, 1]² of the window (0, 0 = top left).
-    pub fn direction_at(&self, u: f64, v: f64) -> Option<Direction> {
-        if !(0.0..=1.0).contains(&u) || !(0.0..=1.0).contains(&v) {
-            return None;
-        }
-        let x = ((u * self.width as f64) as usize).min(self.width.saturating_sub(1));
-        let y = ((v * self.height as f64) as usize).min(self.height.saturating_sub(1));
-        self.direction(x, y)
-    }
-
-    /// Where `dir` appears in the window, as a continuous position (u, v) in [0, 1]² (0, 0 = top
-    /// left); `None` when it is behind the camera, below the horizon or outside the window.
-    pub fn position_of(&self, dir: Direction) -> Option<[f64; 2]> {
-        if !dir.is_above_horizon() {
-            return None;
-        }
-        let (w, h) = (self.virtual_width as f64, self.virtual_height as f64);
-        let (px, py) = match self.camera {
-            Camera::AllSky => {
-                // Inverse of the core's equidistant fisheye: radius ∝ zenith angle, east left.
-                let radius = 0.5 * w.min(h);
-                let r = dir.zenith_rad / FRAC_PI_2;
-                let dx = -r * dir.azimuth_rad.sin();
-                let dy = r * dir.azimuth_rad.cos();
-                (0.5 * w + dx * radius, 0.5 * h - dy * radius)
-            }
-            Camera::Perspective {
-                yaw_deg,
-                pitch_deg,
-                fov_deg,
-            } => {
-                // The camera basis of `skyglow_core::camera::Camera::direction`, inverted there:
-                // the round-trip tests below hold the two together.
-                let focal = 0.5 * h / (0.5 * fov_deg.to_radians()).tan();
-                let (yaw, pitch) = (yaw_deg.to_radians(), pitch_deg.to_radians());
-                let forward = [
-                    yaw.sin() * pitch.cos(),
-                    yaw.cos() * pitch.cos(),
-                    pitch.sin(),
-                ];
-                let right = [yaw.cos(), -yaw.sin(), 0.0];
-                let up = [
-                    -yaw.sin() * pitch.sin(),
-                    -yaw.cos() * pitch.sin(),
-                    pitch.cos(),
-                ];
-                let (sz, cz) = dir.zenith_rad.sin_cos();
-                let d = [sz * dir.azimuth_rad.sin(), sz * dir.azimuth_rad.cos(), cz];
-                let dot = |a: [f64; 3]| a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
-                let f = dot(forward);
-                if f <= 1e-9 {
-                    return None;
-                }
-                (
-                    0.5 * w + focal * dot(right) / f,
-                    0.5 * h - focal * dot(up) / f,
-                )
-            }
-            Camera::Panorama { top_zenith_deg } => {
-                let top = top_zenith_deg.to_radians();
-                (
-                    dir.azimuth_rad.rem_euclid(TAU) / TAU * w,
-                    (dir.zenith_rad - top) / (FRAC_PI_2 - top) * h,
-                )
-            }
-        };
-        let u = (px - self.x0 as f64) / self.width as f64;
-        let v = (py - self.y0 as f64) / self.height as f64;
-        ((0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v)).then_some([u, v])
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use skyglow_core::Direction;
 
     fn angle_between(a: Direction, b: Direction) -> f64 {
         let v = |d: Direction| {
@@ -332,7 +184,7 @@ mod tests {
     }
 
     /// position_of is the inverse of the core's pixel → direction mapping, to within a pixel.
-    fn check_round_trip(frame: FrameSpec) {
+    fn check_round_trip(frame: Frame) {
         let mut checked = 0;
         for y in (0..frame.height).step_by(7) {
             for x in (0..frame.width).step_by(7) {

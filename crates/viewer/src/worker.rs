@@ -4,7 +4,7 @@
 //! runs on a thread of its own meanwhile; the worker switches to it when it is ready.
 
 use crate::backend::{Backend, Preparation, PreparedSky};
-use crate::view::FrameSpec;
+use skyglow_core::Frame;
 use skyglow_core::methods::ReferenceParams;
 use skyglow_core::{Image, Method, RenderPlan, Scene, Sky};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -23,7 +23,7 @@ pub struct RenderRequest {
     /// The method and its knob.
     pub method: Method,
     /// The full-resolution frame.
-    pub frame: FrameSpec,
+    pub frame: Frame,
 }
 
 /// A sky was prepared (quickly, or slowly in the background) for a scene revision and method.
@@ -61,7 +61,7 @@ pub struct FrameReport {
     /// Whether this is the full-resolution level (the last).
     pub is_final: bool,
     /// The frame of this level.
-    pub frame: FrameSpec,
+    pub frame: Frame,
     /// The image (cd/m²).
     pub image: Image,
     /// Integrand evaluations of this level.
@@ -619,7 +619,7 @@ impl Worker {
     }
 
     /// Check a few pixels of the final image against the reference method.
-    fn probe(&self, sky: &Sky, generation: u64, frame: &FrameSpec, image: &Image) {
+    fn probe(&self, sky: &Sky, generation: u64, frame: &Frame, image: &Image) {
         // 1e-6 is ample to measure errors near the 1e-2 of a fast render, and much quicker than 1e-8.
         let reference = Method::Reference(ReferenceParams { rel_tol: 1e-6 });
         let (mut max, mut sum, mut n) = (0.0f64, 0.0f64, 0usize);
@@ -672,7 +672,7 @@ mod tests {
         );
     }
 
-    fn request(frame: FrameSpec, revision: u64, method: &str) -> RenderRequest {
+    fn request(frame: Frame, revision: u64, method: &str) -> RenderRequest {
         RenderRequest {
             scene: Scene::default(),
             scene_revision: revision,
@@ -725,9 +725,9 @@ mod tests {
     #[test]
     fn worker_refines_to_full_resolution_and_drops_overtaken_requests() {
         let mut worker = spawn();
-        let big = FrameSpec::whole(Camera::AllSky, 96, 96);
+        let big = Frame::whole(Camera::AllSky, 96, 96);
         let first = worker.submit(request(big, 1, "uniform"));
-        let small = FrameSpec::whole(Camera::AllSky, 40, 30);
+        let small = Frame::whole(Camera::AllSky, 40, 30);
         let second = worker.submit(request(small, 1, "uniform"));
         let events = wait_until(&worker, is_final_of(second));
         let frames = frames(&events);
@@ -757,7 +757,7 @@ mod tests {
     #[test]
     fn a_camera_change_reuses_the_prepared_sky_and_a_scene_change_prepares_again() {
         let mut worker = spawn();
-        let frame = FrameSpec::whole(Camera::AllSky, 24, 24);
+        let frame = Frame::whole(Camera::AllSky, 24, 24);
         let prepared = |events: &[WorkerEvent]| {
             events
                 .iter()
@@ -766,7 +766,7 @@ mod tests {
         };
         let g1 = worker.submit(request(frame, 1, "paper"));
         assert_eq!(prepared(&wait_until(&worker, is_final_of(g1))), 1);
-        let moved = FrameSpec::whole(Camera::from_name("perspective").expect("camera"), 24, 24);
+        let moved = Frame::whole(Camera::from_name("perspective").expect("camera"), 24, 24);
         let g2 = worker.submit(request(moved, 1, "paper"));
         assert_eq!(prepared(&wait_until(&worker, is_final_of(g2))), 0);
         let g3 = worker.submit(request(moved, 2, "paper"));
@@ -776,7 +776,7 @@ mod tests {
     #[test]
     fn the_fast_method_switches_to_its_tables_once_they_are_built() {
         let mut worker = spawn();
-        let frame = FrameSpec::whole(Camera::AllSky, 32, 32);
+        let frame = Frame::whole(Camera::AllSky, 32, 32);
         let g = worker.submit(request(frame, 1, "fast"));
         let events = wait_until(
             &worker,
@@ -805,7 +805,7 @@ mod tests {
         let scales: Vec<usize> = f.iter().map(|f| f.scale).collect();
         assert!(scales.windows(2).all(|w| w[1] < w[0]), "{scales:?}");
         // The next view of the same sky renders from the tables.
-        let moved = FrameSpec::whole(Camera::from_name("perspective").expect("camera"), 32, 32);
+        let moved = Frame::whole(Camera::from_name("perspective").expect("camera"), 32, 32);
         let g2 = worker.submit(request(moved, 1, "fast"));
         let events = wait_until(&worker, is_final_of(g2));
         let last = frames(&events).pop().expect("a frame").clone();
