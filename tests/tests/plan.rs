@@ -3,10 +3,11 @@
 //! documented ones, a forced effect is honoured, and what it drops is not computed.
 
 use rayon::prelude::*;
+use skyglow_core::compare::{ERROR_FLOOR_CD_M2, ErrorStats};
 use skyglow_core::methods::FastParams;
 use skyglow_core::plan::{CityModel, Views};
 use skyglow_core::scene::{City, EffectSetting, Scene};
-use skyglow_core::{Camera, Method, RenderPlan, Sky};
+use skyglow_core::{Camera, Evaluation, Method, RenderPlan, Sky};
 
 const SIZE: usize = 32;
 
@@ -24,7 +25,7 @@ fn plan_error(scene: &Scene, camera: &Camera) -> (f64, u64, u64, RenderPlan) {
     let pixels: Vec<(usize, usize)> = (0..SIZE)
         .flat_map(|y| (0..SIZE).map(move |x| (x, y)))
         .collect();
-    let rows: Vec<(f64, u64, u64)> = pixels
+    let rows: Vec<(Evaluation, Evaluation)> = pixels
         .par_iter()
         .filter_map(|&(x, y)| {
             let d = camera.direction(x, y, SIZE, SIZE)?;
@@ -33,19 +34,17 @@ fn plan_error(scene: &Scene, camera: &Camera) -> (f64, u64, u64, RenderPlan) {
             }
             let a = auto.eval(d, &method);
             let b = all.eval(d, &method);
-            let floor = skyglow_core::compare::ERROR_FLOOR_CD_M2;
-            let rel = if b.luminance_cd_m2 > floor {
-                (a.luminance_cd_m2 - b.luminance_cd_m2).abs() / b.luminance_cd_m2
-            } else {
-                0.0
-            };
-            Some((rel, a.evaluations, b.evaluations))
+            Some((a, b))
         })
         .collect();
-    let worst = rows.iter().map(|r| r.0).fold(0.0, f64::max);
-    let (ea, eb) = rows
+    let (auto_image, all_image): (Vec<f64>, Vec<f64>) = rows
         .iter()
-        .fold((0, 0), |acc, r| (acc.0 + r.1, acc.1 + r.2));
+        .map(|(a, b)| (a.luminance_cd_m2, b.luminance_cd_m2))
+        .unzip();
+    let worst = ErrorStats::compare(&auto_image, &all_image, ERROR_FLOOR_CD_M2).max;
+    let (ea, eb) = rows.iter().fold((0, 0), |acc, (a, b)| {
+        (acc.0 + a.evaluations, acc.1 + b.evaluations)
+    });
     (worst, ea, eb, plan)
 }
 

@@ -360,13 +360,13 @@ fn the_backends_follow_the_policy_and_say_why() {
         read_luminance(&dir.path().join("gpu.exr")),
     );
     assert_eq!(c.len(), g.len());
-    let floor = 1.719e-7_f32;
-    let worst = c
-        .iter()
-        .zip(&g)
-        .filter(|(a, _)| **a > floor)
-        .map(|(a, b)| ((a - b) / a).abs())
-        .fold(0.0f32, f32::max);
+    let wide = |v: &[f32]| v.iter().map(|&x| f64::from(x)).collect::<Vec<f64>>();
+    let worst = skyglow_core::compare::ErrorStats::compare(
+        &wide(&g),
+        &wide(&c),
+        skyglow_core::compare::ERROR_FLOOR_CD_M2,
+    )
+    .max;
     println!("gpu against cpu, paper at 40x40: max relative difference {worst:.2e}");
     assert!(
         worst < 1e-2,

@@ -6,10 +6,10 @@
 //! `cargo run --release -p skyglow-gpu --example gpu_bench -- [WIDTHxHEIGHT] [scene ...]`
 //! (scenes: default, hard, hard-flat; default size 64x64).
 
+use skyglow_core::compare::compare_images;
 use skyglow_core::plan::RenderPlan;
 use skyglow_core::render::{Evaluator, no_progress, render_with};
 use skyglow_core::{Camera, Method, Scene, Sky};
-use skyglow_gpu::parity::compare_images;
 use skyglow_gpu::scenes::{hard_flat_scene, hard_method, hard_scene, horizon_camera};
 use skyglow_gpu::{GpuContext, GpuRenderer};
 use std::time::Instant;

@@ -34,7 +34,6 @@ pub mod context;
 pub mod error;
 pub mod harness;
 pub mod layout;
-pub mod parity;
 mod plumbing;
 pub mod renderer;
 pub mod scenes;

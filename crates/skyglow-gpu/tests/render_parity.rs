@@ -10,11 +10,11 @@
 mod common;
 
 use common::{core_render_right_limit, gpu};
+use skyglow_core::compare::{ImageErrors, compare_images};
 use skyglow_core::plan::RenderPlan;
 use skyglow_core::render::{Evaluator, no_progress, render_with};
 use skyglow_core::scene::City;
 use skyglow_core::{Camera, EffectSetting, Method, Scene, Sky};
-use skyglow_gpu::parity::{ParityStats, compare_images};
 use skyglow_gpu::scenes::{hard_flat_scene, hard_method, hard_scene, horizon_camera};
 use skyglow_gpu::{Frame, GpuRenderer, RendererOptions};
 
@@ -204,7 +204,7 @@ fn parity(scene_name: &str, method_name: &str) -> Result<String, String> {
     Ok(line)
 }
 
-fn check(stats: &ParityStats, t: &Tolerance) -> Result<(), String> {
+fn check(stats: &ImageErrors, t: &Tolerance) -> Result<(), String> {
     if stats.mask_mismatches > 0 {
         return Err(format!(
             "{} pixels differ in the sky mask",
