@@ -183,7 +183,7 @@ fn check(text: &str, directions: &[(f64, f64)], pick: usize) -> Result<(), TestC
         .collect();
     let plan = RenderPlan::new(&scene, &Views::Directions(dirs.clone()));
     prop_assert!(plan.estimated_error().is_finite() && plan.estimated_error() >= 0.0);
-    let sky = Sky::with_plan(&scene, plan);
+    let sky = Sky::prepare(&scene, &plan);
     let all = methods(&scene);
     let method = &all[pick % all.len()];
     for &dir in &dirs {
