@@ -729,7 +729,13 @@ mod tests {
         let first = worker.submit(request(big, 1, "uniform"));
         let small = Frame::whole(Camera::AllSky, 40, 30);
         let second = worker.submit(request(small, 1, "uniform"));
-        let events = wait_until(&worker, is_final_of(second));
+        // The final frame of a per-pixel method is checked against the reference: its probe report
+        // comes after the final frame, so waiting for it sees every frame (waiting for the final
+        // frame first could drop a report that came in the same poll, and then wait forever).
+        let events = wait_until(
+            &worker,
+            |e| matches!(e, WorkerEvent::Probes(p) if p.generation == second),
+        );
         let frames = frames(&events);
         assert!(
             frames.iter().all(|f| f.generation != first || !f.is_final),
@@ -747,11 +753,7 @@ mod tests {
             "coarse to fine: {current:?}"
         );
         assert_eq!(current.last(), Some(&1));
-        // The final frame of a per-pixel method is checked against the reference.
-        wait_until(
-            &worker,
-            |e| matches!(e, WorkerEvent::Probes(p) if p.generation == second),
-        );
+        assert!(frames.iter().any(|f| f.generation == second && f.is_final));
     }
 
     #[test]
