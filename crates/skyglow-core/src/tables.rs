@@ -8,9 +8,10 @@
 //! on an even grid in (w(β), w(e)) is then accurate to the tolerance with a few hundred to a few
 //! thousand nodes per city, against hundreds of integrand evaluations per pixel otherwise.
 //! Within a few θ0 of a point city's direction the table is bypassed and the line integral is
-//! evaluated directly (the sinh rule of `methods::fast`). Each table checks itself at cell centres
-//! against the direct rule and is refined until the check meets the tolerance; the worst check is
-//! the table's error estimate.
+//! evaluated directly (the sinh rule of `methods::fast`). Each table checks itself at a quarter
+//! point of half its cells (and its first rows, and the strip above the direct band) against the
+//! direct rule and is refined until the check meets the tolerance; the worst check is the table's
+//! error estimate (docs/tolerance.md).
 //!
 //! A disk city's node is a disk integral, hundreds of elements' line integrals. Each row of its
 //! table shares one element kernel (`crate::kernel`: every element's integral at that zenith angle,
@@ -511,8 +512,8 @@ impl CityTable {
         Some(((self.interpolate(beta, above_table_edge)).exp() - self.floor).max(0.0))
     }
 
-    /// The relative error of the interpolation at the centres of a spread of cells, against the
-    /// direct rule (in the faint band, relative to the band's top), after the elevation above the
+    /// The relative error of the interpolation at a quarter point of a spread of cells (and in the
+    /// strip above the direct band), against the direct rule (in the faint band, relative to the band's top), after the elevation above the
     /// edge and the |β| of each cell's far corner: (elevation, β, error).
     fn self_check(
         &self,
