@@ -67,6 +67,19 @@ const MAX_AZIMUTH_SAMPLES: usize = 1 << 16;
 /// bound, and the brightest are evaluated directly.
 pub const HORIZON_BAND_RAD: f64 = 0.003_490_658_5; // 0.2°
 
+/// The kernel's elevation warp is linear below this: its rows are about 0.006° apart at the
+/// horizon. Measured on towns-10000 at 1 %: with 0.1° (rows 0.03° apart) the kernel's sum missed
+/// by up to 2.4 % between the first two rows (at 0.01°), where the nearest towns' light changes
+/// by a factor of a few; with 0.02° by at most 0.6 %, for five more rows a ring.
+const KERNEL_HORIZON_FINE_RAD: f64 = 0.000_349_065_85; // 0.02°
+
+/// In the horizon band a town's error bound is this factor times its kernel spread (see
+/// [`Kernel::value_and_spread`]), plus the field's band noise times its light. Measured on
+/// towns-10000: the error was at most 2.9 times the spread for towns with more than 1e-4 of a
+/// pixel's light, but for the kernel's own noise (about 1e-3 of a town's light, where the spread is
+/// far smaller); the noise is estimated by the check (see [`FieldCheck::band_noise`]).
+const BAND_SPREAD_FACTOR: f64 = 3.0;
+
 /// Members drawn at each check point to estimate the kernel's error there.
 const KERNEL_SAMPLES: usize = 16;
 /// Each refinement divides the kernel's steps by this.
@@ -208,10 +221,13 @@ impl Kernel {
         evaluations: &AtomicU64,
     ) -> (Kernel, CacheUse) {
         let elevation_warp = Warp {
+            fine_rad: KERNEL_HORIZON_FINE_RAD,
+            coarse_rad: 30f64.to_radians(),
+        };
+        let azimuth_warp = Warp {
             fine_rad: 0.1f64.to_radians(),
             coarse_rad: 30f64.to_radians(),
         };
-        let azimuth_warp = elevation_warp;
         let span_elevation = elevation_warp.forward(FRAC_PI_2);
         let span_azimuth = azimuth_warp.forward(PI);
         let real_rows = (span_elevation / resolution.grid_step).ceil() as usize + 1;
@@ -389,12 +405,48 @@ impl Kernel {
         out
     }
 
+    /// T of ring `ring` by bilinear interpolation on the inner 2x2 of `stencil`, cd km⁻².
+    fn ring_at_linear(&self, ring: &KernelRing, stencil: &Stencil) -> f64 {
+        let ((rows, row_w), (columns, column_w)) = stencil;
+        // Catmull-Rom reproduces linear functions: the weights' first moment is the fraction t.
+        let fraction = |w: &[f64; 4]| -w[0] + w[2] + 2.0 * w[3];
+        let (ty, tx) = (fraction(row_w), fraction(column_w));
+        let ln = |r: usize, c: usize| ring.values.values[rows[r] * self.columns + columns[c]];
+        let ln = (1.0 - ty) * ((1.0 - tx) * ln(1, 1) + tx * ln(1, 2))
+            + ty * ((1.0 - tx) * ln(2, 1) + tx * ln(2, 2));
+        (ln.exp() - ring.values.floor).max(0.0)
+    }
+
+    /// T and its *spread*, an estimate of its interpolation error, cd km⁻²: the difference from
+    /// the linear interpolation on the same cells in d, e and β (which is first-order where the
+    /// cubic is third: where the kernel is resolved the spread is the larger, where it is not the
+    /// two are alike; the band's bound is a measured multiple of it).
+    fn value_and_spread(&self, distance_km: f64, elevation: f64, beta: f64) -> (f64, f64) {
+        let stencil = (self.row_stencil(elevation), self.column_stencil(beta));
+        let weights = self.ring_weights(distance_km);
+        let cubic = self.value_on(&stencil, &weights);
+        let x = (distance_km.ln() - self.ln_distance0) / self.ring_step;
+        let k = weights[1].0;
+        let t = (x - k as f64).clamp(0.0, 1.0);
+        let ring = |j: usize| {
+            (self.rings[j].distance_km / distance_km).powi(2)
+                * self.ring_at_linear(&self.rings[j], &stencil)
+        };
+        let linear = (1.0 - t) * ring(k) + t * ring(k + 1);
+        (cubic, (cubic - linear).abs())
+    }
+
     /// T of a unit city at `distance_km`, (e, β), from the rings (one stencil for all four).
     fn value(&self, distance_km: f64, elevation: f64, beta: f64) -> f64 {
         let stencil = (self.row_stencil(elevation), self.column_stencil(beta));
-        self.ring_weights(distance_km)
+        self.value_on(&stencil, &self.ring_weights(distance_km))
+    }
+
+    /// T on an (e, β) stencil from rings with their weights.
+    fn value_on(&self, stencil: &Stencil, weights: &[(usize, f64); 4]) -> f64 {
+        weights
             .iter()
-            .map(|&(k, w)| w * self.ring_at(&self.rings[k], &stencil))
+            .map(|&(k, w)| w * self.ring_at(&self.rings[k], stencil))
             .sum::<f64>()
             .max(0.0)
     }
@@ -414,8 +466,11 @@ pub struct TownField {
     sources: Vec<(f64, f64, f64)>,
     /// The first member with a unit output at azimuth 0: the kernel's city.
     template: PreparedCity,
-    /// In the horizon band, the bound on one town's relative error from the interpolated kernel.
-    band_bound: f64,
+    /// In the horizon band, a town's error bound as a multiple of its kernel spread...
+    band_spread_factor: f64,
+    /// ... plus this fraction of its light (the kernel's error beyond the spreads, relative to the
+    /// sky, the worst the check found in the band).
+    band_noise: f64,
     /// Rows index-aligned with the kernel's (row 0 a ghost below the horizon).
     rows: Vec<FieldRow>,
     floor: f64,
@@ -457,7 +512,8 @@ impl TownField {
             kernel,
             sources,
             template: template.clone(),
-            band_bound: 1.0,
+            band_spread_factor: BAND_SPREAD_FACTOR,
+            band_noise: 1.0,
             rows: Vec::new(),
             floor: 0.0,
             estimated_error: 0.0,
@@ -470,8 +526,8 @@ impl TownField {
             field.assemble(resolution.azimuth_factor);
             let check = field.self_check(template, method, &evaluations);
             field.estimated_error = check.kernel.max(check.faint_band) + check.aggregation;
-            // Twice the worst seen (the check samples the band), and never below 5 %.
-            field.band_bound = (2.0 * check.band).clamp(0.05, 1.0);
+            // Twice the worst seen (the check samples the band).
+            field.band_noise = (2.0 * check.band_noise).min(1.0);
             let kernel_fails = check.kernel > REFINE_ABOVE * share;
             let aggregation_fails = check.aggregation > REFINE_ABOVE * share
                 && resolution.azimuth_factor * MIN_AZIMUTH_SAMPLES < MAX_AZIMUTH_SAMPLES;
@@ -602,8 +658,9 @@ impl TownField {
 
     /// The luminance integral of the field in direction `dir`, cd km⁻², and the integrand
     /// evaluations it took: from the field above the horizon band; in the band from each town's
-    /// interpolated kernel, the towns whose error bound ([`TownField::band_bound`] of their light)
-    /// could matter evaluated directly, brightest first, until the rest fit `share` of the sum.
+    /// interpolated kernel with an error bound (a multiple of its spread plus the field's band noise
+    /// times its light), the towns with the largest bounds evaluated directly until the rest fit
+    /// `share` of the sum.
     pub fn luminance_integral(&self, dir: Direction, share: f64, method: &Method) -> (f64, u64) {
         if !dir.is_above_horizon() {
             return (0.0, 0);
@@ -612,24 +669,25 @@ impl TownField {
         if elevation >= HORIZON_BAND_RAD {
             return (self.value(dir), 0);
         }
-        let mut light: Vec<(f64, usize)> = self
+        // (light, bound, town)
+        let mut towns: Vec<(f64, f64, usize)> = self
             .sources
             .iter()
             .enumerate()
             .map(|(c, &(scale, azimuth, distance))| {
-                let t = self
-                    .kernel
-                    .value(distance, elevation, dir.azimuth_rad - azimuth);
-                (scale * t, c)
+                let (t, spread) =
+                    self.kernel
+                        .value_and_spread(distance, elevation, dir.azimuth_rad - azimuth);
+                let bound = scale * (self.band_spread_factor * spread + self.band_noise * t);
+                (scale * t, bound, c)
             })
             .collect();
-        light.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let mut total: f64 = light.iter().map(|l| l.0).sum();
-        let mut unchecked = total;
-        let mut evaluations = 0;
+        towns.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let mut total: f64 = towns.iter().map(|t| t.0).sum();
+        let mut unchecked: f64 = towns.iter().map(|t| t.1).sum();
         let evaluated = AtomicU64::new(0);
-        for &(l, c) in &light {
-            if self.band_bound * unchecked <= share * total.max(FIELD_FLOOR_CD_KM2) {
+        for &(light, bound, c) in &towns {
+            if unchecked <= share * total.max(FIELD_FLOOR_CD_KM2) {
                 break;
             }
             let (scale, azimuth, distance) = self.sources[c];
@@ -641,11 +699,10 @@ impl TownField {
                 method,
                 &evaluated,
             );
-            total += scale * exact - l;
-            unchecked -= l;
-            evaluations = evaluated.load(Ordering::Relaxed);
+            total += scale * exact - light;
+            unchecked -= bound;
         }
-        (total.max(0.0), evaluations)
+        (total.max(0.0), evaluated.into_inner())
     }
 
     /// The luminance integral of the field in direction `dir` from its rows, cd km⁻² (above the
@@ -731,7 +788,7 @@ impl TownField {
                 };
                 // Stratified draws from the cumulative light.
                 let mut kernel = 0.0;
-                let mut band: f64 = 0.0;
+                let mut band_noise = 0.0;
                 let mut cumulative = 0.0;
                 let mut next = 0;
                 let offset = (m as f64 * 0.618_033_988_749_895).fract();
@@ -750,13 +807,15 @@ impl TownField {
                             method,
                             evaluations,
                         );
-                        let interpolated = self.kernel.value(distance, elevation, beta);
+                        let (interpolated, spread) =
+                            self.kernel.value_and_spread(distance, elevation, beta);
                         // Relative to the larger of the two: a town whose interpolated light is
                         // next to nothing counts as wholly missed, not as a factor of 1e300.
-                        let relative =
-                            (interpolated - exact).abs() / interpolated.max(exact).max(1e-300);
-                        kernel += relative;
-                        band = band.max(relative);
+                        let error = (interpolated - exact).abs();
+                        kernel += error / interpolated.max(exact).max(1e-300);
+                        // The band bounds a town's error by a multiple of its spread.
+                        band_noise += (error - BAND_SPREAD_FACTOR * spread).max(0.0)
+                            / interpolated.max(exact).max(1e-300);
                         next += 1;
                     }
                 }
@@ -766,7 +825,7 @@ impl TownField {
                     // The band's per-town bound is made where the sky is above the floor; below
                     // it the towns' error is held to the floor's share in absolute terms.
                     (true, false) => FieldCheck {
-                        band,
+                        band_noise: band_noise / KERNEL_SAMPLES as f64,
                         ..FieldCheck::default()
                     },
                     (true, true) => FieldCheck {
@@ -783,7 +842,7 @@ impl TownField {
             .reduce(FieldCheck::default, |a, b| FieldCheck {
                 kernel: a.kernel.max(b.kernel),
                 aggregation: a.aggregation.max(b.aggregation),
-                band: a.band.max(b.band),
+                band_noise: a.band_noise.max(b.band_noise),
                 faint_band: a.faint_band.max(b.faint_band),
             })
     }
@@ -797,7 +856,8 @@ impl TownField {
             members: &self.members,
             sources: &self.sources,
             template: &self.template,
-            band_bound: self.band_bound,
+            band_spread_factor: self.band_spread_factor,
+            band_noise: self.band_noise,
             band_floor: FIELD_FLOOR_CD_KM2,
             rows: self.rows.iter().map(|r| r.samples.as_slice()).collect(),
             floor: self.floor,
@@ -817,6 +877,17 @@ impl TownField {
                 step_azimuth: k.step_azimuth,
             },
         }
+    }
+
+    /// The interpolated kernel's T of member `c` and its spread (the band's error estimate, before
+    /// the field's factor), cd km⁻² per unit of its output.
+    pub fn member_kernel_spread(&self, c: usize, dir: Direction) -> (f64, f64) {
+        let (_, azimuth, distance) = self.sources[c];
+        self.kernel.value_and_spread(
+            distance,
+            FRAC_PI_2 - dir.zenith_rad,
+            dir.azimuth_rad - azimuth,
+        )
     }
 
     /// The interpolated kernel's T of member `c` (index into the field's members) in `dir`, cd km⁻²
@@ -841,8 +912,10 @@ pub struct TownFieldData<'a> {
     pub sources: &'a [(f64, f64, f64)],
     /// The kernel's unit city (output 1, azimuth 0).
     pub template: &'a PreparedCity,
-    /// In the horizon band, the bound on one town's relative error from the interpolated kernel.
-    pub band_bound: f64,
+    /// In the horizon band, a town's error bound as a multiple of its kernel spread.
+    pub band_spread_factor: f64,
+    /// ... plus this fraction of its light.
+    pub band_noise: f64,
     /// Below this sky the band's towns are held to an absolute error (share × it), cd km⁻².
     pub band_floor: f64,
     /// ln(S + floor) on periodic azimuth grids, one per kernel row (row 0 a ghost below the
@@ -882,8 +955,9 @@ pub struct KernelData<'a> {
 struct FieldCheck {
     kernel: f64,
     aggregation: f64,
-    /// The largest relative error of one town's interpolated kernel in the horizon band.
-    band: f64,
+    /// In the horizon band, the towns' kernel error beyond their spread bounds (relative to the
+    /// sky, estimated as the kernel's: the light-weighted mean over the drawn towns).
+    band_noise: f64,
     /// In the horizon band where the sky is below [`FIELD_FLOOR_CD_KM2`], the towns' summed error
     /// from the interpolated kernel relative to the floor.
     faint_band: f64,

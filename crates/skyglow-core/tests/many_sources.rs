@@ -209,3 +209,81 @@ fn the_towns_generator_is_seeded_and_keeps_its_ranges() {
         "{near} of 2000 nearer than {middle} km"
     );
 }
+
+#[test]
+fn the_horizon_band_keeps_its_tolerance_with_few_towns_evaluated_directly() {
+    // Below 0.2° each town comes from the interpolated kernel with a bound from its spread; only
+    // the towns whose bounds matter are integrated directly. Looking along the nearest towns'
+    // azimuths (and just beside them) is the hardest: one town is most of the light there.
+    use rayon::prelude::*;
+    let tolerance = 0.01;
+    let scene = Scene::random_towns(2_000, 5);
+    let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
+    let direct = Method::Fast(FastParams { tolerance });
+    let field = TownField::build(
+        &sky.cities,
+        (0..scene.cities.len()).collect(),
+        tolerance,
+        &direct,
+    );
+    let mut nearest: Vec<&skyglow_core::scene::City> = scene.cities.iter().collect();
+    nearest.sort_by(|a, b| {
+        scene
+            .bearing(a)
+            .distance_km
+            .total_cmp(&scene.bearing(b).distance_km)
+    });
+    let mut azimuths_deg = vec![17.0, 143.0];
+    for town in &nearest[..2] {
+        let azimuth = scene.bearing(town).azimuth_rad.to_degrees();
+        azimuths_deg.extend([azimuth, azimuth + 0.01, azimuth + 0.05]);
+    }
+    let directions: Vec<Direction> = [0.0, 0.004, 0.012, 0.03, 0.08, 0.16]
+        .iter()
+        .flat_map(|&e| {
+            azimuths_deg
+                .iter()
+                .map(move |&a| Direction::from_degrees(90.0 - e, a))
+        })
+        .collect();
+    let results: Vec<(f64, f64, u64, u64)> = directions
+        .par_iter()
+        .map(|&dir| {
+            let towns: Vec<_> = sky
+                .cities
+                .iter()
+                .map(|c| c.integral(dir, &direct))
+                .collect();
+            let exact: f64 = towns.iter().map(|r| r.value).sum();
+            let all_evaluations: u64 = towns.iter().map(|r| r.evaluations).sum();
+            let (got, evaluations) = field.luminance_integral(dir, 0.2 * tolerance, &direct);
+            (got, exact, evaluations, all_evaluations)
+        })
+        .collect();
+    let floor = ERROR_FLOOR_CD_M2 / CD_M2_PER_CD_KM2;
+    let (mut worst, mut spent, mut all): (f64, u64, u64) = (0.0, 0, 0);
+    for (dir, &(got, exact, evaluations, all_evaluations)) in directions.iter().zip(&results) {
+        assert!(got.is_finite() && got >= 0.0);
+        let error = (got - exact).abs() / exact.max(floor);
+        worst = worst.max(error);
+        assert!(
+            error <= tolerance,
+            "{dir:?}: band {got:.4e}, direct sum {exact:.4e} cd/km² ({:.2} %)",
+            100.0 * error
+        );
+        spent += evaluations;
+        all += all_evaluations;
+    }
+    println!(
+        "band: worst {worst:.2e} over {} directions; {:.2} % of the direct sum's evaluations",
+        directions.len(),
+        100.0 * spent as f64 / all as f64
+    );
+    // A cost in evaluations, not time. Measured: 0.29 % (worst error 4.2e-4); the previous bound,
+    // 5 % of every town's light, spent 6.3 % here (worst error 1.8e-3).
+    assert!(
+        spent * 100 <= all,
+        "the band integrated {:.1} % of the towns' work directly",
+        100.0 * spent as f64 / all as f64
+    );
+}

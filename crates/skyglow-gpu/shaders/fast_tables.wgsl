@@ -2,11 +2,12 @@
 // and fields the CPU built, in one buffer of words (src/tables.rs), looked up with the CPU's
 // warps and weights. Where the CPU evaluates a city directly (its direct zone, the first rows
 // above the horizon, a bypassed table, a city without a table, a faint city the budget does not
-// cover, a field's brightest towns in the horizon band) the pass runs the direct rule for it.
+// cover, a field's towns with the largest error bounds in the horizon band) the pass runs the
+// direct rule for it.
 //
 // Passes of a tile, in order (one compute pass): with fields and band pixels, band_light_main
-// (each band pixel's towns from the interpolated kernel), band_select_main (the light above which
-// a field's towns are evaluated directly), band_direct_main (those towns by the direct rule),
+// (each band pixel's towns from the interpolated kernel, with their bounds), band_select_main (the
+// bound above which a field's towns are evaluated directly), band_direct_main (those towns by the direct rule),
 // band_sum_main (each band pixel's fields); then fast_items_main (each item from its table, or
 // directly), fast_faint_main (which faint cities the budget does not cover), fast_redo_main (those
 // directly) and fast_pixels_main (the sums).
@@ -190,6 +191,44 @@ fn kernel_value(f: u32, distance_km: f32, elevation: f32, beta: f32) -> f32 {
     return max(sum, 0.0);
 }
 
+// Twin of twin::kernel_ring_linear (core: Kernel::ring_at_linear): T of ring `ring` at (e, beta)
+// by bilinear interpolation of ln(T + floor) on the cell around it, cd km^-2.
+fn kernel_ring_linear(f: u32, ring: u32, elevation: f32, beta: f32) -> f32 {
+    let rows = tdata[f + FIELD_ROWS];
+    let columns = tdata[f + FIELD_KERNEL_COLUMNS];
+    let entry = tdata[f + FIELD_RING_TABLE] + 3u * ring;
+    let values = tdata[entry + 2u];
+    let y = kernel_row_position(f, elevation);
+    let i = u32(clamp(floor(y), 1.0, f32(rows) - 3.0));
+    let ty = clamp(y - f32(i), 0.0, 1.0);
+    let x = warp_forward(tables_f32(f + FIELD_AZIMUTH_WARP_FINE),
+                         tables_f32(f + FIELD_AZIMUTH_WARP_COARSE), abs(wrap_angle(beta)))
+        / tables_f32(f + FIELD_STEP_AZIMUTH);
+    let j = u32(clamp(floor(x), 0.0, f32(columns) - 2.0));
+    let tx = clamp(x - f32(j), 0.0, 1.0);
+    let r0 = values + i * columns + j;
+    let r1 = r0 + columns;
+    let ln = (1.0 - ty) * ((1.0 - tx) * tables_f32(r0) + tx * tables_f32(r0 + 1u))
+        + ty * ((1.0 - tx) * tables_f32(r1) + tx * tables_f32(r1 + 1u));
+    return max(exp(ln) - tables_f32(entry + 1u), 0.0);
+}
+
+// Twin of twin::kernel_value_and_spread (core: Kernel::value_and_spread): T of a unit city at
+// distance_km, (e, beta), and its spread (the difference from the linear interpolation).
+fn kernel_value_and_spread(f: u32, distance_km: f32, elevation: f32, beta: f32) -> vec2<f32> {
+    let cubic = kernel_value(f, distance_km, elevation, beta);
+    let ring_count = tdata[f + FIELD_RING_COUNT];
+    let table = tdata[f + FIELD_RING_TABLE];
+    let x = (log(distance_km) - tables_f32(f + FIELD_LN_DISTANCE0)) / tables_f32(f + FIELD_RING_STEP);
+    let k = u32(clamp(floor(x), 1.0, f32(ring_count) - 3.0));
+    let t = clamp(x - f32(k), 0.0, 1.0);
+    let r0 = tables_f32(table + 3u * k) / distance_km;
+    let r1 = tables_f32(table + 3u * (k + 1u)) / distance_km;
+    let linear = (1.0 - t) * r0 * r0 * kernel_ring_linear(f, k, elevation, beta)
+        + t * r1 * r1 * kernel_ring_linear(f, k + 1u, elevation, beta);
+    return vec2<f32>(cubic, abs(cubic - linear));
+}
+
 // Twin of twin::field_periodic (core: aggregate::periodic): row `row` of the field at header f,
 // interpolated at azimuth phi.
 fn field_periodic(f: u32, row: u32, phi: f32) -> f32 {
@@ -280,15 +319,22 @@ fn tile_pixel_direction(pixel: u32) -> PixelDirection {
 }
 
 // Twin of twin::member_light (core: the band's interpolated light in
-// TownField::luminance_integral): member k's output times its kernel value, and its field.
-fn member_light(k: u32, zenith: f32, azimuth: f32) -> vec2<f32> {
+// TownField::luminance_integral): member k's output times its kernel value, its error bound (the
+// field's spread factor times its spread plus its band noise times its light) and its field.
+fn member_light(k: u32, zenith: f32, azimuth: f32) -> vec3<f32> {
     let w = tparams.members + MEMBER_WORDS * k;
     let field = tdata[w + 3u];
     let f = tdata[tparams.field_directory + field];
-    let t = kernel_value(f, tables_f32(w + 2u), FRAC_PI_2 - zenith, azimuth - tables_f32(w + 1u));
-    return vec2<f32>(tables_f32(w) * t, f32(field));
+    let ts = kernel_value_and_spread(f, tables_f32(w + 2u), FRAC_PI_2 - zenith,
+                                     azimuth - tables_f32(w + 1u));
+    let scale = tables_f32(w);
+    let bound = scale * (tables_f32(f + FIELD_BAND_SPREAD_FACTOR) * ts.y
+                         + tables_f32(f + FIELD_BAND_NOISE) * ts.x);
+    return vec3<f32>(scale * ts.x, bound, f32(field));
 }
 
+// A band item carries its town's error bound in pad0 (f32 bits) until band_direct_main replaces
+// it: band_sum_main reads only value, evaluations and incomplete.
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn band_light_main(@builtin(global_invocation_id) id: vec3<u32>,
                    @builtin(num_workgroups) groups: vec3<u32>) {
@@ -298,42 +344,41 @@ fn band_light_main(@builtin(global_invocation_id) id: vec3<u32>,
         return;
     }
     let dir = tile_pixel_direction(band_pixels[index / members]);
-    var light = 0.0;
+    var town = vec3<f32>(0.0);
     if dir.in_sky {
-        light = member_light(index % members, dir.zenith, dir.azimuth).x;
+        town = member_light(index % members, dir.zenith, dir.azimuth);
     }
-    band_items[index] = GpuItem(light, 0u, 0u, ITEM_TABLE);
+    band_items[index] = GpuItem(town.x, 0u, 0u, bitcast<u32>(town.y));
 }
 
 // Twin of twin::band_threshold (core: the loop of TownField::luminance_integral that evaluates
-// the brightest towns until the rest fit the share): the light at and above which a field's towns
-// are evaluated directly, by bisection on the sum of the lights below it, with the sum of the
-// interpolated lights for the CPU's running total (a town's direct value is within its bound of
-// its interpolated one, so the two differ only in a town at the threshold). Its `incomplete` is 1
-// when the loops stopped short (lavapipe stops an invocation's loops after 65535 iterations in
-// all: 24 passes over more than about 2,700 towns).
+// the towns with the largest error bounds until the rest fit the share): the bound at and above
+// which a field's towns are evaluated directly, by bisection on the sum of the bounds below it,
+// with the sum of the interpolated lights for the CPU's running total (a town's direct value is
+// within its bound of its interpolated one, so the two differ only in a town at the threshold).
+// Its `incomplete` is 1 when the loops stopped short (lavapipe stops an invocation's loops after
+// 65535 iterations in all: 24 passes over more than about 2,700 towns).
 fn band_threshold(slot: u32, field: u32) -> GpuItem {
     let members = tparams.member_count;
     let f = tdata[tparams.field_directory + field];
     var total = 0.0;
-    var brightest = 0.0;
+    var largest = 0.0;
     var done = 0u;
     for (var k = 0u; k < members; k++) {
         done += 1u;
         if tdata[tparams.members + MEMBER_WORDS * k + 3u] != field {
             continue;
         }
-        let l = band_items[slot * members + k].value;
-        total += l;
-        brightest = max(brightest, l);
+        let it = band_items[slot * members + k];
+        total += it.value;
+        largest = max(largest, bitcast<f32>(it.pad0));
     }
     if total <= 0.0 {
         return GpuItem(HUGE_BOUND, 0u, select(1u, 0u, done == members), 0u);
     }
-    let allowed = tparams.share * max(total, tables_f32(f + FIELD_BAND_FLOOR))
-        / tables_f32(f + FIELD_BAND_BOUND);
+    let allowed = tparams.share * max(total, tables_f32(f + FIELD_BAND_FLOOR));
     var lo = 0.0;
-    var hi = brightest * 1.000001;
+    var hi = largest * 1.000001;
     for (var step = 0u; step < BAND_BISECTIONS; step++) {
         let mid = 0.5 * (lo + hi);
         var below = 0.0;
@@ -342,9 +387,9 @@ fn band_threshold(slot: u32, field: u32) -> GpuItem {
             if tdata[tparams.members + MEMBER_WORDS * k + 3u] != field {
                 continue;
             }
-            let l = band_items[slot * members + k].value;
-            if l < mid {
-                below += l;
+            let bound = bitcast<f32>(band_items[slot * members + k].pad0);
+            if bound < mid {
+                below += bound;
             }
         }
         if below <= allowed {
@@ -382,8 +427,8 @@ fn band_direct_main(@builtin(global_invocation_id) id: vec3<u32>,
     let k = index % members;
     let w = tparams.members + MEMBER_WORDS * k;
     let field = tdata[w + 3u];
-    let light = band_items[index].value;
-    if light < band_sums[slot * (tparams.field_count + 1u) + field].value {
+    let bound = bitcast<f32>(band_items[index].pad0);
+    if bound < band_sums[slot * (tparams.field_count + 1u) + field].value {
         return;
     }
     let dir = tile_pixel_direction(band_pixels[slot]);

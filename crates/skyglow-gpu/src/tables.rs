@@ -75,8 +75,8 @@ pub mod field_word {
     pub const ROWS: u32 = 0;
     /// The floor under ln S, cd km⁻².
     pub const FLOOR: u32 = 1;
-    /// The band's bound on one town's relative error.
-    pub const BAND_BOUND: u32 = 2;
+    /// In the band, a town's error bound as a multiple of its kernel spread...
+    pub const BAND_SPREAD_FACTOR: u32 = 2;
     /// Word offset of the row table: (samples offset, samples) per row.
     pub const ROW_TABLE: u32 = 3;
     /// ln d of ring 0.
@@ -105,12 +105,14 @@ pub mod field_word {
     pub const TEMPLATE: u32 = 15;
     /// The sky below which the band's towns are held to an absolute error, cd km⁻².
     pub const BAND_FLOOR: u32 = 16;
+    /// ... plus this fraction of its light (see [`BAND_SPREAD_FACTOR`]).
+    pub const BAND_NOISE: u32 = 17;
     /// Words of a header.
-    pub const LEN: u32 = 17;
+    pub const LEN: u32 = 18;
 }
 
-/// Bisections of the horizon band's threshold (the light above which a field's towns are
-/// evaluated directly): the threshold to 2⁻²⁴ of the brightest town's light, an f32's precision.
+/// Bisections of the horizon band's threshold (the error bound above which a field's towns are
+/// evaluated directly): the threshold to 2⁻²⁴ of the largest bound, an f32's precision.
 pub const BAND_BISECTIONS: u32 = 24;
 
 /// Words of a member: output scale, azimuth (rad), distance (km), field index.
@@ -166,7 +168,8 @@ pub fn word_constants() -> Vec<(&'static str, &'static str, String)> {
         ("TABLE_VALUES", "u32", u(tw::VALUES)),
         ("FIELD_ROWS", "u32", u(fw::ROWS)),
         ("FIELD_FLOOR", "u32", u(fw::FLOOR)),
-        ("FIELD_BAND_BOUND", "u32", u(fw::BAND_BOUND)),
+        ("FIELD_BAND_SPREAD_FACTOR", "u32", u(fw::BAND_SPREAD_FACTOR)),
+        ("FIELD_BAND_NOISE", "u32", u(fw::BAND_NOISE)),
         ("FIELD_BAND_FLOOR", "u32", u(fw::BAND_FLOOR)),
         ("FIELD_ROW_TABLE", "u32", u(fw::ROW_TABLE)),
         ("FIELD_LN_DISTANCE0", "u32", u(fw::LN_DISTANCE0)),
@@ -405,7 +408,8 @@ fn push_field(words: &mut Vec<u32>, field: &TownFieldData, template: u32) {
     for (word, value) in [
         (fw::ROWS, field.rows.len() as u32),
         (fw::FLOOR, f(field.floor)),
-        (fw::BAND_BOUND, f(field.band_bound)),
+        (fw::BAND_SPREAD_FACTOR, f(field.band_spread_factor)),
+        (fw::BAND_NOISE, f(field.band_noise)),
         (fw::ROW_TABLE, row_table as u32),
         (fw::LN_DISTANCE0, f(k.ln_distance0)),
         (fw::RING_STEP, f(k.ring_step)),

@@ -1869,33 +1869,91 @@ pub fn tile_pixel_direction(params: &crate::layout::RenderParams, pixel: u32) ->
     )
 }
 
+/// Core: `Kernel::ring_at_linear`: T of ring `ring` at (e, β) by bilinear interpolation of
+/// ln(T + floor) on the cell around it, cd km⁻².
+pub fn kernel_ring_linear(data: &[u32], f: u32, ring: u32, elevation: f32, beta: f32) -> f32 {
+    let g = |w: u32| tables_f32(data, f + w);
+    let rows = data[(f + fw::ROWS) as usize];
+    let columns = data[(f + fw::KERNEL_COLUMNS) as usize];
+    let entry = data[(f + fw::RING_TABLE) as usize] + 3 * ring;
+    let values = data[(entry + 2) as usize];
+    let y = kernel_row_position(data, f, elevation);
+    let i = y.floor().clamp(1.0, rows as f32 - 3.0) as u32;
+    let ty = (y - i as f32).clamp(0.0, 1.0);
+    let x = warp_forward(
+        g(fw::AZIMUTH_WARP_FINE),
+        g(fw::AZIMUTH_WARP_COARSE),
+        wrap_angle(beta).abs(),
+    ) / g(fw::STEP_AZIMUTH);
+    let j = x.floor().clamp(0.0, columns as f32 - 2.0) as u32;
+    let tx = (x - j as f32).clamp(0.0, 1.0);
+    let v = |r: u32, c: u32| tables_f32(data, values + r * columns + c);
+    let ln = (1.0 - ty) * ((1.0 - tx) * v(i, j) + tx * v(i, j + 1))
+        + ty * ((1.0 - tx) * v(i + 1, j) + tx * v(i + 1, j + 1));
+    (ln.exp() - tables_f32(data, entry + 1)).max(0.0)
+}
+
+/// Core: `Kernel::value_and_spread`: T of a unit city at `distance_km`, (e, β), and its spread
+/// (the difference from the linear interpolation in d, e and β).
+pub fn kernel_value_and_spread(
+    data: &[u32],
+    f: u32,
+    distance_km: f32,
+    elevation: f32,
+    beta: f32,
+) -> [f32; 2] {
+    let cubic = kernel_value(data, f, distance_km, elevation, beta);
+    let ring_count = data[(f + fw::RING_COUNT) as usize];
+    let table = data[(f + fw::RING_TABLE) as usize];
+    let x = (distance_km.ln() - tables_f32(data, f + fw::LN_DISTANCE0))
+        / tables_f32(data, f + fw::RING_STEP);
+    let k = x.floor().clamp(1.0, ring_count as f32 - 3.0) as u32;
+    let t = (x - k as f32).clamp(0.0, 1.0);
+    let ring = |r: u32| {
+        let ratio = tables_f32(data, table + 3 * r) / distance_km;
+        ratio * ratio * kernel_ring_linear(data, f, r, elevation, beta)
+    };
+    let linear = (1.0 - t) * ring(k) + t * ring(k + 1);
+    [cubic, (cubic - linear).abs()]
+}
+
 /// Member `k`'s output times its interpolated kernel value in (zenith, azimuth) (core: the
-/// band's light in `TownField::luminance_integral`), and its field.
+/// band's light in `TownField::luminance_integral`), its error bound there (the field's spread
+/// factor times its spread plus its band noise times its light) and its field.
 pub fn member_light(
     data: &[u32],
     p: &GpuTablesParams,
     k: u32,
     zenith: f32,
     azimuth: f32,
-) -> [f32; 2] {
+) -> [f32; 3] {
     let w = p.members + MEMBER_WORDS * k;
     let field = data[(w + 3) as usize];
     let f = data[(p.field_directory + field) as usize];
-    let t = kernel_value(
+    let [t, spread] = kernel_value_and_spread(
         data,
         f,
         tables_f32(data, w + 2),
         FRAC_PI_2 - zenith,
         azimuth - tables_f32(data, w + 1),
     );
-    [tables_f32(data, w) * t, field as f32]
+    let scale = tables_f32(data, w);
+    let bound = scale
+        * (tables_f32(data, f + fw::BAND_SPREAD_FACTOR) * spread
+            + tables_f32(data, f + fw::BAND_NOISE) * t);
+    [scale * t, bound, field as f32]
 }
 
-/// The light at and above which a field's towns in a band pixel are evaluated directly (core:
-/// the loop of `TownField::luminance_integral`; see the WGSL's comment), from that pixel's
-/// `lights` (one per member of every field), as a [`GpuItem`] (its `incomplete` is for the
-/// WGSL's loops stopped short, never here).
-pub fn band_threshold(data: &[u32], p: &GpuTablesParams, lights: &[f32], field: u32) -> GpuItem {
+/// The error bound at and above which a field's towns in a band pixel are evaluated directly
+/// (core: the loop of `TownField::luminance_integral`; see the WGSL's comment), from that pixel's
+/// `towns` (light and bound, one per member of every field), as a [`GpuItem`] (its `incomplete`
+/// is for the WGSL's loops stopped short, never here).
+pub fn band_threshold(
+    data: &[u32],
+    p: &GpuTablesParams,
+    towns: &[[f32; 2]],
+    field: u32,
+) -> GpuItem {
     let f = data[(p.field_directory + field) as usize];
     let of_field = |k: usize| data[(p.members + MEMBER_WORDS * k as u32 + 3) as usize] == field;
     let item = |value: f32| GpuItem {
@@ -1905,26 +1963,25 @@ pub fn band_threshold(data: &[u32], p: &GpuTablesParams, lights: &[f32], field: 
         pad0: 0,
     };
     let mut total = 0.0f32;
-    let mut brightest = 0.0f32;
-    for (k, &l) in lights.iter().enumerate() {
+    let mut largest = 0.0f32;
+    for (k, &[light, bound]) in towns.iter().enumerate() {
         if of_field(k) {
-            total += l;
-            brightest = brightest.max(l);
+            total += light;
+            largest = largest.max(bound);
         }
     }
     if total <= 0.0 {
         return item(HUGE_BOUND);
     }
-    let allowed = p.share * total.max(tables_f32(data, f + fw::BAND_FLOOR))
-        / tables_f32(data, f + fw::BAND_BOUND);
-    let (mut lo, mut hi) = (0.0f32, brightest * 1.000001);
+    let allowed = p.share * total.max(tables_f32(data, f + fw::BAND_FLOOR));
+    let (mut lo, mut hi) = (0.0f32, largest * 1.000001);
     for _ in 0..crate::tables::BAND_BISECTIONS {
         let mid = 0.5 * (lo + hi);
-        let below: f32 = lights
+        let below: f32 = towns
             .iter()
             .enumerate()
-            .filter(|&(k, &l)| of_field(k) && l < mid)
-            .map(|(_, &l)| l)
+            .filter(|&(k, &[_, bound])| of_field(k) && bound < mid)
+            .map(|(_, &[_, bound])| bound)
             .sum();
         if below <= allowed {
             lo = mid;

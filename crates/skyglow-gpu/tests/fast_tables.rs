@@ -259,24 +259,30 @@ fn the_twin_lookups_read_the_uploaded_tables_as_the_core_does() {
                     // Every 17th town's interpolated kernel (the horizon band's light).
                     for (c, source) in field.export().sources.iter().enumerate() {
                         if (member + c) % 17 == 0 {
-                            let want = source.0 * field.member_kernel_value(c, dir);
+                            let (t, spread) = field.member_kernel_spread(c, dir);
+                            let want = source.0 * t;
+                            let data = field.export();
+                            let want_bound =
+                                source.0 * (data.band_spread_factor * spread + data.band_noise * t);
                             let p = skyglow_gpu::layout::GpuTablesParams {
                                 members: up.members,
                                 field_directory: up.field_directory,
                                 ..bytemuck::Zeroable::zeroed()
                             };
-                            let got = twin::member_light(
+                            let [got, got_bound, _] = twin::member_light(
                                 &up.words,
                                 &p,
                                 (member + c) as u32,
                                 zenith as f32,
                                 azimuth as f32,
-                            )[0];
+                            );
                             // Relative to what the town adds to its field there, at least a
-                            // millionth of the field (a town at its kernel's floor is nothing).
+                            // millionth of the field (a town at its kernel's floor is nothing);
+                            // the bound likewise (a difference of two f32 values).
                             let seen = want.max(1e-6 * field.value(dir));
                             worst = worst.max((f64::from(got) - want).abs() / seen);
-                            compared += 1;
+                            worst = worst.max((f64::from(got_bound) - want_bound).abs() / seen);
+                            compared += 2;
                         }
                     }
                     member += field.members.len();
