@@ -79,6 +79,9 @@ const KERNEL_HORIZON_FINE_RAD: f64 = 0.000_349_065_85; // 0.02°
 /// pixel's light, but for the kernel's own noise (about 1e-3 of a town's light, where the spread is
 /// far smaller); the noise is estimated by the check (see [`FieldCheck::band_noise`]).
 const BAND_SPREAD_FACTOR: f64 = 3.0;
+/// The horizon band's share of the tolerance: the kernel's half of the field's, the band having
+/// no aggregation error (its towns are summed one by one).
+const BAND_SHARE: f64 = 0.5;
 
 /// Members drawn at each check point to estimate the kernel's error there.
 const KERNEL_SAMPLES: usize = 16;
@@ -471,6 +474,9 @@ pub struct TownField {
     /// ... plus this fraction of its light (the kernel's error beyond the spreads, relative to the
     /// sky, the worst the check found in the band).
     band_noise: f64,
+    /// The horizon band's allowance: the towns' bounds left unevaluated are at most this fraction
+    /// of the band's sky.
+    band_share: f64,
     /// Rows index-aligned with the kernel's (row 0 a ghost below the horizon).
     rows: Vec<FieldRow>,
     floor: f64,
@@ -514,6 +520,7 @@ impl TownField {
             template: template.clone(),
             band_spread_factor: BAND_SPREAD_FACTOR,
             band_noise: 1.0,
+            band_share: BAND_SHARE * tolerance,
             rows: Vec::new(),
             floor: 0.0,
             estimated_error: 0.0,
@@ -660,8 +667,8 @@ impl TownField {
     /// evaluations it took: from the field above the horizon band; in the band from each town's
     /// interpolated kernel with an error bound (a multiple of its spread plus the field's band noise
     /// times its light), the towns with the largest bounds evaluated directly until the rest fit
-    /// `share` of the sum.
-    pub fn luminance_integral(&self, dir: Direction, share: f64, method: &Method) -> (f64, u64) {
+    /// the band's share of the sum.
+    pub fn luminance_integral(&self, dir: Direction, method: &Method) -> (f64, u64) {
         if !dir.is_above_horizon() {
             return (0.0, 0);
         }
@@ -687,7 +694,7 @@ impl TownField {
         let mut unchecked: f64 = towns.iter().map(|t| t.1).sum();
         let evaluated = AtomicU64::new(0);
         for &(light, bound, c) in &towns {
-            if unchecked <= share * total.max(FIELD_FLOOR_CD_KM2) {
+            if unchecked <= self.band_share * total.max(FIELD_FLOOR_CD_KM2) {
                 break;
             }
             let (scale, azimuth, distance) = self.sources[c];
@@ -858,6 +865,7 @@ impl TownField {
             template: &self.template,
             band_spread_factor: self.band_spread_factor,
             band_noise: self.band_noise,
+            band_share: self.band_share,
             band_floor: FIELD_FLOOR_CD_KM2,
             rows: self.rows.iter().map(|r| r.samples.as_slice()).collect(),
             floor: self.floor,
@@ -916,6 +924,8 @@ pub struct TownFieldData<'a> {
     pub band_spread_factor: f64,
     /// ... plus this fraction of its light.
     pub band_noise: f64,
+    /// The bounds left unevaluated in a band pixel are at most this fraction of its sky.
+    pub band_share: f64,
     /// Below this sky the band's towns are held to an absolute error (share × it), cd km⁻².
     pub band_floor: f64,
     /// ln(S + floor) on periodic azimuth grids, one per kernel row (row 0 a ghost below the

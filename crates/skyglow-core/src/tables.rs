@@ -771,8 +771,7 @@ impl FastSky {
         self.tolerance
     }
 
-    /// The share of the tolerance given to the faint band's bounds and to a field's horizon band
-    /// (see [`FastSky::luminance`]).
+    /// The share of the tolerance given to the faint band's bounds (see [`FastSky::luminance`]).
     pub fn faint_share(&self) -> f64 {
         FAINT_SHARE
     }
@@ -817,8 +816,7 @@ impl FastSky {
         let mut total = 0.0;
         let mut evaluations = 0;
         for field in &self.fields {
-            let (value, n) =
-                field.luminance_integral(dir, FAINT_SHARE * self.tolerance, &self.direct);
+            let (value, n) = field.luminance_integral(dir, &self.direct);
             total += value;
             evaluations += n;
         }

@@ -59,7 +59,7 @@ fn a_field_of_towns_keeps_its_tolerance_against_the_towns_direct_sum() {
                 .iter()
                 .map(|c| c.integral(dir, &direct).value)
                 .sum();
-            let (got, _) = field.luminance_integral(dir, 0.2 * tolerance, &direct);
+            let (got, _) = field.luminance_integral(dir, &direct);
             assert!(got.is_finite() && got >= 0.0);
             let error = (got - exact).abs() / exact;
             worst = worst.max(error);
@@ -122,7 +122,7 @@ fn a_lone_cluster_of_towns_keeps_its_tolerance_all_round() {
                     .iter()
                     .map(|c| c.integral(dir, &direct).value)
                     .sum();
-                let (got, _) = field.luminance_integral(dir, 0.2 * tolerance, &direct);
+                let (got, _) = field.luminance_integral(dir, &direct);
                 assert!(got.is_finite() && got >= 0.0);
                 let error = (got - exact).abs() / exact.max(floor);
                 worst = worst.max(error);
@@ -256,7 +256,7 @@ fn the_horizon_band_keeps_its_tolerance_with_few_towns_evaluated_directly() {
                 .collect();
             let exact: f64 = towns.iter().map(|r| r.value).sum();
             let all_evaluations: u64 = towns.iter().map(|r| r.evaluations).sum();
-            let (got, evaluations) = field.luminance_integral(dir, 0.2 * tolerance, &direct);
+            let (got, evaluations) = field.luminance_integral(dir, &direct);
             (got, exact, evaluations, all_evaluations)
         })
         .collect();
@@ -279,7 +279,7 @@ fn the_horizon_band_keeps_its_tolerance_with_few_towns_evaluated_directly() {
         directions.len(),
         100.0 * spent as f64 / all as f64
     );
-    // A cost in evaluations, not time. Measured: 0.29 % (worst error 4.2e-4); the previous bound,
+    // A cost in evaluations, not time. Measured: 0.13 % (worst error 9.2e-4); the previous bound,
     // 5 % of every town's light, spent 6.3 % here (worst error 1.8e-3).
     assert!(
         spent * 100 <= all,

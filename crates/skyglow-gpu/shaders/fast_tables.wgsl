@@ -376,7 +376,7 @@ fn band_threshold(slot: u32, field: u32) -> GpuItem {
     if total <= 0.0 {
         return GpuItem(HUGE_BOUND, 0u, select(1u, 0u, done == members), 0u);
     }
-    let allowed = tparams.share * max(total, tables_f32(f + FIELD_BAND_FLOOR));
+    let allowed = tables_f32(f + FIELD_BAND_SHARE) * max(total, tables_f32(f + FIELD_BAND_FLOOR));
     var lo = 0.0;
     var hi = largest * 1.000001;
     for (var step = 0u; step < BAND_BISECTIONS; step++) {

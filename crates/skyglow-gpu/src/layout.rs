@@ -579,7 +579,7 @@ pub struct GpuTablesParams {
     pub band_count: u32,
     /// The core's FAINT_OF_PEAK.
     pub faint_of_peak: f32,
-    /// The share of the tolerance for the faint band and a field's horizon band.
+    /// The share of the tolerance for the faint band (a field's horizon band has its own, a field word).
     pub share: f32,
     /// Padding to 16 bytes.
     pub pad0: u32,

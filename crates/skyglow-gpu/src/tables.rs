@@ -107,8 +107,10 @@ pub mod field_word {
     pub const BAND_FLOOR: u32 = 16;
     /// ... plus this fraction of its light (see [`BAND_SPREAD_FACTOR`]).
     pub const BAND_NOISE: u32 = 17;
+    /// The bounds left unevaluated in a band pixel are at most this fraction of its sky.
+    pub const BAND_SHARE: u32 = 18;
     /// Words of a header.
-    pub const LEN: u32 = 18;
+    pub const LEN: u32 = 19;
 }
 
 /// Bisections of the horizon band's threshold (the error bound above which a field's towns are
@@ -170,6 +172,7 @@ pub fn word_constants() -> Vec<(&'static str, &'static str, String)> {
         ("FIELD_FLOOR", "u32", u(fw::FLOOR)),
         ("FIELD_BAND_SPREAD_FACTOR", "u32", u(fw::BAND_SPREAD_FACTOR)),
         ("FIELD_BAND_NOISE", "u32", u(fw::BAND_NOISE)),
+        ("FIELD_BAND_SHARE", "u32", u(fw::BAND_SHARE)),
         ("FIELD_BAND_FLOOR", "u32", u(fw::BAND_FLOOR)),
         ("FIELD_ROW_TABLE", "u32", u(fw::ROW_TABLE)),
         ("FIELD_LN_DISTANCE0", "u32", u(fw::LN_DISTANCE0)),
@@ -410,6 +413,7 @@ fn push_field(words: &mut Vec<u32>, field: &TownFieldData, template: u32) {
         (fw::FLOOR, f(field.floor)),
         (fw::BAND_SPREAD_FACTOR, f(field.band_spread_factor)),
         (fw::BAND_NOISE, f(field.band_noise)),
+        (fw::BAND_SHARE, f(field.band_share)),
         (fw::ROW_TABLE, row_table as u32),
         (fw::LN_DISTANCE0, f(k.ln_distance0)),
         (fw::RING_STEP, f(k.ring_step)),

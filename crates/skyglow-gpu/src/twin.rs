@@ -1973,7 +1973,8 @@ pub fn band_threshold(
     if total <= 0.0 {
         return item(HUGE_BOUND);
     }
-    let allowed = p.share * total.max(tables_f32(data, f + fw::BAND_FLOOR));
+    let allowed =
+        tables_f32(data, f + fw::BAND_SHARE) * total.max(tables_f32(data, f + fw::BAND_FLOOR));
     let (mut lo, mut hi) = (0.0f32, largest * 1.000001);
     for _ in 0..crate::tables::BAND_BISECTIONS {
         let mid = 0.5 * (lo + hi);
