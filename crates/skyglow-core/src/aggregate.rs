@@ -37,10 +37,12 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Point cities of one kind are aggregated into a field from this many on; fewer are tabulated
-/// one by one: a field's kernel at 1 % costs about 5e6 to 9e6 integrand evaluations (80 to 3,000
-/// random towns; up to 4x that when refined), a city's own table about 7e4 plus its direct zones
-/// (100 towns took 18 s a 128x128 frame with tables).
-pub const AGGREGATE_MIN_CITIES: usize = 100;
+/// one by one. A field's kernel at 1 % costs about 5e6 to 9e6 integrand evaluations once (80 to
+/// 3,000 random towns; up to 4x that when refined; then the kernel cache has it), a city's table
+/// about 7e4 plus its direct zones and its horizon band, where each of its pixels is a direct
+/// integral. Measured at 512x512 on the loaded 2-core machine: 100 towns took 14 s with tables, 8 s
+/// as a field with a cold kernel cache and 1.2 s with a warm one.
+pub const AGGREGATE_MIN_CITIES: usize = 20;
 
 /// Values below this fraction of the largest open-sky value are floored.
 const FLOOR_OF_PEAK: f64 = 1e-7;

@@ -30,8 +30,9 @@ fn hard_directions(scene: &Scene, count: usize) -> Vec<Direction> {
 #[test]
 fn a_field_of_towns_keeps_its_tolerance_against_the_towns_direct_sum() {
     let tolerance = 0.02;
-    for seed in [3, 11] {
-        let scene = Scene::random_towns(80, seed);
+    // 25 towns: a field from AGGREGATE_MIN_CITIES (20) on.
+    for (count, seed) in [(80, 3), (25, 11)] {
+        let scene = Scene::random_towns(count, seed);
         let plan = RenderPlan::for_method(
             &scene,
             &skyglow_core::plan::Views::hemisphere(),
