@@ -3,14 +3,14 @@
 //! render happens on the worker thread.
 
 use crate::backend::Backend;
-use crate::display::{DisplayMode, Scale, colourize};
+use crate::display::{DisplayMode, Scale, colour_legend_grey, colourize, colourize_colour};
 use crate::map::{self, MapState};
 use crate::report::{ReportRun, report_method};
 use crate::screenshot::{self, ScreenshotPlan, Sidecar};
 use crate::site::{LoadStatus, SiteLoad, SitePicker};
 use crate::state::{CityEdit, Effect, ExportKind, MessageKind, ViewerState};
 use crate::view::{CameraKind, MAX_ALLSKY_ZOOM, MAX_FOV_DEG, MIN_FOV_DEG, MIN_PITCH_DEG};
-use crate::worker::{RenderRequest, RenderWorker};
+use crate::worker::{ColourFrame, RenderRequest, RenderWorker};
 use eframe::egui::{
     self, Align2, Color32, ColorImage, FontId, Pos2, Rect, RichText, Sense, Stroke, TextureHandle,
     TextureOptions, Vec2,
@@ -20,6 +20,7 @@ use skyglow_core::methods::METHOD_NAMES;
 use skyglow_core::plan::CityModel;
 use skyglow_core::scene::CityPosition;
 use skyglow_core::sky::Direction;
+use skyglow_core::spectrum::BUILTIN_LAMPS;
 use skyglow_core::units::cd_m2_to_mag_arcsec2;
 use skyglow_core::{AerosolPhase, EffectSetting, KReference, Scene};
 use std::path::PathBuf;
@@ -345,12 +346,31 @@ impl ViewerApp {
         }
     }
 
-    /// Whether the full-resolution frame of the current request is on screen.
+    /// Whether the full-resolution frame of the current request is on screen (in the colour mode:
+    /// its full-resolution colour frame too).
     fn current_frame_is_final(&self) -> bool {
         let (Some(worker), Some(shown)) = (&self.worker, &self.state.render.shown) else {
             return false;
         };
-        shown.is_final && shown.generation == worker.latest_generation()
+        let latest = worker.latest_generation();
+        let colour_done = self.state.display.mode != DisplayMode::Colour
+            || self
+                .state
+                .render
+                .colour
+                .as_ref()
+                .is_some_and(|c| c.report.is_final && c.report.generation == latest);
+        shown.is_final && shown.generation == latest && colour_done
+    }
+
+    /// The colour frame to draw: in the colour mode, the newest one if it shows the view being
+    /// rendered (an edit's stale one included); a frame of another view waits for its own.
+    fn colour_on_screen(&self) -> Option<&ColourFrame> {
+        let c = self.state.render.colour.as_ref()?;
+        let request = self.submitted.as_ref()?;
+        (self.state.display.mode == DisplayMode::Colour
+            && c.report.frame == request.frame.scaled(c.report.scale))
+        .then_some(c)
     }
 
     fn update_texture(&mut self, ctx: &egui::Context) {
@@ -361,9 +381,15 @@ impl ViewerApp {
         if !self.state.render.image_changed && self.texture_display == Some(display) {
             return;
         }
-        let (rgba, scale) = colourize(&shown.image, &display);
-        let image =
-            ColorImage::from_rgba_unmultiplied([shown.image.width, shown.image.height], &rgba);
+        // The colour mode shows the luminance as grey light until its colour frame is there.
+        let ((rgba, scale), source) = match self.colour_on_screen() {
+            Some(c) => (
+                colourize_colour(&c.report.image, Some(&c.bands), &display),
+                &c.report.image,
+            ),
+            None => (colourize(&shown.image, &display), &shown.image),
+        };
+        let image = ColorImage::from_rgba_unmultiplied([source.width, source.height], &rgba);
         match &mut self.texture {
             Some(t) => {
                 t.handle.set(image, TextureOptions::LINEAR);
@@ -539,7 +565,16 @@ impl ViewerApp {
             ui.radio_value(&mut display.mode, mode, mode.label());
         }
         match display.mode {
-            DisplayMode::FalseColour => {
+            DisplayMode::FalseColour | DisplayMode::Colour => {
+                if display.mode == DisplayMode::Colour {
+                    ui.label(
+                        RichText::new(
+                            "brightness logarithmic over the range, the light's own hue \
+                             (as --colour-png); lamps: the city table",
+                        )
+                        .weak(),
+                    );
+                }
                 ui.checkbox(&mut display.auto_range, "Fit the range to the image");
                 ui.add_enabled_ui(!display.auto_range, |ui| {
                     ui.horizontal(|ui| {
@@ -778,12 +813,21 @@ impl ViewerApp {
         let mut edits: Vec<(usize, CityEdit)> = Vec::new();
         let mut remove = None;
         let scene = self.state.scene().clone();
+        ui.horizontal(|ui| {
+            ui.label("Lamp of cities without their own");
+            let default = scene.emission.lamp.name.as_str();
+            if let Some(Some(name)) = lamp_choice(ui, "default lamp", Some(default), None) {
+                let _ = self.state.set_default_lamp(&name);
+            }
+        })
+        .response
+        .on_hover_text("[emission] lamp: the spectrum of the light (the colour display mode; the luminance is the lumens' whatever the lamp)");
         egui::ScrollArea::vertical()
             .max_height(0.45 * ui.available_height())
             .id_salt("cities")
             .show(ui, |ui| {
                 egui::Grid::new("city table")
-                    .num_columns(7)
+                    .num_columns(8)
                     .striped(true)
                     .spacing([6.0, 3.0])
                     .show(ui, |ui| {
@@ -794,6 +838,7 @@ impl ViewerApp {
                             "people / lm",
                             "radius km",
                             "lm/person",
+                            "lamp",
                             "",
                         ] {
                             ui.label(RichText::new(h).small().strong());
@@ -890,6 +935,10 @@ impl ViewerApp {
                 ui.label("—");
             }
         }
+        let own = city.lamp.as_ref().map(|l| l.name.as_str());
+        if let Some(choice) = lamp_choice(ui, ("lamp", i), own, Some("default")) {
+            row.push(Some(CityEdit::Lamp(choice)));
+        }
         if ui.small_button("×").on_hover_text("remove").clicked() {
             *remove = Some(i);
         }
@@ -900,7 +949,12 @@ impl ViewerApp {
 
     fn sky_view(&mut self, ui: &mut egui::Ui) {
         let legend_width = 96.0;
-        let info_height = 58.0;
+        // Three lines of readouts, and the colour mode's own.
+        let info_height = if self.state.display.mode == DisplayMode::Colour {
+            76.0
+        } else {
+            58.0
+        };
         let area = ui.available_rect_before_wrap();
         let rect = Rect::from_min_max(
             area.min,
@@ -1047,6 +1101,9 @@ impl ViewerApp {
         info_ui.label(self.readout("Pointer", hover));
         info_ui.label(self.readout("Pinned", self.pinned));
         info_ui.label(self.progress_line());
+        if let Some(line) = self.colour_line() {
+            info_ui.label(line);
+        }
     }
 
     /// "zenith …, azimuth …: … cd/m² = … mag/arcsec²" for `dir`, read from the image on screen.
@@ -1071,10 +1128,81 @@ impl ViewerApp {
                 } else {
                     String::new()
                 };
-                format!("{place}: {l:.4e} cd/m² = {mag}{preview}")
+                format!(
+                    "{place}: {l:.4e} cd/m² = {mag}{preview}{}",
+                    self.bands_at(dir)
+                )
             }
             None => format!("{place}: not in the image"),
         }
+    }
+
+    /// "; B … V … mag/arcsec², scotopic/photopic …" of the colour frame on screen in `dir` (empty without one).
+    fn bands_at(&self, dir: Direction) -> String {
+        let Some(c) = self.colour_on_screen() else {
+            return String::new();
+        };
+        let Some(b) = screenshot::pixel_of(&c.report, dir).and_then(|(i, _)| c.bands.get(i)) else {
+            return String::new();
+        };
+        let [mb, mv, _] = b.johnson_mag_arcsec2();
+        let mag = |m: Option<f64>| m.map_or("—".to_string(), |m| format!("{m:.2}"));
+        format!(
+            "; B {} V {} mag/arcsec², scotopic/photopic {:.2}",
+            mag(mb),
+            mag(mv),
+            b.scotopic_photopic_ratio()
+        )
+    }
+
+    /// What the colour mode is doing: the level in progress, or the frame on screen and whether
+    /// it is of the scene as it is now.
+    fn colour_line(&self) -> Option<String> {
+        if self.state.display.mode != DisplayMode::Colour {
+            return None;
+        }
+        let latest = self.worker.as_ref().map(|w| w.latest_generation());
+        let progress = self
+            .state
+            .render
+            .colour_progress
+            .filter(|(g, _, _)| Some(*g) == latest);
+        let shown = self.state.shown_colour();
+        let on_screen = match shown {
+            Some((c, current)) => format!(
+                "colour: {} in {} ({} node skies{}{})",
+                if c.report.scale > 1 {
+                    format!("1/{} preview", c.report.scale)
+                } else {
+                    "full resolution".to_string()
+                },
+                format_duration(c.report.render_time),
+                c.skies,
+                if current {
+                    ""
+                } else {
+                    ", of an earlier version of the scene"
+                },
+                if self.colour_on_screen().is_some() {
+                    ""
+                } else {
+                    ", another view"
+                },
+            ),
+            None => "colour: none yet (grey: the luminance)".to_string(),
+        };
+        Some(match progress {
+            Some((_, scale, fraction)) => format!(
+                "{on_screen} · rendering the {} colour level… {:.0} %",
+                if scale > 1 {
+                    format!("1/{scale}")
+                } else {
+                    "full-resolution".to_string()
+                },
+                100.0 * fraction
+            ),
+            None => on_screen,
+        })
     }
 
     fn progress_line(&self) -> String {
@@ -1121,6 +1249,7 @@ impl ViewerApp {
                     let v = (t.powf(1.0 / 2.2) * 255.0).round() as u8;
                     Color32::from_gray(v)
                 }
+                Some(Scale::Colour(range)) => Color32::from_gray(colour_legend_grey(t, *range)),
                 _ => {
                     let [r, g, b] = skyglow_output::magma(t);
                     Color32::from_rgb(r, g, b)
@@ -1150,7 +1279,7 @@ impl ViewerApp {
             );
         };
         match t.scale {
-            Scale::Magnitudes(range) => {
+            Scale::Magnitudes(range) | Scale::Colour(range) => {
                 painter.text(
                     rect.min,
                     Align2::LEFT_TOP,
@@ -1328,6 +1457,56 @@ impl ViewerApp {
             ui_longest_gap_ms: self.timing.longest_gap.as_secs_f64() * 1e3,
         })
     }
+}
+
+/// The lamp combo boxes' width, points: the longest built-in name fits, the city table stays
+/// narrow enough to leave the sky view its room.
+const LAMP_COMBO_WIDTH: f32 = 76.0;
+
+/// A combo box of the built-in lamps (and `current`, a lamp file's name, if it is not one of
+/// them), with "the scene's default" (`None`) first when `default` labels it; the lamp picked, if
+/// it is not `current`.
+fn lamp_choice(
+    ui: &mut egui::Ui,
+    id: impl egui::AsIdSalt,
+    current: Option<&str>,
+    default: Option<&str>,
+) -> Option<Option<String>> {
+    let mut options: Vec<(Option<&str>, &str, &str)> = Vec::new();
+    if let Some(label) = default {
+        options.push((None, label, "the scene's [emission] lamp"));
+    }
+    options.extend(
+        BUILTIN_LAMPS
+            .iter()
+            .map(|(n, _, what)| (Some(*n), *n, *what)),
+    );
+    if let Some(name) = current
+        && !options.iter().any(|(n, _, _)| *n == Some(name))
+    {
+        options.push((Some(name), name, "a lamp file"));
+    }
+    let selected = options
+        .iter()
+        .find(|(n, _, _)| *n == current)
+        .map_or("?", |(_, label, _)| *label);
+    let mut chosen = None;
+    egui::ComboBox::from_id_salt(id)
+        .width(LAMP_COMBO_WIDTH)
+        .selected_text(selected)
+        .show_ui(ui, |ui| {
+            for &(name, label, what) in &options {
+                if ui
+                    .selectable_label(name == current, label)
+                    .on_hover_text(what)
+                    .clicked()
+                    && name != current
+                {
+                    chosen = Some(name.map(str::to_string));
+                }
+            }
+        });
+    chosen
 }
 
 /// A label and a row of exclusive choices; the one clicked, if it is not `current`.

@@ -1,28 +1,38 @@
 //! How an image of luminance becomes pixels: false colour in mag/arcsec² (skyglow-output's colour
-//! map, so the window and the exported PNG agree) or a tone-mapped luminance view.
+//! map, so the window and the exported PNG agree), a tone-mapped luminance view, or the sky's
+//! colour from the lamp spectra (skyglow-output's `colour_tone_map`, the `--colour-png` one).
 
 use skyglow_core::Image;
-use skyglow_core::units::cd_m2_to_mag_arcsec2;
-use skyglow_output::{MagnitudeRange, magma};
+use skyglow_core::colour::BandValues;
+use skyglow_core::units::{cd_m2_to_mag_arcsec2, mag_arcsec2_to_cd_m2};
+use skyglow_output::{MagnitudeRange, colour_tone_map, magma};
 
-/// The two ways of showing the sky.
+/// The ways of showing the sky.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DisplayMode {
     /// mag/arcsec² of the artificial light, in skyglow-output's false-colour map.
     FalseColour,
     /// Luminance, tone-mapped to grey (Reinhard's x / (1 + x) after an exposure).
     ToneMapped,
+    /// The colour of the light (linear sRGB from the lamp spectra and the spectral atmosphere),
+    /// brightness logarithmic over a magnitude range, as `skyglow render --colour-png`.
+    Colour,
 }
 
 impl DisplayMode {
-    /// Both modes, in the order the window lists them.
-    pub const ALL: [DisplayMode; 2] = [DisplayMode::FalseColour, DisplayMode::ToneMapped];
+    /// Every mode, in the order the window lists them.
+    pub const ALL: [DisplayMode; 3] = [
+        DisplayMode::FalseColour,
+        DisplayMode::ToneMapped,
+        DisplayMode::Colour,
+    ];
 
     /// The label in the window.
     pub fn label(self) -> &'static str {
         match self {
             DisplayMode::FalseColour => "false colour (mag/arcsec²)",
             DisplayMode::ToneMapped => "luminance (tone-mapped)",
+            DisplayMode::Colour => "colour (lamp spectra)",
         }
     }
 
@@ -31,7 +41,13 @@ impl DisplayMode {
         match self {
             DisplayMode::FalseColour => "false-colour",
             DisplayMode::ToneMapped => "tone-mapped",
+            DisplayMode::Colour => "colour",
         }
+    }
+
+    /// The mode called `name` (as [`DisplayMode::name`] gives it).
+    pub fn from_name(name: &str) -> Option<DisplayMode> {
+        DisplayMode::ALL.into_iter().find(|m| m.name() == name)
     }
 }
 
@@ -80,6 +96,8 @@ pub enum Scale {
         /// The exposure, 1 / (cd/m²).
         exposure_per_cd_m2: f64,
     },
+    /// Colour: brightness logarithmic over this range (`colour_tone_map`), hue the light's own.
+    Colour(MagnitudeRange),
 }
 
 impl Scale {
@@ -130,16 +148,55 @@ pub fn covering_range(image: &Image) -> MagnitudeRange {
     MagnitudeRange::covering(&sample)
 }
 
+/// The magnitude range of false colour and colour: fitted to `image`, or the fixed one.
+fn range_of(image: &Image, settings: &DisplaySettings) -> MagnitudeRange {
+    if settings.auto_range {
+        covering_range(image)
+    } else {
+        settings.range
+    }
+}
+
+/// A colour frame as RGBA pixels: `bands` (one per pixel of `image`, its photopic luminance)
+/// through skyglow-output's `colour_tone_map` over the display's range; `None` for the bands
+/// shows the luminance alone as grey light (while the colour frame is on its way).
+pub fn colourize_colour(
+    image: &Image,
+    bands: Option<&[BandValues]>,
+    settings: &DisplaySettings,
+) -> (Vec<u8>, Scale) {
+    let range = range_of(image, settings);
+    let mut rgba = Vec::with_capacity(image.luminance_cd_m2.len() * 4);
+    for (i, (l, sky)) in image.luminance_cd_m2.iter().zip(&image.in_sky).enumerate() {
+        if !*sky {
+            rgba.extend_from_slice(&OFF_SKY);
+            continue;
+        }
+        let y = f64::from(*l);
+        let rgb = match bands.and_then(|b| b.get(i)) {
+            Some(b) => b.linear_srgb(),
+            None => [y; 3],
+        };
+        let [r, g, b] = colour_tone_map(y, rgb, range);
+        rgba.extend_from_slice(&[r, g, b, 255]);
+    }
+    (rgba, Scale::Colour(range))
+}
+
+/// The grey the colour mode draws white light of brightness `t` in [0, 1] of `range` with (for
+/// the legend): `colour_tone_map` of the luminance there.
+pub fn colour_legend_grey(t: f64, range: MagnitudeRange) -> u8 {
+    let y = mag_arcsec2_to_cd_m2(range.faint - t * (range.faint - range.bright));
+    colour_tone_map(y, [y; 3], range)[0]
+}
+
 /// The image as RGBA pixels (row-major, top-left first) and the scale used.
 pub fn colourize(image: &Image, settings: &DisplaySettings) -> (Vec<u8>, Scale) {
     let mut rgba = Vec::with_capacity(image.luminance_cd_m2.len() * 4);
     match settings.mode {
+        DisplayMode::Colour => colourize_colour(image, None, settings),
         DisplayMode::FalseColour => {
-            let range = if settings.auto_range {
-                covering_range(image)
-            } else {
-                settings.range
-            };
+            let range = range_of(image, settings);
             for (l, sky) in image.luminance_cd_m2.iter().zip(&image.in_sky) {
                 if !*sky {
                     rgba.extend_from_slice(&OFF_SKY);
@@ -217,6 +274,60 @@ mod tests {
             assert!(l[0] < l[1] && l[1] < l[2], "{mode:?}: {l:?}");
             assert_eq!(&rgba[12..16], &OFF_SKY, "below the horizon is transparent");
         }
+    }
+
+    #[test]
+    fn the_colour_mode_shows_the_lights_hue_and_grey_while_the_bands_are_on_their_way() {
+        use skyglow_core::colour::BANDS;
+        let image = ramp_image();
+        // A wide fixed range: no channel of these saturated colours is clipped at 1.
+        let settings = DisplaySettings {
+            mode: DisplayMode::Colour,
+            auto_range: false,
+            range: MagnitudeRange {
+                bright: -24.0,
+                faint: 24.0,
+            },
+            ..DisplaySettings::default()
+        };
+        // X, Y, Z of orange (sodium-like) light and of bluish-white light, at each pixel's Y.
+        let light = |y: f32, xyz: [f64; 3]| {
+            let mut b = [0.0; BANDS];
+            b[..3].copy_from_slice(&xyz.map(|v| v * f64::from(y)));
+            BandValues(b)
+        };
+        let orange: Vec<BandValues> = image
+            .luminance_cd_m2
+            .iter()
+            .map(|&y| light(y, [1.25, 1.0, 0.15]))
+            .collect();
+        let blue: Vec<BandValues> = image
+            .luminance_cd_m2
+            .iter()
+            .map(|&y| light(y, [0.95, 1.0, 1.25]))
+            .collect();
+        let (o, scale) = colourize_colour(&image, Some(&orange), &settings);
+        let (b, _) = colourize_colour(&image, Some(&blue), &settings);
+        let (g, _) = colourize(&image, &settings);
+        for p in 0..3 {
+            let (o, b, g) = (
+                &o[4 * p..4 * p + 4],
+                &b[4 * p..4 * p + 4],
+                &g[4 * p..4 * p + 4],
+            );
+            assert!(o[0] > o[2] && b[2] > b[0], "orange {o:?}, blue {b:?}");
+            assert!(g[0] == g[1] && g[1] == g[2], "grey {g:?}");
+        }
+        let l: Vec<f64> = o.chunks(4).map(luma).collect();
+        assert!(l[0] < l[1] && l[1] < l[2], "brighter is brighter: {l:?}");
+        assert_eq!(&o[12..16], &OFF_SKY);
+        // The legend's grey is the grey light's colour.
+        let Scale::Colour(range) = scale else {
+            panic!("the colour mode's scale: {scale:?}")
+        };
+        let mag = cd_m2_to_mag_arcsec2(f64::from(image.luminance_cd_m2[1])).expect("light");
+        let t = (range.faint - mag) / (range.faint - range.bright);
+        assert_eq!(colour_legend_grey(t, range), g[4]);
     }
 
     #[test]

@@ -52,7 +52,7 @@ struct Args {
     #[arg(long, default_value = "fast", value_parser = METHOD_NAMES)]
     method: String,
     /// The display to start with.
-    #[arg(long, default_value = "false-colour", value_parser = ["false-colour", "tone-mapped"])]
+    #[arg(long, default_value = "false-colour", value_parser = ["false-colour", "tone-mapped", "colour"])]
     display: String,
     /// Threads that render and build tables (default: all cores but one, which is left to the
     /// window).
@@ -107,10 +107,7 @@ fn run(args: Args) -> anyhow::Result<Option<String>> {
         eprintln!("skyglow-viewer: {}", m.text);
     }
     state.view.kind = CameraKind::from_name(&args.camera).ok_or_else(|| anyhow!("camera"))?;
-    state.display.mode = match args.display.as_str() {
-        "tone-mapped" => DisplayMode::ToneMapped,
-        _ => DisplayMode::FalseColour,
-    };
+    state.display.mode = DisplayMode::from_name(&args.display).ok_or_else(|| anyhow!("display"))?;
     state
         .set_method(&args.method)
         .map_err(|e| anyhow!("--method: {e}"))?;

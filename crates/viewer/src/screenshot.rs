@@ -78,12 +78,18 @@ pub struct Sidecar {
 
 /// The luminance of `frame`'s image in `dir` and where `dir` lies in its window (u, v in [0, 1]).
 pub fn sample(frame: &FrameReport, dir: Direction) -> Option<(f64, [f64; 2])> {
+    let (i, uv) = pixel_of(frame, dir)?;
+    Some((f64::from(frame.image.luminance_cd_m2[i]), uv))
+}
+
+/// The index of the sky pixel of `frame`'s image in `dir` and where `dir` lies in its window.
+pub fn pixel_of(frame: &FrameReport, dir: Direction) -> Option<(usize, [f64; 2])> {
     let [u, v] = frame.frame.position_of(dir)?;
     let image = &frame.image;
     let x = ((u * image.width as f64) as usize).min(image.width.checked_sub(1)?);
     let y = ((v * image.height as f64) as usize).min(image.height.checked_sub(1)?);
     let i = y * image.width + x;
-    image.in_sky[i].then(|| (f64::from(image.luminance_cd_m2[i]), [u, v]))
+    image.in_sky[i].then_some((i, [u, v]))
 }
 
 /// A direction sampled in a rendered frame.

@@ -4,13 +4,16 @@
 
 use crate::display::{DisplayMode, DisplaySettings};
 use crate::view::SkyView;
-use crate::worker::{FrameReport, PreparedReport, ProbeReport, RenderRequest, WorkerEvent};
+use crate::worker::{
+    ColourFrame, FrameReport, PreparedReport, ProbeReport, RenderRequest, WorkerEvent,
+};
 use skyglow_core::Frame;
 use skyglow_core::methods::{FastParams, PaperParams, ReferenceParams, UniformParams};
 use skyglow_core::output::write_exr;
 use skyglow_core::report::Report;
 use skyglow_core::scene::{CityOutput, CityPosition};
 use skyglow_core::sites::{SitePosition, SiteScene};
+use skyglow_core::spectrum::{Lamp, builtin_lamp_names};
 use skyglow_core::{AerosolPhase, City, EffectSetting, KReference, Method, RenderPlan, Scene};
 use skyglow_core::{Problem, SceneError};
 use skyglow_output::{MagnitudeRange, write_false_colour_png};
@@ -80,6 +83,9 @@ pub enum CityEdit {
     RadiusKm(f64),
     /// Lumens per person (`None`: the scene's default).
     LumensPerPerson(Option<f64>),
+    /// The lamp, by its scene name (`None`: the scene's `[emission]` lamp): a built-in lamp, or
+    /// the city's own lamp file as it is.
+    Lamp(Option<String>),
 }
 
 /// The effects of the `[effects]` table, by name.
@@ -177,7 +183,11 @@ pub struct RenderStatus {
     pub waiting: Option<u64>,
     /// The measured error of the newest full-resolution frame.
     pub probes: Option<ProbeReport>,
-    /// Set when `shown` changed and the texture must be made again.
+    /// The newest colour level (the colour display mode's image).
+    pub colour: Option<ColourFrame>,
+    /// The colour level in progress: its generation, 1/scale and the fraction done.
+    pub colour_progress: Option<(u64, usize, f64)>,
+    /// Set when `shown` or `colour` changed and the texture must be made again.
     pub image_changed: bool,
 }
 
@@ -548,6 +558,7 @@ impl ViewerState {
             scene_revision: self.revision,
             method: self.method(),
             frame,
+            colour: self.display.mode == DisplayMode::Colour,
         }
     }
 
@@ -585,10 +596,48 @@ impl ViewerState {
                     self.render.probes = Some(probes);
                 }
             }
+            WorkerEvent::Colour(colour) => {
+                if let Some(held) = &self.render.colour
+                    && colour.report.generation < held.report.generation
+                {
+                    return;
+                }
+                let r = &colour.report;
+                if self.render.colour_progress.is_some_and(|(g, scale, _)| {
+                    g == r.generation && (scale == r.scale || r.is_final)
+                }) {
+                    self.render.colour_progress = None;
+                }
+                self.render.colour = Some(*colour);
+                self.render.image_changed = true;
+            }
+            WorkerEvent::ColourProgress {
+                generation,
+                scale,
+                fraction,
+            } => self.render.colour_progress = Some((generation, scale, fraction)),
             WorkerEvent::Failed { message, .. } => {
                 self.push_message(MessageKind::Error, message);
             }
         }
+    }
+
+    /// The colour frame on screen and whether it is of the scene as it is now (an edit makes it
+    /// stale until the next one arrives).
+    pub fn shown_colour(&self) -> Option<(&ColourFrame, bool)> {
+        self.render
+            .colour
+            .as_ref()
+            .map(|c| (c, c.report.scene_revision == self.revision))
+    }
+
+    /// Set the scene's `[emission]` lamp (of every city that names none) to the built-in lamp
+    /// called `name`, or keep the scene's own lamp file of that name.
+    pub fn set_default_lamp(&mut self, name: &str) -> Result<(), String> {
+        self.edit_scene("setting the default lamp", |scene| {
+            scene.emission.lamp = lamp_called(name, Some(&scene.emission.lamp))?;
+            Ok(())
+        })
     }
 
     /// The scene revision whose report should be started now, if any: reports are wanted, the
@@ -755,6 +804,16 @@ impl ViewerState {
     }
 }
 
+/// The lamp called `name`: `current` if it has that name (a lamp file stays as it was read), else
+/// the built-in lamp; an unknown name is refused with the list of built-in lamps.
+fn lamp_called(name: &str, current: Option<&Lamp>) -> Result<Lamp, String> {
+    if let Some(lamp) = current.filter(|l| l.name == name) {
+        return Ok(lamp.clone());
+    }
+    Lamp::builtin(name)
+        .ok_or_else(|| format!("unknown lamp \"{name}\" (lamps: {})", builtin_lamp_names()))
+}
+
 /// Move a geographic position by (east, north) km along the tangent plane at (lat0, lon0).
 fn tangent_to_geographic(
     east_km: f64,
@@ -849,6 +908,12 @@ fn apply_city_edit(
                 finite("lumens per person", v)?;
             }
             city.lumens_per_person = v;
+        }
+        CityEdit::Lamp(name) => {
+            city.lamp = match name {
+                Some(name) => Some(lamp_called(&name, city.lamp.as_ref())?),
+                None => None,
+            };
         }
     }
     Ok(())
@@ -1333,6 +1398,99 @@ mod tests {
             ..SitePicker::default()
         };
         assert!(wide.radius().is_err());
+    }
+
+    #[test]
+    fn selecting_a_lamp_sets_the_citys_lamp_and_the_default_and_is_saved_with_the_scene() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let mut state = ViewerState::new(Scene::default(), None);
+        let lamp_of = |s: &ViewerState, i: usize| s.scene().cities[i].lamp.clone().map(|l| l.name);
+        assert_eq!(lamp_of(&state, 0), None, "the scene's default");
+        let revision = state.revision();
+        state
+            .edit_city(0, CityEdit::Lamp(Some("led-4000k".into())))
+            .expect("a built-in lamp");
+        assert_eq!(lamp_of(&state, 0).as_deref(), Some("led-4000k"));
+        assert_eq!(
+            state.scene().cities[0].lamp,
+            Lamp::builtin("led-4000k"),
+            "the built-in spectrum"
+        );
+        assert_eq!(state.revision(), revision + 1, "a lamp is a scene edit");
+        assert!(state.unsaved());
+        state.set_default_lamp("lps").expect("a built-in lamp");
+        assert_eq!(state.scene().emission.lamp.name, "lps");
+        let why = state
+            .edit_city(1, CityEdit::Lamp(Some("candle".into())))
+            .expect_err("refused");
+        assert!(
+            why.contains("unknown lamp") && why.contains("led-2700k"),
+            "{why}"
+        );
+        assert!(state.set_default_lamp("").is_err());
+        assert_eq!(
+            lamp_of(&state, 1),
+            None,
+            "a refused lamp leaves the city alone"
+        );
+        // Saved and opened again, the lamps are the scene's.
+        let path = dir.path().join("lamps.toml");
+        state.save(&path).expect("saved");
+        let text = std::fs::read_to_string(&path).expect("written");
+        assert!(
+            text.contains("lamp = \"led-4000k\"") && text.contains("lamp = \"lps\""),
+            "{text}"
+        );
+        let reopened = ViewerState::open_or_default(Some(&path));
+        assert_eq!(reopened.scene(), state.scene());
+        // Back to the scene's default.
+        state.edit_city(0, CityEdit::Lamp(None)).expect("valid");
+        assert_eq!(lamp_of(&state, 0), None);
+    }
+
+    fn colour_frame(revision: u64, generation: u64, is_final: bool) -> WorkerEvent {
+        let WorkerEvent::Frame(report) = final_frame(revision) else {
+            panic!("a frame")
+        };
+        WorkerEvent::Colour(Box::new(ColourFrame {
+            report: FrameReport {
+                generation,
+                is_final,
+                scale: if is_final { 1 } else { 16 },
+                ..*report
+            },
+            bands: vec![skyglow_core::colour::BandValues::default()],
+            skies: 5,
+        }))
+    }
+
+    #[test]
+    fn the_colour_mode_asks_for_colour_and_an_edit_makes_its_frame_stale() {
+        let mut state = ViewerState::new(Scene::default(), None);
+        let frame = Frame::whole(Camera::AllSky, 8, 8);
+        assert!(!state.render_request(frame).colour);
+        state.display.mode = DisplayMode::Colour;
+        assert!(state.render_request(frame).colour);
+        state.receive(WorkerEvent::ColourProgress {
+            generation: 2,
+            scale: 16,
+            fraction: 0.5,
+        });
+        assert_eq!(state.render.colour_progress, Some((2, 16, 0.5)));
+        state.receive(colour_frame(state.revision(), 2, true));
+        assert_eq!(state.render.colour_progress, None, "done");
+        assert!(state.render.image_changed);
+        assert!(state.shown_colour().expect("a colour frame").1, "current");
+        // A late level of an older request is dropped.
+        state.receive(colour_frame(state.revision(), 1, false));
+        let (shown, _) = state.shown_colour().expect("kept");
+        assert_eq!(shown.report.generation, 2);
+        state.set_default_lamp("led-3000k").expect("valid");
+        let (kept, current) = state.shown_colour().expect("kept until the next one");
+        assert!(!current, "an edit makes the colour frame stale");
+        assert_eq!(kept.report.generation, 2);
+        state.receive(colour_frame(state.revision(), 3, false));
+        assert!(state.shown_colour().expect("the new one").1);
     }
 
     #[test]

@@ -2,15 +2,21 @@
 //! first, then finer, to full resolution) and drops work that a newer request has overtaken, so
 //! the window never waits for a render. A backend's slow preparation (the fast method's tables)
 //! runs on a thread of its own meanwhile; the worker switches to it when it is ready.
+//!
+//! A request in colour is rendered twice over: the luminance levels as above, then the colour
+//! levels (core's `colour::render_bands`: one render per lamp group and wavelength node, several
+//! times a luminance render), a preview first and then full resolution, each sent with its
+//! progress and dropped like any level when a newer request overtakes it.
 
 use crate::backend::{Backend, Preparation};
 use skyglow_core::Frame;
+use skyglow_core::colour::{BandValues, ColourImage, ColourPlan, Nodes, render_bands};
 use skyglow_core::methods::ReferenceParams;
 use skyglow_core::render::{PreparedRenderer, RenderError, no_progress};
 use skyglow_core::{Image, Method, RenderPlan, Scene, Sky};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 use std::time::{Duration, Instant};
 
@@ -25,6 +31,8 @@ pub struct RenderRequest {
     pub method: Method,
     /// The full-resolution frame.
     pub frame: Frame,
+    /// Also render the sky in colour (the display's colour mode).
+    pub colour: bool,
 }
 
 /// A sky was prepared (quickly, or slowly in the background) for a scene revision and method.
@@ -73,6 +81,18 @@ pub struct FrameReport {
     pub since_request: Duration,
 }
 
+/// One level of a colour render: the photopic image and the bands of every pixel.
+#[derive(Debug, Clone)]
+pub struct ColourFrame {
+    /// The level, as a luminance level's report: its image is the photopic luminance from the
+    /// lamp spectra (cd/m²), its evaluations those of all node skies.
+    pub report: FrameReport,
+    /// The bands of each pixel (core's `BandValues`; 0 off the sky), row-major as the image.
+    pub bands: Vec<BandValues>,
+    /// The node skies rendered (lamp groups × wavelength nodes).
+    pub skies: usize,
+}
+
 /// The measured error of a final frame: a few pixels evaluated again with the reference method.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProbeReport {
@@ -95,6 +115,17 @@ pub enum WorkerEvent {
     Frame(Box<FrameReport>),
     /// The error of the final frame, measured.
     Probes(ProbeReport),
+    /// A level of a colour render.
+    Colour(Box<ColourFrame>),
+    /// How far the colour level in progress has come.
+    ColourProgress {
+        /// The request generation.
+        generation: u64,
+        /// 1/scale of the full resolution of the level.
+        scale: usize,
+        /// The fraction done, over all its node skies.
+        fraction: f64,
+    },
     /// The finer levels wait for the slow preparation (they would take too long without it).
     Waiting {
         /// The request generation.
@@ -117,6 +148,29 @@ const LEVEL_BUDGET_WHILE_PREPARING_S: f64 = 0.3;
 
 /// The resolution divisors tried for the first level, coarsest first.
 const SCALES: [usize; 6] = [32, 16, 8, 4, 2, 1];
+
+/// A colour preview aims to be ready within this time (it renders every node sky directly).
+const COLOUR_PREVIEW_BUDGET_S: f64 = 0.5;
+
+/// The colour preview's divisor while its speed is unknown: a colour render costs several
+/// luminance renders, so coarser than a luminance level's first guess.
+const COLOUR_UNKNOWN_PACE_SCALE: usize = 16;
+
+/// The divisor of a colour preview of `pixels` (at full resolution) in `skies` node skies: the
+/// finest below full resolution whose estimated time fits [`COLOUR_PREVIEW_BUDGET_S`], given the
+/// measured seconds per pixel and node sky of earlier previews.
+pub fn colour_preview_scale(pixels: usize, skies: usize, seconds_per_pixel: Option<f64>) -> usize {
+    let Some(s) = seconds_per_pixel else {
+        return COLOUR_UNKNOWN_PACE_SCALE;
+    };
+    SCALES
+        .iter()
+        .rev()
+        .copied()
+        .filter(|&k| k > 1)
+        .find(|&k| (pixels / (k * k)) as f64 * s * skies as f64 <= COLOUR_PREVIEW_BUDGET_S)
+        .unwrap_or(SCALES[0])
+}
 
 /// The first level while the speed is unknown: 1/8, or the coarsest when the renderer is known
 /// to be slow per pixel (a sky rendered directly while its tables are built).
@@ -173,8 +227,8 @@ pub struct RenderWorker {
 
 impl RenderWorker {
     /// Start the worker thread with `backend`; `notify` is called after every event (the window
-    /// passes `Context::request_repaint`).
-    pub fn spawn(backend: Box<dyn Backend>, notify: Box<dyn Fn() + Send>) -> std::io::Result<Self> {
+    /// passes `Context::request_repaint`; it is called from the render's own threads too).
+    pub fn spawn(backend: Box<dyn Backend>, notify: Notify) -> std::io::Result<Self> {
         let (inbox_tx, inbox_rx) = channel();
         let (event_tx, event_rx) = channel();
         let latest = Arc::new(AtomicU64::new(0));
@@ -190,6 +244,8 @@ impl RenderWorker {
             building: false,
             queued_build: None,
             finest_sent: None,
+            finest_colour_sent: None,
+            colour_pace: None,
         };
         std::thread::Builder::new()
             .name("skyglow-render".into())
@@ -254,6 +310,9 @@ impl Drop for RenderWorker {
     }
 }
 
+/// What the worker calls after each event.
+pub type Notify = Box<dyn Fn() + Send + Sync>;
+
 /// The sky the worker renders now.
 struct Current {
     revision: u64,
@@ -274,7 +333,7 @@ struct Worker {
     inbox: Sender<Inbox>,
     events: Sender<WorkerEvent>,
     latest: Arc<AtomicU64>,
-    notify: Box<dyn Fn() + Send>,
+    notify: Notify,
     current: Option<Current>,
     /// A slow preparation is running (at most one at a time: the machine has few cores).
     building: bool,
@@ -283,6 +342,10 @@ struct Worker {
     /// The finest level sent for a generation: a render of it again (with the tables) starts
     /// finer, never showing a coarser image than the one on screen.
     finest_sent: Option<(u64, usize)>,
+    /// The finest colour level sent for a generation (as `finest_sent`).
+    finest_colour_sent: Option<(u64, usize)>,
+    /// Measured seconds per pixel and node sky of the colour previews.
+    colour_pace: Option<f64>,
 }
 
 /// The pixels checked against the reference: the brightest and the faintest sky pixel and a 3×3
@@ -530,7 +593,139 @@ impl Worker {
         {
             self.probe(&current.sky, generation, &request.frame, &image);
         }
+        if request.colour {
+            self.render_colour_levels(generation, request, received);
+        }
         Ok(())
+    }
+
+    /// The colour levels of `request` not yet sent: a preview, then full resolution; each is sent
+    /// whole, or dropped when a newer request overtakes it.
+    fn render_colour_levels(
+        &mut self,
+        generation: u64,
+        request: &RenderRequest,
+        received: Instant,
+    ) {
+        let skies = ColourPlan::new(&request.scene, Nodes::default())
+            .sky_count()
+            .max(1);
+        let preview = colour_preview_scale(request.frame.pixels(), skies, self.colour_pace);
+        let mut scales = vec![preview, 1];
+        scales.dedup();
+        if let Some((g, finest)) = self.finest_colour_sent
+            && g == generation
+        {
+            scales.retain(|&s| s < finest);
+        }
+        for scale in scales {
+            if !self.is_current(generation) {
+                return;
+            }
+            let started = Instant::now();
+            let colour = match self.render_colour(generation, request, scale, skies) {
+                Ok(c) => c,
+                Err(RenderError::Cancelled) => return,
+                Err(RenderError::Failed(message)) => {
+                    self.send(WorkerEvent::Failed {
+                        generation,
+                        message: format!("the colour render failed: {message}"),
+                    });
+                    return;
+                }
+            };
+            let render_time = started.elapsed();
+            let frame = request.frame.scaled(scale);
+            if scale > 1 {
+                let per_pixel = render_time.as_secs_f64() / (frame.pixels().max(1) * skies) as f64;
+                self.colour_pace = Some(per_pixel);
+            }
+            let ColourImage {
+                image,
+                bands,
+                evaluations,
+                skies,
+            } = colour;
+            let report = FrameReport {
+                generation,
+                scene_revision: request.scene_revision,
+                method: format!("{} · colour, {skies} node skies", request.method.describe()),
+                backend: self.backend_name.clone(),
+                scale,
+                is_final: scale == 1,
+                frame,
+                image,
+                evaluations,
+                render_time,
+                since_request: received.elapsed(),
+            };
+            let event = WorkerEvent::Colour(Box::new(ColourFrame {
+                report,
+                bands,
+                skies,
+            }));
+            if !self.send(event) {
+                return;
+            }
+            self.finest_colour_sent = Some((generation, scale));
+        }
+    }
+
+    /// One colour level of `request` at 1/`scale` resolution: every node sky prepared by the
+    /// backend (a preview quickly, directly; full resolution by its slow preparation where it has
+    /// one, the fast tables, which the whole frame repays) and rendered with progress.
+    fn render_colour(
+        &mut self,
+        generation: u64,
+        request: &RenderRequest,
+        scale: usize,
+        skies: usize,
+    ) -> Result<ColourImage, RenderError> {
+        let frame = request.frame.scaled(scale);
+        let latest = self.latest.clone();
+        let cancelled = move || latest.load(Ordering::SeqCst) != generation;
+        let (backend, events, notify) = (&mut self.backend, &self.events, &self.notify);
+        // Whole percents sent so far: a progress event per percent, not per row.
+        let sent = AtomicU32::new(0);
+        render_bands(&request.scene, &frame, &request.method, |k, sky, method| {
+            if cancelled() {
+                return Err(RenderError::Cancelled);
+            }
+            let slow = if scale == 1 {
+                backend.slow_preparation(sky, method)
+            } else {
+                None
+            };
+            let prepared = match slow {
+                Some(build) => build(),
+                None => backend.prepare(sky, method),
+            }
+            .map_err(RenderError::Failed)?;
+            let progress = |done: usize, total: usize| {
+                let fraction = (k as f64 + done as f64 / total.max(1) as f64) / skies as f64;
+                let percent = (100.0 * fraction) as u32;
+                if sent.fetch_max(percent, Ordering::SeqCst) < percent {
+                    let _ = events.send(WorkerEvent::ColourProgress {
+                        generation,
+                        scale,
+                        fraction,
+                    });
+                    notify();
+                }
+            };
+            let rendered = prepared.render(&frame, &progress, &cancelled)?;
+            let image = &rendered.image;
+            if let Some(bad) = image
+                .luminance_cd_m2
+                .iter()
+                .find(|v| !v.is_finite() || **v < 0.0)
+            {
+                return Err(RenderError::Failed(format!(
+                    "node sky {k} has an invalid pixel value ({bad})"
+                )));
+            }
+            Ok(rendered)
+        })
     }
 
     /// Render the levels of `request` coarse to fine, until overtaken or until a level would be
@@ -683,6 +878,7 @@ mod tests {
                 other => Method::from_name(other).expect("a method"),
             },
             frame,
+            colour: false,
         }
     }
 
@@ -813,6 +1009,95 @@ mod tests {
         let events = wait_until(&worker, is_final_of(g2));
         let last = frames(&events).pop().expect("a frame").clone();
         assert!(last.method.ends_with("tables"), "{}", last.method);
+    }
+
+    /// Linear-sRGB blue over red, summed over the sky pixels of a colour frame.
+    fn blue_over_red(c: &ColourFrame) -> f64 {
+        let (mut blue, mut red) = (0.0, 0.0);
+        for (b, sky) in c.bands.iter().zip(&c.report.image.in_sky) {
+            if *sky {
+                let [r, _, bl] = b.linear_srgb();
+                red += r;
+                blue += bl;
+            }
+        }
+        blue / red
+    }
+
+    /// The colour levels of the default scene with every city under `lamp`, on a small frame.
+    fn colour_levels(lamp: &str) -> Vec<ColourFrame> {
+        let mut worker = spawn();
+        let mut r = request(Frame::whole(Camera::AllSky, 32, 32), 1, "fast");
+        // A loose tolerance keeps the node skies' table builds short.
+        r.scene.render.tolerance = 0.1;
+        r.scene.emission.lamp = skyglow_core::spectrum::Lamp::builtin(lamp).expect("built in");
+        r.colour = true;
+        let g = worker.submit(r);
+        let events = wait_until(
+            &worker,
+            |e| matches!(e, WorkerEvent::Colour(c) if c.report.generation == g && c.report.is_final),
+        );
+        let progress: Vec<f64> = events
+            .iter()
+            .filter_map(|e| match e {
+                WorkerEvent::ColourProgress { fraction, .. } => Some(*fraction),
+                _ => None,
+            })
+            .collect();
+        assert!(
+            !progress.is_empty() && progress.iter().all(|f| *f > 0.0 && *f <= 1.0),
+            "{progress:?}"
+        );
+        events
+            .into_iter()
+            .filter_map(|e| match e {
+                WorkerEvent::Colour(c) => Some(*c),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_colour_request_renders_a_preview_then_full_resolution_and_led_light_is_bluer_than_sodium()
+    {
+        let hps = colour_levels("hps");
+        let scales: Vec<usize> = hps.iter().map(|c| c.report.scale).collect();
+        assert_eq!(
+            scales,
+            vec![COLOUR_UNKNOWN_PACE_SCALE, 1],
+            "a preview first"
+        );
+        let full = hps.last().expect("the full-resolution level");
+        assert_eq!(
+            (full.report.image.width, full.report.image.height),
+            (32, 32)
+        );
+        assert_eq!(full.bands.len(), 32 * 32);
+        assert_eq!(full.skies, 5, "one lamp group, five wavelength nodes");
+        // The image is the bands' photopic luminance.
+        for (y, b) in full.report.image.luminance_cd_m2.iter().zip(&full.bands) {
+            assert_eq!(*y, b.photopic_cd_m2() as f32);
+        }
+        let led = colour_levels("led-4000k");
+        let (h, l) = (
+            blue_over_red(full),
+            blue_over_red(led.last().expect("full")),
+        );
+        eprintln!("blue/red of the sky: hps {h:.3}, led-4000k {l:.3}");
+        assert!(h < 0.5, "sodium light is orange, not grey: blue/red {h}");
+        assert!(l > 2.0 * h, "a 4000 K LED's sky is bluer: {l} vs {h}");
+    }
+
+    #[test]
+    fn the_colour_preview_is_as_fine_as_its_budget_allows() {
+        assert_eq!(
+            colour_preview_scale(640 * 480, 5, None),
+            COLOUR_UNKNOWN_PACE_SCALE
+        );
+        // 1 µs per pixel and sky: 1/2 of 640 x 480 in 5 skies takes 0.38 s.
+        assert_eq!(colour_preview_scale(640 * 480, 5, Some(1e-6)), 2);
+        // Very slow: the coarsest.
+        assert_eq!(colour_preview_scale(640 * 480, 5, Some(1e-2)), 32);
     }
 
     #[test]

@@ -257,6 +257,68 @@ fn window_screenshot_rendered_by_the_gpu_backend_on_eframes_device_glows_toward_
     check(&image, &sidecar);
 }
 
+/// Red over blue of the screenshot's mean colour around (x, y) (+1 each: a sodium sky's blue is
+/// near 0).
+fn red_over_blue(image: &image::RgbImage, x: f64, y: f64) -> f64 {
+    let (mut red, mut blue) = (0.0, 0.0);
+    let (cx, cy) = (x.round() as i64, y.round() as i64);
+    for py in cy - 3..=cy + 3 {
+        for px in cx - 3..=cx + 3 {
+            if px >= 0 && py >= 0 && px < i64::from(image.width()) && py < i64::from(image.height())
+            {
+                let p = image.get_pixel(px as u32, py as u32).0;
+                red += f64::from(p[0]);
+                blue += f64::from(p[2]);
+            }
+        }
+    }
+    (red + 1.0) / (blue + 1.0)
+}
+
+#[test]
+fn window_screenshot_in_colour_shows_a_sodium_city_redder_than_an_led_city() {
+    let Some(xvfb) = xvfb_run() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = dir.path().join("lamps.toml");
+    // The big city south under the default lamp (sodium), a small one north under a 4000 K LED.
+    std::fs::write(
+        &scene,
+        "[[city]]\nname = \"Sodium\"\neast_km = 0.0\nnorth_km = -12.0\npopulation = 300000\n\n\
+         [[city]]\nname = \"White\"\neast_km = 0.0\nnorth_km = 12.0\npopulation = 30000\n\
+         lamp = \"led-4000k\"\n",
+    )
+    .expect("scene written");
+    let extra = ["--display", "colour"];
+    let (image, sidecar) = screenshot(&xvfb, dir.path(), &extra, Some(&scene));
+    assert_eq!(sidecar.display, "colour");
+    assert_eq!(sidecar.bright_city.as_deref(), Some("Sodium"));
+    // Not `check`: its luma comparison does not hold across hues (orange light of a brightness
+    // has less luma than white light of the same brightness).
+    let colours = distinct_colours(&image, sidecar.sky_rect);
+    assert!(colours > 50, "the sky view looks blank ({colours} colours)");
+    let (toward, away) = (
+        sidecar.toward.as_ref().expect("toward"),
+        sidecar.away.as_ref().expect("away"),
+    );
+    let (sodium, white) = (
+        red_over_blue(&image, toward.x, toward.y),
+        red_over_blue(&image, away.x, away.y),
+    );
+    assert!(
+        toward.luminance_cd_m2 > 2.0 * away.luminance_cd_m2,
+        "the model: {} vs {} cd/m2",
+        toward.luminance_cd_m2,
+        away.luminance_cd_m2
+    );
+    eprintln!("red/blue toward {sodium:.2}, away {white:.2}");
+    assert!(
+        sodium > 1.5 && sodium > white,
+        "the sodium side is redder than the LED side: red/blue {sodium:.2} vs {white:.2}"
+    );
+}
+
 #[test]
 fn the_glow_comparator_fails_when_the_city_is_on_the_dark_side() {
     // A synthetic screenshot: bright on the left, dark on the right.
