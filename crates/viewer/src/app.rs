@@ -949,9 +949,10 @@ impl ViewerApp {
 
     fn sky_view(&mut self, ui: &mut egui::Ui) {
         let legend_width = 96.0;
-        // Three lines of readouts, and the colour mode's own.
+        // Three lines of readouts; the colour mode's line of its own, and room for its longer
+        // readouts to wrap.
         let info_height = if self.state.display.mode == DisplayMode::Colour {
-            76.0
+            96.0
         } else {
             58.0
         };
