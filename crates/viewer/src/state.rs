@@ -16,7 +16,7 @@ use skyglow_core::sites::{SitePosition, SiteScene};
 use skyglow_core::spectrum::{Lamp, builtin_lamp_names};
 use skyglow_core::{AerosolPhase, City, EffectSetting, KReference, Method, RenderPlan, Scene};
 use skyglow_core::{Problem, SceneError};
-use skyglow_output::{MagnitudeRange, write_false_colour_png};
+use skyglow_output::{MagnitudeRange, write_colour_png, write_false_colour_png};
 use std::path::{Path, PathBuf};
 
 /// How serious a message is.
@@ -44,7 +44,8 @@ pub struct Message {
 pub enum ExportKind {
     /// OpenEXR: luminance in cd/m² (Y) and the sky mask (A), with attributes.
     Exr,
-    /// The false-colour PNG in mag/arcsec² with its legend.
+    /// The false-colour PNG in mag/arcsec² with its legend; in the colour mode, the colour PNG
+    /// (as `--colour-png`).
     Png,
 }
 
@@ -763,6 +764,9 @@ impl ViewerState {
     /// The export of the newest full-resolution frame to `path`, to be run off the UI thread; a
     /// message (and `Err`) when there is nothing to export yet.
     pub fn export_job(&mut self, kind: ExportKind, path: &Path) -> Result<ExportJob, String> {
+        if kind == ExportKind::Png && self.display.mode == DisplayMode::Colour {
+            return self.colour_png_job(path);
+        }
         let Some(frame) = self.render.last_final.clone() else {
             let why = "nothing to export yet: wait for the full-resolution frame".to_string();
             self.push_message(MessageKind::Error, why.clone());
@@ -791,17 +795,48 @@ impl ViewerState {
                 ExportKind::Exr => write_exr(&path, image, &attributes),
                 ExportKind::Png => write_false_colour_png(&path, image, range, &title),
             }
-            .map(|()| {
-                format!(
-                    "exported {} ({}×{})",
-                    path.display(),
-                    image.width,
-                    image.height
-                )
-            })
+            .map(|()| exported(&path, image))
             .map_err(|e| e.to_string())
         }))
     }
+
+    /// The colour PNG of the full-resolution colour frame of the scene as it is now, as
+    /// `skyglow render --colour-png` writes it (skyglow-output's `write_colour_png`).
+    fn colour_png_job(&mut self, path: &Path) -> Result<ExportJob, String> {
+        let Some(colour) = self
+            .render
+            .colour
+            .clone()
+            .filter(|c| c.report.is_final && c.report.scene_revision == self.revision)
+        else {
+            let why = "no colour picture to export yet: wait for the full-resolution colour frame"
+                .to_string();
+            self.push_message(MessageKind::Error, why.clone());
+            return Err(why);
+        };
+        let path = path.to_path_buf();
+        Ok(Box::new(move || {
+            let rgb: Vec<[f32; 3]> = colour
+                .bands
+                .iter()
+                .map(|b| b.linear_srgb().map(|v| v as f32))
+                .collect();
+            let image = &colour.report.image;
+            write_colour_png(&path, image, &rgb)
+                .map(|()| exported(&path, image))
+                .map_err(|e| e.to_string())
+        }))
+    }
+}
+
+/// The message of an export of `image` to `path`.
+fn exported(path: &Path, image: &skyglow_core::Image) -> String {
+    format!(
+        "exported {} ({}×{})",
+        path.display(),
+        image.width,
+        image.height
+    )
 }
 
 /// The lamp called `name`: `current` if it has that name (a lamp file stays as it was read), else
@@ -1491,6 +1526,33 @@ mod tests {
         assert_eq!(kept.report.generation, 2);
         state.receive(colour_frame(state.revision(), 3, false));
         assert!(state.shown_colour().expect("the new one").1);
+        // The PNG export in the colour mode is the colour picture, once its full resolution is in.
+        let dir = tempfile::tempdir().expect("temp dir");
+        let png = dir.path().join("colour.png");
+        let why = state
+            .export_job(ExportKind::Png, &png)
+            .err()
+            .expect("only a preview so far");
+        assert!(why.contains("colour frame"), "{why}");
+        let WorkerEvent::Colour(mut full) = colour_frame(state.revision(), 4, true) else {
+            panic!("a colour frame")
+        };
+        // Orange light: X, Y, Z of the pixel's luminance.
+        let y = f64::from(full.report.image.luminance_cd_m2[0]);
+        full.bands[0].0[..3].copy_from_slice(&[1.25 * y, y, 0.15 * y]);
+        state.receive(WorkerEvent::Colour(full));
+        state
+            .export_job(ExportKind::Png, &png)
+            .expect("a colour frame")()
+        .expect("written");
+        let decoded = image::open(&png).expect("a PNG").to_rgb8();
+        assert_eq!(
+            decoded.dimensions(),
+            (1, 1),
+            "the picture alone, as --colour-png"
+        );
+        let [r, _, b] = decoded.get_pixel(0, 0).0;
+        assert!(r > b, "orange: {:?}", decoded.get_pixel(0, 0));
     }
 
     #[test]
