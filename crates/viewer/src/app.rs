@@ -1725,6 +1725,52 @@ mod tests {
     }
 
     #[test]
+    fn the_colour_mode_draws_the_colour_frame_reads_out_its_bands_and_marks_it_stale_after_a_lamp_change()
+     {
+        let mut state = ViewerState::new(Scene::default(), None);
+        // A loose tolerance and a quarter of the resolution keep the node skies' tables quick.
+        state.set_tolerance(0.1).expect("valid");
+        state.display.mode = DisplayMode::Colour;
+        let mut h = Harness::new(state);
+        h.app.render_scale = 0.25;
+        // Wait for the full-resolution colour frame (a failure, not a timing, if it never comes).
+        for _ in 0..60_000 {
+            h.step(Vec::new());
+            if h.app.current_frame_is_final() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        assert!(h.app.current_frame_is_final(), "no colour frame came");
+        h.step(Vec::new());
+        let texture = h.app.texture.as_ref().expect("a texture");
+        assert!(
+            matches!(texture.scale, Scale::Colour(_)),
+            "{:?}",
+            texture.scale
+        );
+        let text = h
+            .app
+            .readout("Pointer", Some(Direction::from_degrees(60.0, 45.0)));
+        for part in ["cd/m²", "; B ", " V ", "scotopic/photopic"] {
+            assert!(text.contains(part), "{text:?} lacks {part:?}");
+        }
+        let line = h.app.colour_line().expect("the colour mode's line");
+        assert!(line.contains("full resolution"), "{line}");
+        assert!(!line.contains("earlier"), "{line}");
+        h.app
+            .state
+            .edit_city(0, CityEdit::Lamp(Some("led-5000k".into())))
+            .expect("valid");
+        h.step(Vec::new());
+        let line = h.app.colour_line().expect("the colour mode's line");
+        assert!(
+            line.contains("of an earlier version of the scene"),
+            "{line}"
+        );
+    }
+
+    #[test]
     fn loading_a_site_reads_its_cities_off_the_ui_thread_and_makes_them_the_scene() {
         let mut h = Harness::new(ViewerState::new(Scene::default(), None));
         h.app.site.radius_km = 50.0;
