@@ -594,18 +594,22 @@ impl Worker {
             self.probe(&current.sky, generation, &request.frame, &image);
         }
         if request.colour {
-            self.render_colour_levels(generation, request, received);
+            // Full-resolution colour waits for the full-resolution luminance frame (which may
+            // wait for the fast tables): the worker is busy for the whole colour level.
+            let luminance_done = self.finest_sent == Some((generation, 1));
+            self.render_colour_levels(generation, request, received, luminance_done);
         }
         Ok(())
     }
 
-    /// The colour levels of `request` not yet sent: a preview, then full resolution; each is sent
-    /// whole, or dropped when a newer request overtakes it.
+    /// The colour levels of `request` not yet sent: a preview, then full resolution if
+    /// `full_resolution`; each is sent whole, or dropped when a newer request overtakes it.
     fn render_colour_levels(
         &mut self,
         generation: u64,
         request: &RenderRequest,
         received: Instant,
+        full_resolution: bool,
     ) {
         let skies = ColourPlan::new(&request.scene, Nodes::default())
             .sky_count()
@@ -617,6 +621,9 @@ impl Worker {
             && g == generation
         {
             scales.retain(|&s| s < finest);
+        }
+        if !full_resolution {
+            scales.retain(|&s| s > 1);
         }
         for scale in scales {
             if !self.is_current(generation) {
