@@ -315,7 +315,12 @@ pub type Notify = Box<dyn Fn() + Send + Sync>;
 
 /// The sky the worker renders now.
 struct Current {
+    /// The scene revision the sky was prepared for (its slow preparation is tagged with it).
     revision: u64,
+    /// The newest scene revision it renders: later than `revision` after edits of lamps only.
+    serves_revision: u64,
+    /// The scene, lamps left out ([`without_lamps`]).
+    luminance_scene: Scene,
     method: Method,
     sky: Arc<Sky>,
     prepared: Box<dyn PreparedRenderer>,
@@ -346,6 +351,15 @@ struct Worker {
     finest_colour_sent: Option<(u64, usize)>,
     /// Measured seconds per pixel and node sky of the colour previews.
     colour_pace: Option<f64>,
+}
+
+/// `scene` with every lamp the default one: what a luminance render depends on (the V-band
+/// model does not read the lamps; only colour renders do).
+fn without_lamps(scene: &Scene) -> Scene {
+    let mut s = scene.clone();
+    s.emission.lamp = skyglow_core::spectrum::Lamp::default();
+    s.cities.iter_mut().for_each(|c| c.lamp = None);
+    s
 }
 
 /// The pixels checked against the reference: the brightest and the faintest sky pixel and a 3×3
@@ -483,7 +497,7 @@ impl Worker {
         match result {
             Ok(prepared) => {
                 let report = PreparedReport {
-                    scene_revision: revision,
+                    scene_revision: current.serves_revision,
                     plan: None,
                     stage: prepared.describe(),
                     prepare_time: time,
@@ -532,11 +546,27 @@ impl Worker {
 
     /// Make `current` the sky of `request` (quickly), starting its slow preparation if any.
     fn prepare(&mut self, request: &RenderRequest) -> Result<(), String> {
-        if let Some(c) = &self.current
-            && c.revision == request.scene_revision
+        if let Some(c) = &mut self.current
             && c.method == request.method
         {
-            return Ok(());
+            if c.serves_revision == request.scene_revision {
+                return Ok(());
+            }
+            // A lamp edit leaves the luminance as it was: the sky, its tables and its pace stay.
+            if c.luminance_scene == without_lamps(&request.scene) {
+                c.serves_revision = request.scene_revision;
+                let report = PreparedReport {
+                    scene_revision: request.scene_revision,
+                    plan: Some(c.sky.plan.clone()),
+                    stage: format!("{}, kept (only lamps changed)", c.prepared.describe()),
+                    prepare_time: Duration::ZERO,
+                    setup_evaluations: 0,
+                    estimated_error: c.prepared.estimated_error(),
+                    more_to_come: c.slow_pending,
+                };
+                self.send(WorkerEvent::Prepared(Box::new(report)));
+                return Ok(());
+            }
         }
         let started = Instant::now();
         let sky = Arc::new(Sky::prepare(
@@ -556,6 +586,8 @@ impl Worker {
         })));
         self.current = Some(Current {
             revision: request.scene_revision,
+            serves_revision: request.scene_revision,
+            luminance_scene: without_lamps(&request.scene),
             method: request.method.clone(),
             sky,
             prepared,
@@ -1105,6 +1137,62 @@ mod tests {
         assert_eq!(colour_preview_scale(640 * 480, 5, Some(1e-6)), 2);
         // Very slow: the coarsest.
         assert_eq!(colour_preview_scale(640 * 480, 5, Some(1e-2)), 32);
+    }
+
+    #[test]
+    fn a_lamp_change_keeps_the_prepared_sky_and_its_tables() {
+        let mut worker = spawn();
+        let frame = Frame::whole(Camera::AllSky, 24, 24);
+        worker.submit(request(frame, 1, "fast"));
+        wait_until(
+            &worker,
+            |e| matches!(e, WorkerEvent::Prepared(p) if p.stage == "tables"),
+        );
+        // The same view again, now from the tables.
+        let g1 = worker.submit(request(frame, 1, "fast"));
+        let before = wait_until(&worker, is_final_of(g1));
+        let image = frames(&before).pop().map(|f| f.image.clone());
+        let mut lit = request(frame, 2, "fast");
+        lit.scene.cities[0].lamp = skyglow_core::spectrum::Lamp::builtin("led-4000k");
+        let g2 = worker.submit(lit);
+        let events = wait_until(&worker, is_final_of(g2));
+        let prepared: Vec<&PreparedReport> = events
+            .iter()
+            .filter_map(|e| match e {
+                WorkerEvent::Prepared(p) => Some(&**p),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(prepared.len(), 1, "{prepared:?}");
+        assert_eq!(prepared[0].scene_revision, 2);
+        assert!(
+            prepared[0].stage.starts_with("tables, kept"),
+            "{prepared:?}"
+        );
+        let after: Vec<&FrameReport> = frames(&events)
+            .into_iter()
+            .filter(|f| f.generation == g2)
+            .collect();
+        assert!(
+            after
+                .iter()
+                .all(|f| f.method.ends_with("tables") && f.scene_revision == 2)
+        );
+        assert_eq!(
+            after.last().map(|f| f.image.clone()),
+            image,
+            "the same luminance"
+        );
+        // Any other edit prepares the sky again.
+        let mut moved = request(frame, 3, "fast");
+        moved.scene.atmosphere.k = 2.0;
+        let g3 = worker.submit(moved);
+        let events = wait_until(&worker, is_final_of(g3));
+        assert!(
+            events
+                .iter()
+                .any(|e| matches!(e, WorkerEvent::Prepared(p) if p.stage == "direct"))
+        );
     }
 
     #[test]
