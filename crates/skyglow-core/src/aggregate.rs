@@ -205,6 +205,14 @@ struct Kernel {
 /// Rows and columns of an (e, β) on a kernel's grid, with their weights.
 type Stencil = (([usize; 4], [f64; 4]), ([usize; 4], [f64; 4]));
 
+/// A town's rings and weights (T d² interpolated in ln d): the four of the cubic and the two of the
+/// linear interpolation (for the spread). They depend on its distance only.
+#[derive(Debug, Clone, Copy)]
+struct TownRings {
+    cubic: [(usize, f64); 4],
+    linear: ((usize, f64), (usize, f64)),
+}
+
 /// One ring of the kernel: its distance and its grid (shared with the cache).
 struct KernelRing {
     distance_km: f64,
@@ -427,18 +435,36 @@ impl Kernel {
     /// cubic is third: where the kernel is resolved the spread is the larger, where it is not the
     /// two are alike; the band's bound is a measured multiple of it).
     fn value_and_spread(&self, distance_km: f64, elevation: f64, beta: f64) -> (f64, f64) {
-        let stencil = (self.row_stencil(elevation), self.column_stencil(beta));
-        let weights = self.ring_weights(distance_km);
-        let cubic = self.value_on(&stencil, &weights);
-        let x = (distance_km.ln() - self.ln_distance0) / self.ring_step;
-        let k = weights[1].0;
-        let t = (x - k as f64).clamp(0.0, 1.0);
-        let ring = |j: usize| {
-            (self.rings[j].distance_km / distance_km).powi(2)
-                * self.ring_at_linear(&self.rings[j], &stencil)
-        };
-        let linear = (1.0 - t) * ring(k) + t * ring(k + 1);
+        let rings = self.town_rings(distance_km);
+        self.value_and_spread_on(&self.row_stencil(elevation), beta, &rings)
+    }
+
+    /// [`Kernel::value_and_spread`] from the row stencil of an elevation and a town's rings.
+    fn value_and_spread_on(
+        &self,
+        rows: &([usize; 4], [f64; 4]),
+        beta: f64,
+        rings: &TownRings,
+    ) -> (f64, f64) {
+        let stencil = (*rows, self.column_stencil(beta));
+        let cubic = self.value_on(&stencil, &rings.cubic);
+        let ((k, wk), (j, wj)) = rings.linear;
+        let linear = wk * self.ring_at_linear(&self.rings[k], &stencil)
+            + wj * self.ring_at_linear(&self.rings[j], &stencil);
         (cubic, (cubic - linear).abs())
+    }
+
+    /// The rings of a town at `distance_km` with their weights: cubic and linear.
+    fn town_rings(&self, distance_km: f64) -> TownRings {
+        let cubic = self.ring_weights(distance_km);
+        let x = (distance_km.ln() - self.ln_distance0) / self.ring_step;
+        let k = cubic[1].0;
+        let t = (x - k as f64).clamp(0.0, 1.0);
+        let d2 = |j: usize| (self.rings[j].distance_km / distance_km).powi(2);
+        TownRings {
+            cubic,
+            linear: ((k, (1.0 - t) * d2(k)), (k + 1, t * d2(k + 1))),
+        }
     }
 
     /// T of a unit city at `distance_km`, (e, β), from the rings (one stencil for all four).
@@ -469,6 +495,8 @@ pub struct TownField {
     kernel: Kernel,
     /// Each member's output scale, azimuth and distance.
     sources: Vec<(f64, f64, f64)>,
+    /// Each member's rings in the kernel (the horizon band's lookups).
+    town_rings: Vec<TownRings>,
     /// The first member with a unit output at azimuth 0: the kernel's city.
     template: PreparedCity,
     /// In the horizon band, a town's error bound as a multiple of its kernel spread...
@@ -519,6 +547,7 @@ impl TownField {
             members,
             kernel,
             sources,
+            town_rings: Vec::new(),
             template: template.clone(),
             band_spread_factor: BAND_SPREAD_FACTOR,
             band_noise: 1.0,
@@ -570,13 +599,25 @@ impl TownField {
             .clamp(MIN_AZIMUTH_SAMPLES, MAX_AZIMUTH_SAMPLES)
     }
 
-    /// Every real row of the field: the sum over rings of (bins ⊛ kernel row).
+    /// Every real row of the field: the sum over rings of (bins ⊛ kernel row); and each town's rings.
     fn assemble(&mut self, factor: usize) {
+        self.town_rings = (self.sources.iter())
+            .map(|s| self.kernel.town_rings(s.2))
+            .collect();
         let kernel = &self.kernel;
         let per_ring = self.ring_sources();
+        // Rows below the horizon band's stencil are never looked up (the band takes each town
+        // from the kernel) and are left empty: they are the finest in azimuth, most of the FFTs.
+        // One row of margin for the GPU's f32 row position at the band's edge.
+        let first_used = kernel.row_stencil(HORIZON_BAND_RAD).0[0]
+            .saturating_sub(1)
+            .max(1);
         let rows: Vec<Vec<f64>> = (1..kernel.rows)
             .into_par_iter()
             .map(|row| {
+                if row < first_used {
+                    return Vec::new();
+                }
                 let n = Self::azimuth_samples(kernel.row_elevation(row), factor);
                 Self::row_sum(kernel, &per_ring, row, n)
             })
@@ -597,15 +638,19 @@ impl TownField {
                 samples: s.iter().map(|&v| (v.max(0.0) + floor).ln()).collect(),
             })
             .collect();
-        // The ghost row below the horizon: the first row's samples, extrapolated linearly from the
-        // second resampled onto them.
+        // The ghost row below the horizon (used only if the horizon row is): the first row's
+        // samples, extrapolated linearly from the second resampled onto them.
         let first = &field_rows[0];
-        let ghost: Vec<f64> = (0..first.samples.len())
-            .map(|i| {
-                let phi = TAU * i as f64 / first.samples.len() as f64;
-                2.0 * first.samples[i] - periodic(&field_rows[1].samples, phi)
-            })
-            .collect();
+        let ghost: Vec<f64> = if first_used > 1 {
+            Vec::new()
+        } else {
+            (0..first.samples.len())
+                .map(|i| {
+                    let phi = TAU * i as f64 / first.samples.len() as f64;
+                    2.0 * first.samples[i] - periodic(&field_rows[1].samples, phi)
+                })
+                .collect()
+        };
         field_rows.insert(0, FieldRow { samples: ghost });
         self.rows = field_rows;
     }
@@ -679,14 +724,13 @@ impl TownField {
             return (self.value(dir), 0);
         }
         // (light, bound, town)
-        let mut towns: Vec<(f64, f64, usize)> = self
-            .sources
-            .iter()
+        let rows = self.kernel.row_stencil(elevation);
+        let mut towns: Vec<(f64, f64, usize)> = (self.sources.iter().zip(&self.town_rings))
             .enumerate()
-            .map(|(c, &(scale, azimuth, distance))| {
+            .map(|(c, (&(scale, azimuth, _), rings))| {
                 let (t, spread) =
                     self.kernel
-                        .value_and_spread(distance, elevation, dir.azimuth_rad - azimuth);
+                        .value_and_spread_on(&rows, dir.azimuth_rad - azimuth, rings);
                 let bound = scale * (self.band_spread_factor * spread + self.band_noise * t);
                 (scale * t, bound, c)
             })
@@ -714,13 +758,19 @@ impl TownField {
         (total.max(0.0), evaluated.into_inner())
     }
 
-    /// The luminance integral of the field in direction `dir` from its rows, cd km⁻² (above the
-    /// horizon band; [`TownField::luminance_integral`] is the whole sky).
+    /// The luminance integral of the field in direction `dir` from its rows, cd km⁻²; in the
+    /// horizon band (which has no rows) the sum of its towns' interpolated kernel.
+    /// [`TownField::luminance_integral`] is the render's: in the band it adds the direct rule.
     pub fn value(&self, dir: Direction) -> f64 {
         if !dir.is_above_horizon() {
             return 0.0;
         }
         let elevation = FRAC_PI_2 - dir.zenith_rad;
+        if elevation < HORIZON_BAND_RAD {
+            return (0..self.sources.len())
+                .map(|c| self.sources[c].0 * self.member_kernel_value(c, dir))
+                .sum();
+        }
         let f = self.kernel.row_position(elevation);
         let i = (f.floor() as isize).clamp(1, self.rows.len() as isize - 3) as usize;
         let w = catmull_rom((f - i as f64).clamp(0.0, 1.0));
@@ -746,7 +796,11 @@ impl TownField {
                     .elevation_warp
                     .inverse((row as f64 - 1.0 + fy) * self.kernel.step_elevation)
                     .min(FRAC_PI_2);
-                let n = self.rows[row].samples.len() as f64;
+                // A row below the band's stencil has no samples: its towns' own spacing.
+                let n = match self.rows[row].samples.len() {
+                    0 => Self::azimuth_samples(elevation, 1),
+                    n => n,
+                } as f64;
                 let column = ((m as f64 + 0.5) * 0.754_877_666_246_693 * n).floor();
                 let fx = if m % 2 == 0 { 0.25 } else { 0.75 };
                 Direction {

@@ -712,6 +712,9 @@ pub struct FastSky {
     direct: Method,
     tolerance: f64,
     tables: Vec<Option<CityTable>>,
+    /// The indices of the cities with a table (a pixel visits these, not every city: 10,000 towns
+    /// in a field were 10,000 empty checks a pixel, most of an open-sky lookup's time).
+    tabulated: Vec<usize>,
     /// Point cities that share a kernel, many of a kind, as fields (their `tables` entries None).
     fields: Vec<TownField>,
     build_evaluations: u64,
@@ -750,11 +753,12 @@ impl FastSky {
             .map(|((city, &on), &field)| {
                 (on && !field).then(|| CityTable::build(city, &settings, &direct, &evaluations))
             })
-            .collect();
+            .collect::<Vec<_>>();
         FastSky {
             sky: sky.clone(),
             direct,
             tolerance,
+            tabulated: (0..tables.len()).filter(|&i| tables[i].is_some()).collect(),
             tables,
             fields,
             build_evaluations: evaluations.into_inner() + field_evaluations,
@@ -821,8 +825,10 @@ impl FastSky {
             evaluations += n;
         }
         let mut faint: Vec<(usize, f64)> = Vec::new();
-        for (i, (city, table)) in self.sky.cities.iter().zip(&self.tables).enumerate() {
-            let Some(table) = table else { continue };
+        for &i in &self.tabulated {
+            let (city, Some(table)) = (&self.sky.cities[i], &self.tables[i]) else {
+                continue;
+            };
             match table.lookup(dir.zenith_rad, dir.azimuth_rad) {
                 Some(v) if v >= FAINT_OF_PEAK * table.open_peak => total += v,
                 Some(v) => {
