@@ -564,8 +564,10 @@ impl TownField {
             field.assemble(resolution.azimuth_factor);
             let check = field.self_check(template, method, &evaluations);
             field.estimated_error = check.kernel.max(check.faint_band) + check.aggregation;
-            // Twice the worst seen (the check samples the band).
-            field.band_noise = (2.0 * check.band_noise).min(1.0);
+            // Twice the worst seen (the check samples the band), and at least the kernel's error
+            // above the band: where every band check is darker than the floor (a lone cluster away
+            // from its azimuth) none measures it.
+            field.band_noise = (2.0 * check.band_noise).max(check.kernel).min(1.0);
             let kernel_fails = check.kernel > REFINE_ABOVE * share;
             let aggregation_fails = check.aggregation > REFINE_ABOVE * share
                 && resolution.azimuth_factor * MIN_AZIMUTH_SAMPLES < MAX_AZIMUTH_SAMPLES;
