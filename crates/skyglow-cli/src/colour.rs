@@ -5,11 +5,12 @@ use anyhow::{Result, bail};
 use serde_json::{Value, json};
 use skyglow_core::colour::{
     BandValues, ColourImage, ColourPlan, Nodes, node_method, node_values, render_bands,
+    render_bands_cpu,
 };
 use skyglow_core::plan::Views;
-use skyglow_core::render::Progress;
+use skyglow_core::render::{Progress, never_cancelled};
 use skyglow_core::{Direction, Frame, Method, RenderPlan, Scene, Sky};
-use skyglow_gpu::{Backend, Decision, render_with_backend};
+use skyglow_gpu::{Backend, Decision, Work, render_with_backend};
 
 /// A colour render and where its node skies ran.
 pub struct ColourRender {
@@ -28,6 +29,23 @@ pub fn render(
     backend: Backend,
     progress: Progress,
 ) -> Result<ColourRender> {
+    let work = Work {
+        method,
+        sky_pixels: frame.sky_pixels(),
+    };
+    if let (decision, None) = backend.resolve(Some(work))? {
+        // On the CPU the node skies are rendered together (one walk for all nodes).
+        let colour = render_bands_cpu(scene, frame, method, progress, &never_cancelled)?;
+        if let Some(bad) = colour
+            .bands
+            .iter()
+            .flat_map(|b| b.0)
+            .find(|v| !v.is_finite() || *v < 0.0)
+        {
+            bail!("the render produced an invalid band value ({bad}); no file written");
+        }
+        return Ok(ColourRender { colour, decision });
+    }
     let skies = ColourPlan::new(scene, Nodes::default()).sky_count().max(1);
     let total = frame.height * skies;
     let mut decision = None;

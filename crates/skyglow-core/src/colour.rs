@@ -612,7 +612,6 @@ pub fn render_bands<E>(
         &crate::methods::Method,
     ) -> Result<crate::render::Rendered, E>,
 ) -> Result<ColourImage, E> {
-    use rayon::prelude::*;
     let plan = ColourPlan::new(scene, Nodes::default());
     let method = node_method(method, scene.render.tolerance);
     let views =
@@ -633,12 +632,26 @@ pub fn render_bands<E>(
         in_sky = r.image.in_sky;
         values.push(r.image.luminance_cd_m2);
     }
+    let image = combine_pixels(&plan, frame, in_sky, evaluations, scenes.len(), |i| {
+        values.iter().map(|v| f64::from(v[i])).collect()
+    });
+    Ok(image)
+}
+
+/// The colour image of `frame` from each pixel's node skies' luminances (`node_values(pixel)`,
+/// in [`ColourPlan::node_scenes`]'s order), combined into the bands.
+fn combine_pixels(
+    plan: &ColourPlan,
+    frame: &crate::camera::Frame,
+    in_sky: Vec<bool>,
+    evaluations: u64,
+    skies: usize,
+    node_values: impl Fn(usize) -> Vec<f64> + Sync,
+) -> ColourImage {
+    use rayon::prelude::*;
     let bands: Vec<BandValues> = (0..frame.width * frame.height)
         .into_par_iter()
-        .map(|i| {
-            let node: Vec<f64> = values.iter().map(|v| f64::from(v[i])).collect();
-            plan.combine(&node)
-        })
+        .map(|i| plan.combine(&node_values(i)))
         .collect();
     let image = crate::render::Image {
         width: frame.width,
@@ -646,10 +659,100 @@ pub fn render_bands<E>(
         luminance_cd_m2: bands.iter().map(|b| b.photopic_cd_m2() as f32).collect(),
         in_sky,
     };
-    Ok(ColourImage {
+    ColourImage {
         image,
         bands,
         evaluations,
-        skies: scenes.len(),
+        skies,
+    }
+}
+
+/// [`render_bands`] on the CPU. With the fast method each lamp group's node skies are prepared
+/// under one plan (the union of their plans, [`crate::plan::RenderPlan::union`]) and rendered
+/// together ([`crate::colour_tables::ColourFastSky`]: one table grid and one walk along each
+/// line of sight for all nodes, which costs little more than one node); other methods node by
+/// node. `progress` sees the rows of all lamp groups in turn; `cancel` is asked between rows.
+pub fn render_bands_cpu(
+    scene: &Scene,
+    frame: &crate::camera::Frame,
+    method: &crate::methods::Method,
+    progress: crate::render::Progress,
+    cancel: crate::render::Cancel,
+) -> Result<ColourImage, crate::render::RenderError> {
+    use crate::render::RenderError;
+    let plan = ColourPlan::new(scene, Nodes::default());
+    let node_method = node_method(method, scene.render.tolerance);
+    let crate::methods::Method::Fast(params) = &node_method else {
+        return render_by_node(scene, frame, method, progress, cancel);
+    };
+    if plan.groups.is_empty() {
+        return render_by_node(scene, frame, method, progress, cancel);
+    }
+    let views =
+        crate::plan::Views::of_camera(&frame.camera, frame.virtual_width, frame.virtual_height);
+    let nodes = plan.nodes.wavelengths_nm.len();
+    let scenes = plan.node_scenes(scene);
+    let rows = frame.height * plan.groups.len();
+    let (mut values, mut in_sky, mut evaluations) = (Vec::new(), Vec::new(), 0);
+    for (g, lanes) in scenes.chunks(nodes).enumerate() {
+        let lanes: Vec<Scene> = lanes
+            .iter()
+            .map(|s| with_method_tolerance(s, &node_method))
+            .collect();
+        let plans: Vec<crate::plan::RenderPlan> = lanes
+            .iter()
+            .map(|s| crate::plan::RenderPlan::for_method(s, &views, &node_method))
+            .collect();
+        let Some(union) = crate::plan::RenderPlan::union(&plans) else {
+            continue;
+        };
+        let skies: Vec<crate::sky::Sky> = lanes
+            .iter()
+            .map(|s| crate::sky::Sky::prepare(s, &union))
+            .collect();
+        let tabulate = crate::render::tabulates(&skies[0], frame.sky_pixels());
+        let fast = crate::colour_tables::ColourFastSky::build(&skies, params, tabulate);
+        let offset = |done: usize, _: usize| progress(g * frame.height + done, rows);
+        let images = crate::render::render_rows_lanes(frame, nodes, &offset, cancel, |dir, out| {
+            fast.luminance(dir, out)
+        })
+        .ok_or(RenderError::Cancelled)?;
+        evaluations += images.evaluations + fast.build_evaluations();
+        in_sky = images.in_sky;
+        values.push(images.values);
+    }
+    Ok(combine_pixels(
+        &plan,
+        frame,
+        in_sky,
+        evaluations,
+        plan.sky_count(),
+        |i| {
+            values
+                .iter()
+                .flat_map(|v| &v[i * nodes..(i + 1) * nodes])
+                .map(|&v| f64::from(v))
+                .collect()
+        },
+    ))
+}
+
+/// [`render_bands`] with every node sky rendered on the CPU ([`crate::render::CpuRenderer`]).
+fn render_by_node(
+    scene: &Scene,
+    frame: &crate::camera::Frame,
+    method: &crate::methods::Method,
+    progress: crate::render::Progress,
+    cancel: crate::render::Cancel,
+) -> Result<ColourImage, crate::render::RenderError> {
+    use crate::render::{CpuRenderer, PreparedRenderer};
+    let skies = ColourPlan::new(scene, Nodes::default()).sky_count().max(1);
+    render_bands(scene, frame, method, |k, sky, method| {
+        let renderer = CpuRenderer::for_frame(sky.clone(), method, frame);
+        let offset =
+            |done: usize, _: usize| progress(k * frame.height + done, frame.height * skies);
+        let mut r = renderer.render(frame, &offset, cancel)?;
+        r.evaluations += renderer.setup_evaluations();
+        Ok(r)
     })
 }

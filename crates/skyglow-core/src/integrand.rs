@@ -90,37 +90,94 @@ impl Optics {
         }
     }
 
-    /// Optical depth (extinction) of a path with the given molecular and aerosol columns.
+    /// The point at distance u along `line` as every wavelength sees it (see [`PathPoint`]), or
+    /// `None` where F(u) = 0 at every wavelength (before the start, past the end, no emission).
     #[inline]
-    fn optical_depth(&self, molecular_km: f64, aerosol_km: f64) -> f64 {
-        self.coefficients.molecular_per_km * molecular_km
-            + self.coefficients.aerosol_extinction_per_km * aerosol_km
+    fn path_point(&self, line: &SightLine, end_km: f64, u: f64) -> Option<PathPoint> {
+        if !line.visible || u < line.start_km || u > end_km {
+            return None;
+        }
+        let p = line.at(u);
+        let intensity = self.emission.intensity_cd(p.psi, p.cos_psi);
+        if intensity <= 0.0 {
+            return None;
+        }
+        let (m_xq, a_xq) = self.columns(0.0, p.s_km, p.cos_psi);
+        let (m_qo, a_qo) = self.columns(line.observer_height_km, u, line.cos_zenith);
+        let c = &self.coefficients;
+        let aerosols = c.aerosol_scattering_per_km > 0.0;
+        Some(PathPoint {
+            intensity_over_s2: intensity / (p.s_km * p.s_km),
+            molecular_xq_km: m_xq,
+            aerosol_xq_km: a_xq,
+            molecular_km: m_xq + m_qo,
+            aerosol_km: a_xq + a_qo,
+            molecular_density: (-c.molecular_scale_per_km * p.height_km).exp(),
+            rayleigh_phase: rayleigh_phase(p.cos_omega),
+            aerosol_density_phase: if aerosols {
+                Some((
+                    (-c.aerosol_scale_per_km * p.height_km).exp(),
+                    self.aerosol_phase.value(p.omega),
+                ))
+            } else {
+                None
+            },
+        })
+    }
+
+    /// F at `point` with the coefficients `c` (this city's at one wavelength).
+    #[inline]
+    fn value_at(&self, point: &PathPoint, c: &Coefficients) -> f64 {
+        let tau = optical_depth(c, point.molecular_km, point.aerosol_km);
+        let ds = self.double_scattering_factor(c, point.molecular_xq_km, point.aerosol_xq_km);
+        let mut scatter = c.molecular_per_km * point.molecular_density * point.rayleigh_phase;
+        if let Some((density, phase)) = point.aerosol_density_phase {
+            scatter += c.aerosol_scattering_per_km * density * phase;
+        }
+        point.intensity_over_s2 * (-tau).exp() * ds * scatter
     }
 
     /// Garstang's double-scattering factor DS = 1 + γ τ_m,XQ + τ_a,sca,XQ (model.md 7.1), or 1 when off.
     #[inline]
-    fn double_scattering_factor(&self, molecular_km: f64, aerosol_km: f64) -> f64 {
+    fn double_scattering_factor(
+        &self,
+        c: &Coefficients,
+        molecular_km: f64,
+        aerosol_km: f64,
+    ) -> f64 {
         if !self.double_scattering {
             return 1.0;
         }
-        1.0 + DOUBLE_SCATTERING_MOLECULAR_WEIGHT * self.coefficients.molecular_per_km * molecular_km
-            + self.coefficients.aerosol_scattering_per_km * aerosol_km
+        1.0 + DOUBLE_SCATTERING_MOLECULAR_WEIGHT * c.molecular_per_km * molecular_km
+            + c.aerosol_scattering_per_km * aerosol_km
     }
+}
 
-    /// Volume scattering function β_m(h) P_R(ω) + β_a(h) f(ω) at height h, km⁻¹ sr⁻¹.
-    #[inline]
-    fn scattering(&self, height_km: f64, omega: f64, cos_omega: f64) -> f64 {
-        let c = &self.coefficients;
-        let mut value = c.molecular_per_km
-            * (-c.molecular_scale_per_km * height_km).exp()
-            * rayleigh_phase(cos_omega);
-        if c.aerosol_scattering_per_km > 0.0 {
-            value += c.aerosol_scattering_per_km
-                * (-c.aerosol_scale_per_km * height_km).exp()
-                * self.aerosol_phase.value(omega);
-        }
-        value
-    }
+/// Optical depth (extinction) of a path with the given molecular and aerosol columns.
+#[inline]
+fn optical_depth(c: &Coefficients, molecular_km: f64, aerosol_km: f64) -> f64 {
+    c.molecular_per_km * molecular_km + c.aerosol_extinction_per_km * aerosol_km
+}
+
+/// What F(u) at one point of a line of sight shares between wavelengths: the geometry, the
+/// emission, both legs' columns, the densities' height profiles and the phase functions. Only
+/// the coefficients differ (the scale heights and phase functions do not depend on λ), so a
+/// colour render's wavelength nodes cost one of these and a few products each.
+#[derive(Debug, Clone, Copy)]
+struct PathPoint {
+    /// I(ψ)/s², cd km⁻².
+    intensity_over_s2: f64,
+    /// Molecular and aerosol columns of the leg X→Q, km.
+    molecular_xq_km: f64,
+    aerosol_xq_km: f64,
+    /// Molecular and aerosol columns of both legs, km.
+    molecular_km: f64,
+    aerosol_km: f64,
+    /// exp(−c h) at Q, and P_R(ω).
+    molecular_density: f64,
+    rayleigh_phase: f64,
+    /// exp(−a h) at Q and f(ω), where the aerosols scatter.
+    aerosol_density_phase: Option<(f64, f64)>,
 }
 
 /// The integrand along one line of sight against one city element.
@@ -158,54 +215,66 @@ impl<'a> LineIntegrand<'a> {
     /// ∫ F du is a luminance in cd km⁻² (×1e-6 for cd/m²).
     #[inline]
     pub fn value(&self, u: f64) -> f64 {
-        let line = &self.line;
-        if !line.visible || u < line.start_km || u > self.end_km {
-            return 0.0;
+        self.optics
+            .path_point(&self.line, self.end_km, u)
+            .map_or(0.0, |p| self.optics.value_at(&p, &self.optics.coefficients))
+    }
+
+    /// F(u) at several wavelengths at once: `out[n]` with the coefficients `lanes[n]` (this
+    /// city's at a colour render's node n; their scale heights must be this optics' own). The
+    /// geometry and the columns are computed once for all of them.
+    #[inline]
+    pub fn values(&self, u: f64, lanes: &[Coefficients], out: &mut [f64]) {
+        match self.optics.path_point(&self.line, self.end_km, u) {
+            Some(p) => {
+                for (o, c) in out.iter_mut().zip(lanes) {
+                    *o = self.optics.value_at(&p, c);
+                }
+            }
+            None => out.fill(0.0),
         }
-        let p = line.at(u);
-        let intensity = self.optics.emission.intensity_cd(p.psi, p.cos_psi);
-        if intensity <= 0.0 {
-            return 0.0;
-        }
-        let (m_xq, a_xq) = self.optics.columns(0.0, p.s_km, p.cos_psi);
-        let (m_qo, a_qo) = self
-            .optics
-            .columns(line.observer_height_km, u, line.cos_zenith);
-        let tau = self.optics.optical_depth(m_xq + m_qo, a_xq + a_qo);
-        let ds = self.optics.double_scattering_factor(m_xq, a_xq);
-        let scatter = self.optics.scattering(p.height_km, p.omega, p.cos_omega);
-        intensity / (p.s_km * p.s_km) * (-tau).exp() * ds * scatter
     }
 
     /// An upper bound of ∫_U^∞ F(u) du, from s ≥ u − l, EF_XQ·DS ≤ 1, I ≤ I_max, heights and
     /// the Q→O optical depth non-decreasing in u, and f non-increasing in bound beyond ω(U).
     /// Infinite when U ≤ l (no bound from the triangle inequality yet).
     pub fn tail_bound(&self, upper_km: f64) -> f64 {
+        let mut bound = [0.0];
+        self.tail_bounds(
+            upper_km,
+            std::slice::from_ref(&self.optics.coefficients),
+            &mut bound,
+        );
+        bound[0]
+    }
+
+    /// [`Self::tail_bound`] at several wavelengths at once (`lanes` as in [`Self::values`]).
+    pub fn tail_bounds(&self, upper_km: f64, lanes: &[Coefficients], out: &mut [f64]) {
         let line = &self.line;
-        if !line.visible {
-            return 0.0;
-        }
-        if upper_km >= self.end_km {
-            return 0.0;
+        if !line.visible || upper_km >= self.end_km {
+            out.fill(0.0);
+            return;
         }
         let gap = upper_km - line.element_distance_km;
         if gap <= 0.0 {
-            return f64::INFINITY;
+            out.fill(f64::INFINITY);
+            return;
         }
         let o = self.optics;
-        let c = &o.coefficients;
+        let s = &o.coefficients;
         let h = line.height_km(upper_km);
         let (m_qo, a_qo) = o.columns(line.observer_height_km, upper_km, line.cos_zenith);
-        let transmission = (-o.optical_depth(m_qo, a_qo)).exp();
         let omega = line
             .miss_distance_km
             .atan2(line.closest_approach_km - upper_km);
-        let scatter_max =
-            c.molecular_per_km * (-c.molecular_scale_per_km * h).exp() * RAYLEIGH_PHASE_MAX
-                + c.aerosol_scattering_per_km
-                    * (-c.aerosol_scale_per_km * h).exp()
-                    * o.aerosol_phase.sup_beyond(omega);
-        o.emission.max_intensity_cd() * transmission * scatter_max / gap
+        let molecular = (-s.molecular_scale_per_km * h).exp() * RAYLEIGH_PHASE_MAX;
+        let aerosol = (-s.aerosol_scale_per_km * h).exp() * o.aerosol_phase.sup_beyond(omega);
+        for (bound, c) in out.iter_mut().zip(lanes) {
+            let transmission = (-optical_depth(c, m_qo, a_qo)).exp();
+            let scatter_max =
+                c.molecular_per_km * molecular + c.aerosol_scattering_per_km * aerosol;
+            *bound = o.emission.max_intensity_cd() * transmission * scatter_max / gap;
+        }
     }
 
     /// Where the integrand is not smooth or changes scale, in increasing order from u0: the start,

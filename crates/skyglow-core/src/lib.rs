@@ -20,6 +20,7 @@ pub mod atmosphere;
 pub mod camera;
 pub mod cities_file;
 pub mod colour;
+pub mod colour_tables;
 pub mod compare;
 pub mod dataset;
 pub mod disk;

@@ -577,6 +577,41 @@ impl RenderPlan {
         (self.tolerance - self.estimated_error()).max((1.0 - PLAN_SHARE) * self.tolerance)
     }
 
+    /// The plan that simulates whatever any of `plans` simulates (plans of one scene's cities,
+    /// such as a colour render's at its wavelength nodes), so that one geometry serves them all:
+    /// each decision the most complete one made (an effect on before off; a disk before a point
+    /// before culled), of equal ones that with the largest estimate. Each plan's error is then
+    /// at most the union's estimate. `None` when `plans` is empty.
+    pub fn union(plans: &[RenderPlan]) -> Option<RenderPlan> {
+        let mut out = plans.first()?.clone();
+        let effect = |mine: &mut EffectDecision, other: &EffectDecision| {
+            let rank = |d: &EffectDecision| (d.enabled, d.estimated_error);
+            if rank(other).partial_cmp(&rank(mine)) == Some(std::cmp::Ordering::Greater) {
+                *mine = other.clone();
+            }
+        };
+        let complete = |m: CityModel| match m {
+            CityModel::Culled => 0,
+            CityModel::Point => 1,
+            CityModel::Disk => 2,
+        };
+        for plan in &plans[1..] {
+            out.tolerance = out.tolerance.min(plan.tolerance);
+            let (e, o) = (&mut out.effects, &plan.effects);
+            effect(&mut e.aerosol_scattering, &o.aerosol_scattering);
+            effect(&mut e.double_scattering, &o.double_scattering);
+            effect(&mut e.earth_curvature, &o.earth_curvature);
+            effect(&mut e.extended_cities, &o.extended_cities);
+            for (mine, other) in out.cities.iter_mut().zip(&plan.cities) {
+                let rank = |d: &CityDecision| (complete(d.model), d.estimated_error);
+                if rank(other).partial_cmp(&rank(mine)) == Some(std::cmp::Ordering::Greater) {
+                    *mine = other.clone();
+                }
+            }
+        }
+        Some(out)
+    }
+
     /// The plan's total estimated error: the sum of its decisions' estimates.
     pub fn estimated_error(&self) -> f64 {
         let e = &self.effects;

@@ -2,6 +2,7 @@
 //! effects. The render plan probes with prepared cities and a `Sky` holds them, so both depend on
 //! this module and neither on the other's construction.
 
+use crate::atmosphere::Coefficients;
 use crate::disk::Disk;
 use crate::emission::Emission;
 use crate::extinction::ColumnRule;
@@ -143,6 +144,49 @@ impl PreparedCity {
                 other => disk.integrate_fixed(beta, zenith, other.disk_rule(), &element),
             },
         }
+    }
+
+    /// [`PreparedCity::integral`] at several wavelengths at once, into `out`: `lanes[n]` are
+    /// this city's coefficients at a colour render's node n (the same city prepared in that
+    /// node's scene). A point city under the fast method's direct rule shares one walk along the
+    /// line of sight between them ([`crate::methods::fast::direct_rule`]); a disk, or another
+    /// method, is integrated lane by lane. Returns the integrand evaluations.
+    pub fn integral_lanes(
+        &self,
+        dir: Direction,
+        method: &Method,
+        lanes: &[Coefficients],
+        out: &mut [f64],
+    ) -> u64 {
+        out.fill(0.0);
+        if !dir.is_above_horizon() {
+            return 0;
+        }
+        let rule = match method {
+            Method::Fast(p) if self.disk_radius_km.is_none() => p.rule(),
+            _ => {
+                let mut evaluations = 0;
+                for (o, c) in out.iter_mut().zip(lanes) {
+                    let mut city = self.clone();
+                    city.optics.coefficients = *c;
+                    let r = city.integral(dir, method);
+                    *o = r.value;
+                    evaluations += r.evaluations;
+                }
+                return evaluations;
+            }
+        };
+        // The relative azimuth as `integral`'s element at the centre has it (wrapped twice), so
+        // that every lane gets the value `integral` gives it, to the bit.
+        let beta = wrap_angle(wrap_angle(dir.azimuth_rad - self.azimuth_rad) - 0.0);
+        let integrand = LineIntegrand::new(&self.optics, dir.zenith_rad, beta, self.centre());
+        crate::methods::fast::direct_rule(
+            &integrand,
+            rule,
+            out,
+            |u, v| integrand.values(u, lanes, v),
+            |upper, b| integrand.tail_bounds(upper, lanes, b),
+        )
     }
 
     /// The disk this city is integrated over, if it is extended.

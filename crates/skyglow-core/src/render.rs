@@ -98,6 +98,13 @@ pub trait PreparedRenderer: Send + Sync {
     ) -> Result<Rendered, RenderError>;
 }
 
+/// Whether the fast method tabulates `sky` for an image of `sky_pixels` sky pixels (see
+/// [`Evaluator::for_pixels`]).
+pub fn tabulates(sky: &Sky, sky_pixels: usize) -> bool {
+    let simulated = sky.simulated.iter().filter(|&&on| on).count();
+    sky_pixels >= TABLE_BREAK_EVEN_PIXELS || simulated >= crate::aggregate::AGGREGATE_MIN_CITIES
+}
+
 /// Per-pixel evaluation for a method: direct (per-direction methods) or from tables (`fast`).
 pub enum Evaluator {
     /// Each direction integrated on its own.
@@ -120,12 +127,8 @@ impl Evaluator {
     /// direct rule per pixel is cheaper, and as accurate. Scenes of many towns always tabulate:
     /// their field's kernel costs less than a few hundred pixels of every town evaluated directly.
     pub fn for_pixels(sky: Arc<Sky>, method: &Method, sky_pixels: usize) -> Self {
-        let simulated = sky.simulated.iter().filter(|&&on| on).count();
         match method {
-            Method::Fast(_)
-                if sky_pixels < TABLE_BREAK_EVEN_PIXELS
-                    && simulated < crate::aggregate::AGGREGATE_MIN_CITIES =>
-            {
+            Method::Fast(_) if !tabulates(&sky, sky_pixels) => {
                 Evaluator::Direct(sky, method.clone())
             }
             _ => Evaluator::new(sky, method),
@@ -226,14 +229,51 @@ pub fn render_rows(
     cancel: Cancel,
     luminance: impl Fn(Direction) -> (f64, u64) + Sync,
 ) -> Option<Rendered> {
+    let lanes = render_rows_lanes(frame, 1, progress, cancel, |dir, out| {
+        let (value, n) = luminance(dir);
+        out[0] = value;
+        n
+    })?;
+    Some(Rendered {
+        image: Image {
+            width: frame.width,
+            height: frame.height,
+            luminance_cd_m2: lanes.values,
+            in_sky: lanes.in_sky,
+        },
+        evaluations: lanes.evaluations,
+    })
+}
+
+/// Several images of one frame rendered together (a colour render's wavelength nodes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaneImages {
+    /// Luminance in cd/m², pixel-major (row-major from the top-left), each pixel's lanes
+    /// together; 0 off the sky.
+    pub values: Vec<f32>,
+    /// Whether each pixel looks at the sky.
+    pub in_sky: Vec<bool>,
+    /// Integrand evaluations.
+    pub evaluations: u64,
+}
+
+/// [`render_rows`] of `lanes` images at once: `luminance(dir, out)` fills each one's cd/m² and
+/// returns the integrand evaluations.
+pub fn render_rows_lanes(
+    frame: &Frame,
+    lanes: usize,
+    progress: Progress,
+    cancel: Cancel,
+    luminance: impl Fn(Direction, &mut [f64]) -> u64 + Sync,
+) -> Option<LaneImages> {
     let width = frame.width.max(1);
-    let mut values = vec![0f32; frame.pixels()];
+    let mut values = vec![0f32; frame.pixels() * lanes];
     let mut in_sky = vec![false; frame.pixels()];
     let evaluations = AtomicU64::new(0);
     let rows_done = AtomicUsize::new(0);
     let stopped = AtomicBool::new(false);
     values
-        .par_chunks_mut(width)
+        .par_chunks_mut(width * lanes)
         .zip(in_sky.par_chunks_mut(width))
         .enumerate()
         .for_each(|(y, (row, sky_row))| {
@@ -242,12 +282,14 @@ pub fn render_rows(
                 return;
             }
             let mut count = 0;
+            let mut pixel = vec![0.0; lanes];
             for x in 0..frame.width {
                 if let Some(dir) = frame.direction(x, y) {
-                    let (value, n) = luminance(dir);
-                    row[x] = value as f32;
+                    count += luminance(dir, &mut pixel);
+                    for (v, p) in row[x * lanes..(x + 1) * lanes].iter_mut().zip(&pixel) {
+                        *v = *p as f32;
+                    }
                     sky_row[x] = true;
-                    count += n;
                 }
             }
             evaluations.fetch_add(count, Ordering::Relaxed);
@@ -257,13 +299,9 @@ pub fn render_rows(
     if stopped.into_inner() {
         return None;
     }
-    Some(Rendered {
-        image: Image {
-            width: frame.width,
-            height: frame.height,
-            luminance_cd_m2: values,
-            in_sky,
-        },
+    Some(LaneImages {
+        values,
+        in_sky,
         evaluations: evaluations.into_inner(),
     })
 }

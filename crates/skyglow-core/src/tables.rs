@@ -55,7 +55,7 @@ const CHECK_SHARE_POINT: f64 = 0.5;
 const CHECK_CELLS_DISK: f64 = 120.0;
 /// The share of the tolerance left to the cities in their faint band (known to an absolute bound,
 /// see [`FastSky::luminance`]): their bounds together stay within it, however many there are.
-const FAINT_SHARE: f64 = 0.2;
+pub(crate) const FAINT_SHARE: f64 = 0.2;
 /// The direct rule's own error, as a share of the tolerance: measured, not proved (the random suite
 /// of tests/far_cities.rs finds at most 1.6 % of the tolerance at 0.01 and 0.5 % at 1e-3). It is
 /// the estimate of a table that is bypassed (its city evaluated directly everywhere).
@@ -219,6 +219,30 @@ fn table_edge(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
     (ramp * t).atan()
 }
 
+/// Where a direction falls in a table's grid.
+#[derive(Debug, Clone, Copy)]
+enum Located {
+    /// In the zone around the city evaluated directly.
+    Direct,
+    /// Below the city's horizon plane: no light.
+    Dark,
+    /// In the sky: |β|, the elevation above the edge and the stencil (none in the band just
+    /// above the horizon, evaluated directly).
+    Sky {
+        beta: f64,
+        above_edge: f64,
+        stencil: Option<Stencil>,
+    },
+}
+
+/// A Catmull–Rom stencil: the index of its first node and the weights along β and elevation.
+#[derive(Debug, Clone, Copy)]
+struct Stencil {
+    first: usize,
+    wx: [f64; 4],
+    wy: [f64; 4],
+}
+
 /// Catmull–Rom weights for the four nodes around fraction t of a cell.
 #[inline]
 pub(crate) fn catmull_rom(t: f64) -> [f64; 4] {
@@ -246,6 +270,26 @@ fn direction_at(azimuth_rad: f64, beta: f64, elevation: f64) -> Direction {
     }
 }
 
+/// A point city's value (cd km⁻²) in `dir` in each of `lanes` (the city at several wavelengths:
+/// one walk along the line of sight for all when there are several), counted in `evaluations`.
+fn point_values(
+    lanes: &[PreparedCity],
+    dir: Direction,
+    method: &Method,
+    evaluations: &AtomicU64,
+) -> Vec<f64> {
+    if let [city] = lanes {
+        let r = city.integral(dir, method);
+        evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
+        return vec![r.value];
+    }
+    let coefficients: Vec<_> = lanes.iter().map(|c| c.optics.coefficients).collect();
+    let mut out = vec![0.0; lanes.len()];
+    let n = lanes[0].integral_lanes(dir, method, &coefficients, &mut out);
+    evaluations.fetch_add(n, Ordering::Relaxed);
+    out
+}
+
 /// Unit vector of elevation e and relative azimuth β.
 #[inline]
 fn unit(elevation: f64, beta: f64) -> [f64; 3] {
@@ -263,46 +307,83 @@ impl CityTable {
         method: &Method,
         evaluations: &AtomicU64,
     ) -> Self {
+        let mut tables =
+            Self::build_lanes(std::slice::from_ref(city), settings, method, evaluations);
+        tables.remove(0)
+    }
+
+    /// Tabulate one city at several wavelengths on one grid: `lanes[n]` is the city prepared at
+    /// a colour render's node n. Each node of the grid and each check is one walk along the line
+    /// of sight for all of them (a point city's; a disk is tabulated lane by lane), and the grid
+    /// is refined until every lane's check passes; each lane keeps its own direct band and
+    /// bypass. One table per lane.
+    pub fn build_lanes(
+        lanes: &[PreparedCity],
+        settings: &TableSettings,
+        method: &Method,
+        evaluations: &AtomicU64,
+    ) -> Vec<Self> {
+        if lanes.len() > 1 && lanes[0].disk().is_some() {
+            return lanes
+                .iter()
+                .map(|city| Self::build(city, settings, method, evaluations))
+                .collect();
+        }
         let mut step = settings.step;
         let mut refinements = 0;
         loop {
-            let mut table = Self::build_at(city, settings, step, method, evaluations);
-            let checked = table.self_check(city, method, evaluations);
-            table.estimated_error = checked.iter().map(|c| c.2).fold(0.0, f64::max);
-            // Misses confined to the first degrees above the horizon (a disk's soft edge there, for
-            // a city above the observer) are evaluated directly over the (elevation, |β|) box they
-            // span, instead of refining the whole table.
-            let good = REFINE_ABOVE * settings.tolerance;
-            let missed = checked.iter().filter(|c| c.2 > good);
-            let (band_top, band_beta) =
-                missed.fold((0.0f64, 0.0f64), |(e, b), c| (e.max(c.0), b.max(c.1)));
-            if table.estimated_error > good && band_top <= MAX_DIRECT_BAND_RAD {
-                table.low_band = Some((band_top, band_beta));
-                table.estimated_error = checked
-                    .iter()
-                    .filter(|c| c.0 > band_top || c.1 > band_beta)
-                    .map(|c| c.2)
-                    .fold(0.0, f64::max);
+            let mut tables = Self::build_at(lanes, settings, step, method, evaluations);
+            let checks = Self::self_check(&tables, lanes, method, evaluations);
+            for (table, checked) in tables.iter_mut().zip(&checks) {
+                table.judge(checked, settings);
             }
-            if table.estimated_error <= good || refinements == settings.max_refinements {
-                if table.estimated_error > settings.tolerance {
-                    // The table cannot keep the promise: this city is evaluated directly everywhere.
-                    table.bypass = true;
+            let good = REFINE_ABOVE * settings.tolerance;
+            let done = tables.iter().all(|t| t.estimated_error <= good);
+            if done || refinements == settings.max_refinements {
+                for table in &mut tables {
+                    if table.estimated_error > settings.tolerance {
+                        // The table cannot keep the promise: this city is evaluated directly
+                        // everywhere.
+                        table.bypass = true;
+                    }
                 }
-                return table;
+                return tables;
             }
             step /= REFINE_FACTOR;
             refinements += 1;
         }
     }
 
+    /// The table's estimated error from its self-check: misses confined to the first degrees
+    /// above the horizon (a disk's soft edge there, for a city above the observer) are evaluated
+    /// directly over the (elevation, |β|) box they span, instead of refining the whole table.
+    fn judge(&mut self, checked: &[(f64, f64, f64)], settings: &TableSettings) {
+        self.estimated_error = checked.iter().map(|c| c.2).fold(0.0, f64::max);
+        let good = REFINE_ABOVE * settings.tolerance;
+        let missed = checked.iter().filter(|c| c.2 > good);
+        let (band_top, band_beta) =
+            missed.fold((0.0f64, 0.0f64), |(e, b), c| (e.max(c.0), b.max(c.1)));
+        if self.estimated_error > good && band_top <= MAX_DIRECT_BAND_RAD {
+            self.low_band = Some((band_top, band_beta));
+            self.estimated_error = checked
+                .iter()
+                .filter(|c| c.0 > band_top || c.1 > band_beta)
+                .map(|c| c.2)
+                .fold(0.0, f64::max);
+        }
+    }
+
+    /// The tables of `lanes` (one city at several wavelengths, a disk at one) at grid step
+    /// `step`, unchecked.
     fn build_at(
-        city: &PreparedCity,
+        lanes: &[PreparedCity],
         settings: &TableSettings,
         step: f64,
         method: &Method,
         evaluations: &AtomicU64,
-    ) -> Self {
+    ) -> Vec<Self> {
+        let city = &lanes[0];
+        let count = lanes.len();
         let warp = settings.warp;
         let elevation_warp = settings.elevation_warp;
         let edge_tan_chi = Self::edge(city);
@@ -353,19 +434,61 @@ impl CityTable {
                         .collect()
                 })
                 .collect(),
+            // A point's nodes, every lane's value of a node after the other.
             None => (0..rows * columns)
                 .into_par_iter()
-                .map(|k| {
+                .flat_map_iter(|k| {
                     let (row, column) = (k / columns, k % columns);
                     if row == 0 {
-                        return f64::NAN;
+                        return vec![f64::NAN; count];
                     }
-                    let r = city.integral(direction(row, column), method);
-                    evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
-                    r.value.max(0.0)
+                    let mut v = point_values(lanes, direction(row, column), method, evaluations);
+                    v.iter_mut().for_each(|b| *b = b.max(0.0));
+                    v
                 })
                 .collect(),
         };
+        let (city_direction, cos_direct_radius) = Self::direct_zone(city, settings, step_elevation);
+        (0..count)
+            .map(|lane| {
+                let raw: Vec<f64> = raw.iter().skip(lane).step_by(count).copied().collect();
+                let (values, floor, open_peak) =
+                    Self::log_values(&raw, rows, columns, |r| elevation_node(r));
+                CityTable {
+                    azimuth_rad: city.azimuth_rad,
+                    columns,
+                    rows,
+                    step_beta,
+                    step_elevation,
+                    warp,
+                    elevation_warp,
+                    edge_tan_chi,
+                    first_elevation: elevation_warp
+                        .inverse(step_elevation)
+                        .max(settings.horizon_band_rad),
+                    low_band: None,
+                    tolerance: settings.tolerance,
+                    values,
+                    floor,
+                    open_peak,
+                    city_direction,
+                    cos_direct_radius,
+                    estimated_error: 0.0,
+                    bypass: false,
+                }
+            })
+            .collect()
+    }
+
+    /// ln(b + floor) of a table's raw values b (cd km⁻², row-major, ghost row 0 NaN), the row
+    /// below the horizon extrapolated, with the floor and the open-sky peak it was taken from;
+    /// `elevation_of_row` gives each row's elevation above the edge.
+    fn log_values(
+        raw: &[f64],
+        rows: usize,
+        columns: usize,
+        elevation_node: impl Fn(usize) -> f64,
+    ) -> (Vec<f32>, f64, f64) {
         // The floor under ln b: far below anything visible, measured against the city's sky away from
         // its singular direction (the node at the city's own direction can be near-infinite).
         let open_sky_row = (1..rows)
@@ -382,29 +505,7 @@ impl CityTable {
             // Linear extrapolation below the horizon.
             values[column] = 2.0 * values[columns + column] - values[2 * columns + column];
         }
-        let (city_direction, cos_direct_radius) = Self::direct_zone(city, settings, step_elevation);
-        CityTable {
-            azimuth_rad: city.azimuth_rad,
-            columns,
-            rows,
-            step_beta,
-            step_elevation,
-            warp,
-            elevation_warp,
-            edge_tan_chi,
-            first_elevation: elevation_warp
-                .inverse(step_elevation)
-                .max(settings.horizon_band_rad),
-            low_band: None,
-            tolerance: settings.tolerance,
-            values,
-            floor,
-            open_peak,
-            city_direction,
-            cos_direct_radius,
-            estimated_error: 0.0,
-            bypass: false,
-        }
+        (values, floor, open_peak)
     }
 
     /// Where the point model is singular: the city's direction, and the zone around it that is
@@ -456,25 +557,90 @@ impl CityTable {
         (plane_height < 0.0 && chi < FRAC_PI_2).then(|| chi.tan())
     }
 
-    /// ln(b + floor) interpolated at (β ≥ 0, elevation above the edge), radians.
+    /// Where (β ≥ 0, elevation above the edge), radians, falls in the grid: the Catmull–Rom
+    /// stencil's first node and weights.
     #[inline]
-    fn interpolate(&self, beta: f64, elevation: f64) -> f64 {
+    fn stencil(&self, beta: f64, elevation: f64) -> Stencil {
         let fx = self.warp.forward(beta) / self.step_beta + 1.0;
         let fy = self.elevation_warp.forward(elevation) / self.step_elevation + 1.0;
         let ix = (fx.floor() as isize).clamp(1, self.columns as isize - 3) as usize;
         let iy = (fy.floor() as isize).clamp(1, self.rows as isize - 3) as usize;
-        let wx = catmull_rom((fx - ix as f64).clamp(0.0, 1.0));
-        let wy = catmull_rom((fy - iy as f64).clamp(0.0, 1.0));
+        Stencil {
+            first: (iy - 1) * self.columns + ix - 1,
+            wx: catmull_rom((fx - ix as f64).clamp(0.0, 1.0)),
+            wy: catmull_rom((fy - iy as f64).clamp(0.0, 1.0)),
+        }
+    }
+
+    /// ln(b + floor) interpolated with `stencil`.
+    #[inline]
+    fn interpolate(&self, stencil: &Stencil) -> f64 {
         let mut sum = 0.0;
-        for (b, wyb) in wy.iter().enumerate() {
-            let row = &self.values[(iy - 1 + b) * self.columns + ix - 1..][..4];
+        for (b, wyb) in stencil.wy.iter().enumerate() {
+            let row = &self.values[stencil.first + b * self.columns..][..4];
             let mut line = 0.0;
             for a in 0..4 {
-                line += wx[a] * row[a] as f64;
+                line += stencil.wx[a] * row[a] as f64;
             }
             sum += wyb * line;
         }
         sum
+    }
+
+    /// Where direction (zenith, azimuth) falls for this table's grid (the same for every table
+    /// built on it by [`CityTable::build_lanes`]).
+    #[inline]
+    fn locate(&self, zenith: f64, azimuth: f64) -> Located {
+        let beta = wrap_angle(azimuth - self.azimuth_rad).abs();
+        let elevation = (FRAC_PI_2 - zenith).clamp(0.0, FRAC_PI_2);
+        if self.cos_direct_radius <= 1.0 {
+            let v = unit(elevation, beta);
+            let d = &self.city_direction;
+            if v[0] * d[0] + v[1] * d[1] + v[2] * d[2] > self.cos_direct_radius {
+                return Located::Direct;
+            }
+        }
+        let above_edge = elevation - edge_elevation(self.edge_tan_chi, beta);
+        let above_table_edge = elevation - table_edge(self.edge_tan_chi, beta);
+        if above_edge < 0.0 {
+            // Below the city's horizon plane all the way: no light at all (model.md 4, u0 rules).
+            return Located::Dark;
+        }
+        // The first hundredths of a degree above the horizon (or the edge), where the sky can
+        // change by a factor of a few within one cell: evaluated directly.
+        let stencil =
+            (above_edge >= self.first_elevation).then(|| self.stencil(beta, above_table_edge));
+        Located::Sky {
+            beta,
+            above_edge,
+            stencil,
+        }
+    }
+
+    /// The value at `located` (from this table's grid), `None` where it is evaluated directly.
+    #[inline]
+    fn value_at(&self, located: &Located) -> Option<f64> {
+        if self.bypass {
+            return None;
+        }
+        match *located {
+            Located::Direct => None,
+            Located::Dark => Some(0.0),
+            Located::Sky {
+                beta,
+                above_edge,
+                ref stencil,
+            } => {
+                if let Some((top, beta_max)) = self.low_band
+                    && above_edge < top
+                    && beta < beta_max
+                {
+                    return None;
+                }
+                let stencil = stencil.as_ref()?;
+                Some((self.interpolate(stencil).exp() - self.floor).max(0.0))
+            }
+        }
     }
 
     /// The line (or disk) integral in cd km⁻² for direction (zenith, azimuth), and whether the direct
@@ -484,44 +650,88 @@ impl CityTable {
         if self.bypass {
             return None;
         }
-        let beta = wrap_angle(azimuth - self.azimuth_rad).abs();
-        let elevation = (FRAC_PI_2 - zenith).clamp(0.0, FRAC_PI_2);
-        if self.cos_direct_radius <= 1.0 {
-            let v = unit(elevation, beta);
-            let d = &self.city_direction;
-            if v[0] * d[0] + v[1] * d[1] + v[2] * d[2] > self.cos_direct_radius {
-                return None;
-            }
+        self.value_at(&self.locate(zenith, azimuth))
+    }
+
+    /// [`CityTable::value`] of each of `tables` (one city's at several wavelengths, built on one
+    /// grid by [`CityTable::build_lanes`]) into `out`, the place in the grid found once.
+    pub fn values_on_one_grid(tables: &[CityTable], dir: Direction, out: &mut [Option<f64>]) {
+        let Some(first) = tables.first() else {
+            return;
+        };
+        let located = first.locate(dir.zenith_rad, dir.azimuth_rad);
+        for (o, t) in out.iter_mut().zip(tables) {
+            *o = t.value_at(&located);
         }
-        let above_edge = elevation - edge_elevation(self.edge_tan_chi, beta);
-        let above_table_edge = elevation - table_edge(self.edge_tan_chi, beta);
-        if above_edge < 0.0 {
-            // Below the city's horizon plane all the way: no light at all (model.md 4, u0 rules).
-            return Some(0.0);
-        }
-        if let Some((top, beta_max)) = self.low_band
-            && above_edge < top
-            && beta < beta_max
-        {
-            return None;
-        }
-        if above_edge < self.first_elevation {
-            // The first hundredths of a degree above the horizon (or the edge), where the sky can
-            // change by a factor of a few within one cell: evaluated directly.
-            return None;
-        }
-        Some(((self.interpolate(beta, above_table_edge)).exp() - self.floor).max(0.0))
     }
 
     /// The relative error of the interpolation at a quarter point of a spread of cells (and in the
     /// strip above the direct band), against the direct rule (in the faint band, relative to the band's top), after the elevation above the
     /// edge and the |β| of each cell's far corner: (elevation, β, error).
+    ///
+    /// `tables` are one city's at the wavelengths of `lanes` on one grid: each point is checked
+    /// with one walk for all of them, and each table gets its own list.
     fn self_check(
-        &self,
-        city: &PreparedCity,
+        tables: &[CityTable],
+        lanes: &[PreparedCity],
         method: &Method,
         evaluations: &AtomicU64,
-    ) -> Vec<(f64, f64, f64)> {
+    ) -> Vec<Vec<(f64, f64, f64)>> {
+        let (this, city) = (&tables[0], &lanes[0]);
+        let checked: Vec<Vec<(f64, f64, f64)>> = this
+            .check_points(city)
+            .par_iter()
+            .map(|&(beta, above_edge, top, beta_top)| {
+                // A point past the zenith (the top rows above a horizon edge) is checked where it
+                // is, on the other side: its zenith angle taken as negative, the lookup clamped it
+                // to the zenith while the direct rule mirrored it, and the check found misses of a
+                // few % that no refinement could mend.
+                let dir = direction_at(
+                    this.azimuth_rad,
+                    beta,
+                    above_edge + table_edge(this.edge_tan_chi, beta),
+                );
+                // Where a lookup is direct (the geometry decides it, the same in every lane),
+                // there is nothing to check.
+                let looked: Vec<Option<f64>> = tables
+                    .iter()
+                    .map(|t| t.lookup(dir.zenith_rad, dir.azimuth_rad))
+                    .collect();
+                if looked.iter().all(Option::is_none) {
+                    return vec![(top, beta_top, 0.0); tables.len()];
+                }
+                let direct = point_values(lanes, dir, method, evaluations);
+                tables
+                    .iter()
+                    .zip(looked.iter().zip(&direct))
+                    .map(|(t, (table, &direct))| match table {
+                        Some(table) => (top, beta_top, t.check_error(*table, direct)),
+                        None => (top, beta_top, 0.0),
+                    })
+                    .collect()
+            })
+            .collect();
+        (0..tables.len())
+            .map(|lane| checked.iter().map(|c| c[lane]).collect())
+            .collect()
+    }
+
+    /// The error of a lookup `table` against the direct rule's `direct` (cd km⁻²): relative; in
+    /// the faint band (where the lookup promises only an absolute bound, 2 FAINT_OF_PEAK of the
+    /// peak, see FastSky::luminance) the share of that bound used, scaled so that meeting the
+    /// bound counts as meeting the tolerance.
+    fn check_error(&self, table: f64, direct: f64) -> f64 {
+        let peak = self.open_peak;
+        if table < FAINT_OF_PEAK * peak {
+            (table - direct).abs() / (2.0 * FAINT_OF_PEAK * peak) * 0.5 * self.tolerance
+        } else {
+            (table - direct).abs() / direct.max(1e-300)
+        }
+    }
+
+    /// The points the self-check tests: (β, elevation above the edge, the elevation and |β| of
+    /// the far corner of its cell).
+    fn check_points(&self, city: &PreparedCity) -> Vec<(f64, f64, f64, f64)> {
         let real_columns = self.columns - 2;
         let real_rows = self.rows - 2;
         let disk = city.disk_radius_km.is_some();
@@ -563,7 +773,6 @@ impl CityTable {
                 cells.push((row, column));
             }
         }
-        let peak = self.open_peak;
         // Each cell is checked at one of its four quarter points (by a hash of its place), not at
         // its centre: there Catmull-Rom is exact for the cubic term of the data and blind to its
         // leading error (the slope error's Hermite weight t (2t − 1)(t − 1) vanishes at t = ½).
@@ -595,33 +804,6 @@ impl CityTable {
             points.push((beta, above_table_edge, strip, beta_top));
         }
         points
-            .par_iter()
-            .map(|&(beta, above_edge, top, beta_top)| {
-                // A point past the zenith (the top rows above a horizon edge) is checked where it
-                // is, on the other side: its zenith angle taken as negative, the lookup clamped it
-                // to the zenith while the direct rule mirrored it, and the check found misses of a
-                // few % that no refinement could mend.
-                let dir = direction_at(
-                    self.azimuth_rad,
-                    beta,
-                    above_edge + table_edge(self.edge_tan_chi, beta),
-                );
-                let Some(table) = self.lookup(dir.zenith_rad, dir.azimuth_rad) else {
-                    return (top, beta_top, 0.0);
-                };
-                let r = city.integral(dir, method);
-                evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
-                // Relative error; in the faint band (where the lookup promises only an absolute bound,
-                // 2 FAINT_OF_PEAK of the peak, see FastSky::luminance) the share of that bound used,
-                // scaled so that meeting the bound counts as meeting the tolerance.
-                let error = if table < FAINT_OF_PEAK * peak {
-                    (table - r.value).abs() / (2.0 * FAINT_OF_PEAK * peak) * 0.5 * self.tolerance
-                } else {
-                    (table - r.value).abs() / r.value.max(1e-300)
-                };
-                (top, beta_top, error)
-            })
-            .collect()
     }
 
     /// Number of nodes (ghosts included).
@@ -706,6 +888,32 @@ pub struct CityTableData<'a> {
     pub bypass: bool,
 }
 
+/// The fields of `sky`'s many point cities that share a kernel, at `tolerance` with the direct
+/// rule `direct`: one that cannot keep the tolerance gives its cities back to their own tables.
+/// Also which cities are in a field, and the evaluations spent (the missed fields' included).
+pub(crate) fn build_fields(
+    sky: &Sky,
+    tolerance: f64,
+    direct: &Method,
+) -> (Vec<TownField>, Vec<bool>, u64) {
+    let (fields, missed): (Vec<TownField>, Vec<TownField>) =
+        kernel_groups(&sky.cities, |i| sky.simulated[i])
+            .into_iter()
+            .map(|members| TownField::build(&sky.cities, members, tolerance, direct))
+            .partition(|f| f.estimated_error <= tolerance);
+    let evaluations: u64 = fields
+        .iter()
+        .chain(&missed)
+        .map(|f| f.build_evaluations)
+        .sum();
+    let mut in_field = vec![false; sky.cities.len()];
+    fields
+        .iter()
+        .flat_map(|f| &f.members)
+        .for_each(|&i| in_field[i] = true);
+    (fields, in_field, evaluations)
+}
+
 /// A scene prepared for the fast method: one table per simulated city.
 pub struct FastSky {
     sky: Sky,
@@ -726,22 +934,7 @@ impl FastSky {
         let settings = TableSettings::for_tolerance(tolerance);
         let direct = Method::Fast(FastParams { tolerance });
         let evaluations = AtomicU64::new(0);
-        // Fields first: one that cannot keep the tolerance gives its cities back to their own tables.
-        let (fields, missed): (Vec<TownField>, Vec<TownField>) =
-            kernel_groups(&sky.cities, |i| sky.simulated[i])
-                .into_iter()
-                .map(|members| TownField::build(&sky.cities, members, tolerance, &direct))
-                .partition(|f| f.estimated_error <= tolerance);
-        let field_evaluations: u64 = fields
-            .iter()
-            .chain(&missed)
-            .map(|f| f.build_evaluations)
-            .sum();
-        let mut in_field = vec![false; sky.cities.len()];
-        fields
-            .iter()
-            .flat_map(|f| &f.members)
-            .for_each(|&i| in_field[i] = true);
+        let (fields, in_field, field_evaluations) = build_fields(sky, tolerance, &direct);
         let tables = sky
             .cities
             .iter()

@@ -166,11 +166,12 @@ fn fewer_nodes_are_not_enough() {
 /// A colour render with the fast method keeps its tolerance in every band: every 5th sky pixel
 /// of a 72×72 all-sky render (4,000 sky pixels: the fast method tabulates) of the default scene
 /// (HPS, and LEDs with one sodium city) against the reference method's bands at the same nodes
-/// (the nodes' own error is bounded above).
+/// (the nodes' own error is bounded above), rendered node by node and with the nodes together
+/// (`render_bands_cpu`).
 #[test]
 fn a_fast_colour_render_keeps_its_tolerance_in_every_band() {
-    use skyglow_core::colour::{node_tolerance, render_bands};
-    use skyglow_core::render::{no_progress, render_frame};
+    use skyglow_core::colour::{node_tolerance, render_bands, render_bands_cpu};
+    use skyglow_core::render::{never_cancelled, no_progress, render_frame};
     use skyglow_core::{Camera, Frame};
     let mut mixed = Scene::default();
     mixed.emission.lamp = Lamp::builtin("led-4000k").expect("built in");
@@ -179,14 +180,18 @@ fn a_fast_colour_render_keeps_its_tolerance_in_every_band() {
         let tolerance = scene.render.tolerance;
         let frame = Frame::whole(Camera::AllSky, 72, 72);
         let fast = Method::from_name("fast").expect("fast");
-        let c = render_bands(&scene, &frame, &fast, |_, sky, m| {
+        let by_node = render_bands(&scene, &frame, &fast, |_, sky, m| {
             Ok::<_, ()>(render_frame(sky.clone(), m, &frame, &no_progress))
         })
         .expect("rendered");
-        assert_eq!(
-            c.skies,
-            5 * ColourPlan::new(&scene, Nodes::default()).groups.len()
-        );
+        let together = render_bands_cpu(&scene, &frame, &fast, &no_progress, &never_cancelled)
+            .expect("rendered");
+        for c in [&by_node, &together] {
+            assert_eq!(
+                c.skies,
+                5 * ColourPlan::new(&scene, Nodes::default()).groups.len()
+            );
+        }
         let mut dirs = Vec::new();
         let mut pixels = Vec::new();
         for y in 0..72 {
@@ -202,26 +207,176 @@ fn a_fast_colour_render_keeps_its_tolerance_in_every_band() {
         let pixels: Vec<_> = pixels.into_iter().step_by(5).collect();
         let plan = ColourPlan::new(&scene, Nodes::default());
         let truth = evaluate(&scene, &plan, &Views::hemisphere(), &dirs, &reference());
-        let mut worst = [0.0f64; BANDS];
-        for (t, &i) in truth.iter().zip(&pixels) {
-            let g = &c.bands[i];
-            assert!(c.image.in_sky[i]);
-            for ((w, t), g) in worst.iter_mut().zip(t.0).zip(g.0) {
-                *w = w.max((g / t - 1.0).abs());
+        for (how, c) in [("node by node", &by_node), ("together", &together)] {
+            let mut worst = [0.0f64; BANDS];
+            for (t, &i) in truth.iter().zip(&pixels) {
+                let g = &c.bands[i];
+                assert!(c.image.in_sky[i]);
+                for ((w, t), g) in worst.iter_mut().zip(t.0).zip(g.0) {
+                    *w = w.max((g / t - 1.0).abs());
+                }
             }
-        }
-        for (band, e) in ALL_BANDS.iter().zip(worst) {
-            assert!(
-                e <= node_tolerance(tolerance),
-                "band {}: {:.3} % over {} pixels",
-                band.name(),
-                100.0 * e,
-                dirs.len()
+            for (band, e) in ALL_BANDS.iter().zip(worst) {
+                assert!(
+                    e <= node_tolerance(tolerance),
+                    "{how}, band {}: {:.3} % over {} pixels",
+                    band.name(),
+                    100.0 * e,
+                    dirs.len()
+                );
+            }
+            eprintln!(
+                "fast colour render ({how}) vs reference, worst per band: {:?}",
+                worst.map(|e| format!("{:.3}%", 100.0 * e))
             );
         }
+    }
+}
+
+/// The scenes and directions where evaluating the nodes together is hardest to get right: the
+/// default scene and a far city in haze (towards the cities, down to 0.05° above the horizon),
+/// an observer inside a town, and clear air without aerosols (K = 0).
+fn together_cases() -> Vec<(&'static str, Scene, Vec<Direction>)> {
+    let toward = |scene: &Scene, city: usize, zenith_deg: f64| Direction {
+        zenith_rad: zenith_deg.to_radians(),
+        azimuth_rad: scene.bearing(&scene.cities[city]).azimuth_rad,
+    };
+    let hard = |scene: &Scene| {
+        let mut dirs = vec![
+            Direction::from_degrees(0.0, 0.0),
+            Direction::from_degrees(60.0, 90.0),
+            Direction::from_degrees(88.0, 200.0),
+            Direction::from_degrees(89.9, 135.0),
+        ];
+        for z in [80.0, 89.0, 89.7, 89.95] {
+            dirs.push(toward(scene, 0, z));
+        }
+        dirs
+    };
+    let far = colour::node_test_scenes()[1].1.clone();
+    // The observer 200 m from the centre of a town of 20,000 (a point: a disk's plan and
+    // reference from inside it take minutes; the walk of a disk is per node anyway).
+    let mut inside = Scene::default();
+    inside.cities = vec![skyglow_core::City::point("town", 0.1, 0.17, 20_000.0)];
+    let mut clear = Scene::default();
+    clear.atmosphere.k = 0.0;
+    [
+        ("default", Scene::default()),
+        ("far-150km-K2", far),
+        ("inside-a-town", inside),
+        ("K0", clear),
+    ]
+    .into_iter()
+    .map(|(name, scene)| {
+        let dirs = hard(&scene);
+        (name, scene, dirs)
+    })
+    .collect()
+}
+
+/// The node skies of `scene`'s first lamp group, at the fast method's node tolerance, prepared
+/// under one plan (the union of theirs), as a CPU colour render prepares them.
+fn node_skies(scene: &Scene) -> (Vec<Sky>, skyglow_core::methods::FastParams) {
+    let plan = ColourPlan::new(scene, Nodes::default());
+    let fast = colour::node_method(
+        &Method::from_name("fast").expect("fast"),
+        scene.render.tolerance,
+    );
+    let Method::Fast(params) = fast.clone() else {
+        unreachable!("the node method of fast is fast")
+    };
+    let scenes: Vec<Scene> = plan
+        .node_scenes(scene)
+        .into_iter()
+        .take(plan.nodes.wavelengths_nm.len())
+        .map(|mut s| {
+            s.render.tolerance = params.tolerance;
+            s
+        })
+        .collect();
+    let plans: Vec<RenderPlan> = scenes
+        .iter()
+        .map(|s| RenderPlan::for_method(s, &Views::hemisphere(), &fast))
+        .collect();
+    let union = RenderPlan::union(&plans).expect("plans");
+    let skies = scenes.iter().map(|s| Sky::prepare(s, &union)).collect();
+    (skies, params)
+}
+
+/// One walk along the line of sight for all nodes gives each node what its own sky's direct rule
+/// gives, on the hard directions: to rounding, or (where the shared walk follows the tail further,
+/// until every node's tail is negligible) within the tail's share of the tolerance.
+#[test]
+fn the_nodes_walked_together_equal_each_node_walked_alone() {
+    for (name, scene, dirs) in together_cases() {
+        let (skies, params) = node_skies(&scene);
+        let fast = Method::Fast(params);
+        let tail = params.rule().tail_fraction;
+        let (mut same, mut all, mut worst) = (0, 0, 0.0f64);
+        for i in (0..skies[0].cities.len()).filter(|&i| skies[0].simulated[i]) {
+            let lanes: Vec<_> = skies
+                .iter()
+                .map(|s| s.cities[i].optics.coefficients)
+                .collect();
+            for &dir in &dirs {
+                let mut together = vec![0.0; lanes.len()];
+                skies[0].cities[i].integral_lanes(dir, &fast, &lanes, &mut together);
+                for (sky, t) in skies.iter().zip(&together) {
+                    let alone = sky.cities[i].integral(dir, &fast).value;
+                    let rel = (t - alone).abs() / alone.abs().max(1e-300);
+                    assert!(
+                        rel <= tail || (t - alone).abs() <= 1e-300,
+                        "{name}, {:.1} nm, {dir:?}: together {t:e}, alone {alone:e}",
+                        sky.cities[i].optics.coefficients.molecular_per_km
+                    );
+                    same += usize::from(*t == alone);
+                    all += 1;
+                    worst = worst.max(rel);
+                }
+            }
+        }
+        eprintln!("{name}: {same} of {all} node values equal to the bit, worst {worst:.1e}");
+        assert!(
+            2 * same > all,
+            "{name}: most values are the same walk, to the bit"
+        );
+    }
+}
+
+/// The nodes tabulated together (one grid, refined until every node's check passes) keep each
+/// node's tolerance against the reference method on the hard directions, as each node's own
+/// tables do.
+#[test]
+fn the_nodes_tabulated_together_keep_the_tolerance_at_every_node() {
+    use skyglow_core::colour_tables::ColourFastSky;
+    let reference = reference();
+    for (name, scene, dirs) in together_cases() {
+        let (skies, params) = node_skies(&scene);
+        let together = ColourFastSky::build(&skies, &params, true);
+        let mut worst = 0.0f64;
+        for &dir in &dirs {
+            let mut got = vec![0.0; skies.len()];
+            together.luminance(dir, &mut got);
+            for (sky, g) in skies.iter().zip(&got) {
+                let truth = sky.eval(dir, &reference).luminance_cd_m2;
+                assert!(g.is_finite() && *g >= 0.0);
+                let rel = if truth > 0.0 {
+                    (g / truth - 1.0).abs()
+                } else {
+                    *g
+                };
+                assert!(
+                    rel <= together.tolerance(),
+                    "{name}, {dir:?}: {g:e} against the reference's {truth:e} ({:.3} %)",
+                    100.0 * rel
+                );
+                worst = worst.max(rel);
+            }
+        }
         eprintln!(
-            "fast colour render vs reference, worst per band: {:?}",
-            worst.map(|e| format!("{:.3}%", 100.0 * e))
+            "{name}: nodes tabulated together, worst {:.3} % at tolerance {:.2} %",
+            100.0 * worst,
+            100.0 * together.tolerance()
         );
     }
 }

@@ -90,28 +90,76 @@ const MAX_DOUBLINGS: usize = 40;
 
 /// ∫ F du with the sinh substitution and fixed Gauss–Legendre panels in w.
 pub fn direct_line_integral(integrand: &impl LineFunction, rule: DirectRule) -> Integral {
-    let line = integrand.line();
-    if !line.visible {
+    if !integrand.line().visible {
         return Integral::default();
+    }
+    let mut value = [0.0];
+    let evaluations = direct_rule(
+        integrand,
+        rule,
+        &mut value,
+        |u, out| out[0] = integrand.value(u),
+        |upper, out| out[0] = integrand.tail_bound(upper),
+    );
+    Integral {
+        value: value[0],
+        error: f64::NAN,
+        evaluations,
+    }
+}
+
+/// [`direct_line_integral`] of several integrands along one line of sight at once (a colour
+/// render's wavelength nodes: the same geometry, other coefficients), into `totals`: `values(u,
+/// out)` fills each one's F(u), `tail_bounds(upper, out)` each one's tail bound. They share the
+/// panels, so each gets exactly the value it gets alone, except that the tail is followed until
+/// every one's bound is negligible. Returns the evaluations (points of the rule, once for all).
+pub fn direct_rule(
+    shape: &impl LineFunction,
+    rule: DirectRule,
+    totals: &mut [f64],
+    mut values: impl FnMut(f64, &mut [f64]),
+    mut tail_bounds: impl FnMut(f64, &mut [f64]),
+) -> u64 {
+    totals.fill(0.0);
+    let line = shape.line();
+    if !line.visible {
+        return 0;
     }
     let centre = line.closest_approach_km;
     let scale = line.miss_distance_km;
     let to_w = |u: f64| ((u - centre) / scale).asinh();
     let gl = GaussLegendre::of_order(rule.nodes);
+    let lanes = totals.len();
+    let (mut at, mut piece, mut sum) = (vec![0.0; lanes], vec![0.0; lanes], vec![0.0; lanes]);
     let mut evaluations = 0u64;
-    let panel = |wa: f64, wb: f64, evaluations: &mut u64| -> f64 {
+    // One panel's integral (in pieces no wider than the rule's), added to `totals`; as
+    // `GaussLegendre::integrate` per piece, lane by lane.
+    let mut panel = |wa: f64, wb: f64, totals: &mut [f64]| {
         let pieces = ((wb - wa) / rule.max_panel_width).ceil().max(1.0) as usize;
         let width = (wb - wa) / pieces as f64;
-        let mut sum = 0.0;
+        sum.fill(0.0);
         for k in 0..pieces {
             let a = wa + k as f64 * width;
-            sum += gl.integrate(a, a + width, |w| {
-                let u = centre + scale * w.sinh();
-                integrand.value(u) * scale * w.cosh()
-            });
+            let b = a + width;
+            let (half, mid) = (0.5 * (b - a), 0.5 * (a + b));
+            piece.fill(0.0);
+            for (x, w) in gl.nodes.iter().zip(&gl.weights) {
+                let wv = mid + half * x;
+                let u = centre + scale * wv.sinh();
+                values(u, &mut at);
+                let jacobian = wv.cosh();
+                for (p, v) in piece.iter_mut().zip(&at) {
+                    *p += w * (v * scale * jacobian);
+                }
+            }
+            for (s, p) in sum.iter_mut().zip(&piece) {
+                *s += p * half;
+            }
         }
-        *evaluations += (pieces * rule.nodes) as u64;
-        sum
+        for (t, s) in totals.iter_mut().zip(&sum) {
+            *t += s;
+        }
+        evaluations += (pieces * rule.nodes) as u64;
     };
     // The panels: every breakpoint, and a geometric ladder from where the light starts. The sinh
     // map resolves distances from the closest approach; the ladder resolves distances from the
@@ -119,43 +167,35 @@ pub fn direct_line_integral(integrand: &impl LineFunction, rule: DirectRule) -> 
     // approach, it rises from the city's horizon plane over a distance from u0 comparable with
     // that distance itself, then falls with the density at Q (one 6-node panel in w over that
     // hump was 23 % off at 600 km).
-    let last = integrand
-        .breakpoints()
-        .last()
-        .copied()
-        .unwrap_or(line.start_km);
+    let last = shape.breakpoints().last().copied().unwrap_or(line.start_km);
     // Past every breakpoint and beyond the element: where the tail bound starts to work.
-    let first_far = if integrand.end_km().is_finite() {
-        integrand.end_km()
+    let first_far = if shape.end_km().is_finite() {
+        shape.end_km()
     } else {
         last.max(line.start_km + 1.0)
             .max(2.0 * line.element_distance_km + 1.0)
     };
-    let points = integrand.breakpoints_with_ladder(first_far, rule.ladder_ratio);
-    let mut total = 0.0;
+    let points = shape.breakpoints_with_ladder(first_far, rule.ladder_ratio);
     for pair in points.windows(2) {
-        total += panel(to_w(pair[0]), to_w(pair[1]), &mut evaluations);
+        panel(to_w(pair[0]), to_w(pair[1]), totals);
     }
-    if integrand.end_km().is_finite() {
-        return Integral {
-            value: total,
-            error: f64::NAN,
-            evaluations,
-        };
-    }
-    // Beyond: grow the range geometrically until the tail is negligible.
-    let mut upper = first_far;
-    for _ in 0..MAX_DOUBLINGS {
-        if integrand.tail_bound(upper) <= rule.tail_fraction * total.abs() {
-            break;
+    if !shape.end_km().is_finite() {
+        // Beyond: grow the range geometrically until every tail is negligible.
+        let mut bounds = vec![0.0; lanes];
+        let mut upper = first_far;
+        for _ in 0..MAX_DOUBLINGS {
+            tail_bounds(upper, &mut bounds);
+            if bounds
+                .iter()
+                .zip(totals.iter())
+                .all(|(b, t)| *b <= rule.tail_fraction * t.abs())
+            {
+                break;
+            }
+            let next = 2.0 * upper;
+            panel(to_w(upper), to_w(next), totals);
+            upper = next;
         }
-        let next = 2.0 * upper;
-        total += panel(to_w(upper), to_w(next), &mut evaluations);
-        upper = next;
     }
-    Integral {
-        value: total,
-        error: f64::NAN,
-        evaluations,
-    }
+    evaluations
 }
