@@ -1,4 +1,6 @@
-//! The cost of each wavelength node's sky against the V-band render (fast method, all-sky):
+//! The cost of a colour render against the V-band render (fast method, all-sky, the default
+//! scene): the nodes rendered together (`colour::render_bands_cpu`, what `render --colour` does
+//! on the CPU), then each wavelength node's sky on its own:
 //! `cargo run --release -p skyglow-core --example colour_cost -- [SIZE] [TOLERANCE]`.
 
 use skyglow_core::colour::{ColourPlan, Nodes, node_tolerance};
@@ -6,6 +8,16 @@ use skyglow_core::plan::Views;
 use skyglow_core::render::{no_progress, render_frame};
 use skyglow_core::{Camera, Frame, Method, RenderPlan, Scene, Sky};
 use std::sync::Arc;
+
+/// `scene` and the fast method, both at tolerance `t`.
+fn at_tolerance(scene: &Scene, t: f64) -> (Scene, Method) {
+    let mut s = scene.clone();
+    s.render.tolerance = t;
+    (
+        s,
+        Method::Fast(skyglow_core::methods::FastParams { tolerance: t }),
+    )
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -15,12 +27,7 @@ fn main() {
     let frame = Frame::whole(Camera::AllSky, size, size);
     let views = Views::of_camera(&Camera::AllSky, size, size);
     let run = |s: &Scene, t: f64| {
-        let mut s = s.clone();
-        s.render.tolerance = t;
-        let mut method = Method::from_name("fast").expect("fast");
-        if let Method::Fast(p) = &mut method {
-            p.tolerance = t;
-        }
+        let (s, method) = at_tolerance(s, t);
         let start = std::time::Instant::now();
         let sky = Arc::new(Sky::prepare(
             &s,
@@ -31,6 +38,23 @@ fn main() {
     };
     let (v_s, v_e) = run(&scene, tolerance);
     println!("V band at {tolerance}: {v_s:.3} s, {v_e} evaluations");
+    let (s, method) = at_tolerance(&scene, tolerance);
+    let start = std::time::Instant::now();
+    let together = skyglow_core::colour::render_bands_cpu(
+        &s,
+        &frame,
+        &method,
+        &no_progress,
+        &skyglow_core::render::never_cancelled,
+    )
+    .expect("never cancelled");
+    let secs = start.elapsed().as_secs_f64();
+    println!(
+        "colour, the nodes together: {secs:.3} s ({:.2}x), {} evaluations ({:.2}x; a walk for all nodes counts once)",
+        secs / v_s,
+        together.evaluations,
+        together.evaluations as f64 / v_e as f64
+    );
     let nodes = match std::env::var("NODES") {
         Ok(list) => Nodes {
             wavelengths_nm: list.split(',').map(|v| v.parse().expect("nm")).collect(),

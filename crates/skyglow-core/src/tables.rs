@@ -453,7 +453,7 @@ impl CityTable {
             .map(|lane| {
                 let raw: Vec<f64> = raw.iter().skip(lane).step_by(count).copied().collect();
                 let (values, floor, open_peak) =
-                    Self::log_values(&raw, rows, columns, |r| elevation_node(r));
+                    Self::log_values(&raw, rows, columns, elevation_node);
                 CityTable {
                     azimuth_rad: city.azimuth_rad,
                     columns,
@@ -579,8 +579,8 @@ impl CityTable {
         for (b, wyb) in stencil.wy.iter().enumerate() {
             let row = &self.values[stencil.first + b * self.columns..][..4];
             let mut line = 0.0;
-            for a in 0..4 {
-                line += stencil.wx[a] * row[a] as f64;
+            for (w, v) in stencil.wx.iter().zip(row) {
+                line += w * *v as f64;
             }
             sum += wyb * line;
         }

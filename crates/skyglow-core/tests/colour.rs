@@ -256,8 +256,10 @@ fn together_cases() -> Vec<(&'static str, Scene, Vec<Direction>)> {
     let far = colour::node_test_scenes()[1].1.clone();
     // The observer 200 m from the centre of a town of 20,000 (a point: a disk's plan and
     // reference from inside it take minutes; the walk of a disk is per node anyway).
-    let mut inside = Scene::default();
-    inside.cities = vec![skyglow_core::City::point("town", 0.1, 0.17, 20_000.0)];
+    let inside = Scene {
+        cities: vec![skyglow_core::City::point("town", 0.1, 0.17, 20_000.0)],
+        ..Scene::default()
+    };
     let mut clear = Scene::default();
     clear.atmosphere.k = 0.0;
     [
