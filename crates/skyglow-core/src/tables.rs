@@ -43,6 +43,20 @@ pub const FAINT_OF_PEAK: f64 = 1e-3;
 const REFINE_ABOVE: f64 = 0.7;
 /// Each rebuild divides the step by this.
 const REFINE_FACTOR: f64 = 1.3;
+/// How fast the worst miss of a colour render's tables (several wavelength nodes on one grid)
+/// falls with the step: as step^1.65 on the default scene, whose reddest node misses most, at the
+/// zenith (0.88 %, 0.57 %, 0.37 % at steps 1, 1/1.3, 1/1.69). Taken a little slower.
+const MISS_ORDER: f64 = 1.5;
+
+/// The factor a colour render's tables refine by when their worst miss is `excess` times what
+/// passes: what [`MISS_ORDER`] predicts, with 5 % to spare, at least [`REFINE_FACTOR`] and at most
+/// 2. The tables of one wavelength refine by [`REFINE_FACTOR`]; the nodes' tables, whose walks
+/// cost nearly as much as all of one node's evaluations, are rebuilt less often this way (one
+/// rebuild instead of two on the default scene), each node still checked.
+fn predicted_refinement(excess: f64) -> f64 {
+    (excess.powf(1.0 / MISS_ORDER) / 0.95).clamp(REFINE_FACTOR, 2.0)
+}
+
 /// A table's direct band above the horizon may be widened to this (radians) where its check misses.
 const MAX_DIRECT_BAND_RAD: f64 = 0.05236;
 /// The grid step of a disk's element kernels, as a fraction of its table's step.
@@ -349,7 +363,12 @@ impl CityTable {
                 }
                 return tables;
             }
-            step /= REFINE_FACTOR;
+            step /= if lanes.len() > 1 {
+                let worst = tables.iter().map(|t| t.estimated_error).fold(0.0, f64::max);
+                predicted_refinement(worst / good)
+            } else {
+                REFINE_FACTOR
+            };
             refinements += 1;
         }
     }
