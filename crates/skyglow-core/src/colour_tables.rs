@@ -143,7 +143,7 @@ impl ColourFastSky {
         let mut evaluations = 0;
         for (total, fields) in out.iter_mut().zip(&self.fields) {
             for field in fields {
-                let (value, n) = field.luminance_integral(dir, share, &self.direct);
+                let (value, n) = field.luminance_integral(dir, &self.direct);
                 *total += value;
                 evaluations += n;
             }

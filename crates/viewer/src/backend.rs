@@ -30,6 +30,13 @@ pub trait Backend: Send {
     /// A slower preparation that renders faster per pixel, if the backend has one (the CPU's fast
     /// tables); the worker runs it in the background and switches to it when it is ready.
     fn slow_preparation(&self, sky: &Arc<Sky>, method: &Method) -> Option<Preparation>;
+
+    /// Where the backend renders on the CPU, its thread pool (None: rayon's global pool): the
+    /// worker renders full-resolution colour with core's `colour::render_bands_cpu`, the
+    /// wavelength nodes together. None for a GPU, which renders the node skies one by one.
+    fn cpu_pool(&self) -> Option<Option<Arc<rayon::ThreadPool>>> {
+        None
+    }
 }
 
 /// The CPU backend: rayon's global pool, or a pool of its own.
@@ -61,7 +68,10 @@ impl CpuBackend {
 }
 
 /// Run `work` in `pool` (rayon's global pool when `None`).
-fn run_in<R: Send>(pool: &Option<Arc<rayon::ThreadPool>>, work: impl FnOnce() -> R + Send) -> R {
+pub(crate) fn run_in<R: Send>(
+    pool: &Option<Arc<rayon::ThreadPool>>,
+    work: impl FnOnce() -> R + Send,
+) -> R {
     match pool {
         Some(p) => p.install(work),
         None => work(),
@@ -97,6 +107,10 @@ impl Backend for CpuBackend {
             let renderer = CpuRenderer::new(Evaluator::Tables(Box::new(tables))).with_pool(pool);
             Ok(Box::new(renderer) as Box<dyn PreparedRenderer>)
         }))
+    }
+
+    fn cpu_pool(&self) -> Option<Option<Arc<rayon::ThreadPool>>> {
+        Some(self.pool.clone())
     }
 }
 

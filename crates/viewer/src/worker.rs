@@ -4,13 +4,16 @@
 //! runs on a thread of its own meanwhile; the worker switches to it when it is ready.
 //!
 //! A request in colour is rendered twice over: the luminance levels as above, then the colour
-//! levels (core's `colour::render_bands`: one render per lamp group and wavelength node, several
-//! times a luminance render), a preview first and then full resolution, each sent with its
-//! progress and dropped like any level when a newer request overtakes it.
+//! levels (core's `colour::render_bands`: one render per lamp group and wavelength node; at full
+//! resolution on the CPU `colour::render_bands_cpu`, the nodes together, about 3x a luminance
+//! render), a preview first and then full resolution, each sent with its progress and dropped like
+//! any level when a newer request overtakes it.
 
 use crate::backend::{Backend, Preparation};
 use skyglow_core::Frame;
-use skyglow_core::colour::{BandValues, ColourImage, ColourPlan, Nodes, render_bands};
+use skyglow_core::colour::{
+    BandValues, ColourImage, ColourPlan, Nodes, render_bands, render_bands_cpu,
+};
 use skyglow_core::methods::ReferenceParams;
 use skyglow_core::render::{PreparedRenderer, RenderError, no_progress};
 use skyglow_core::{Image, Method, RenderPlan, Scene, Sky};
@@ -726,6 +729,33 @@ impl Worker {
         let (backend, events, notify) = (&mut self.backend, &self.events, &self.notify);
         // Whole percents sent so far: a progress event per percent, not per row.
         let sent = AtomicU32::new(0);
+        // Full resolution on the CPU: the wavelength nodes rendered together (one table grid and
+        // one walk along each line of sight for all of them, about a third of the node-by-node
+        // cost), in the backend's pool.
+        if let (1, Some(pool)) = (scale, backend.cpu_pool()) {
+            let progress = |done: usize, total: usize| {
+                let fraction = done as f64 / total.max(1) as f64;
+                let percent = (100.0 * fraction) as u32;
+                if sent.fetch_max(percent, Ordering::SeqCst) < percent {
+                    let _ = events.send(WorkerEvent::ColourProgress {
+                        generation,
+                        scale,
+                        fraction,
+                    });
+                    notify();
+                }
+            };
+            let render = || {
+                render_bands_cpu(
+                    &request.scene,
+                    &frame,
+                    &request.method,
+                    &progress,
+                    &cancelled,
+                )
+            };
+            return crate::backend::run_in(&pool, render);
+        }
         render_bands(&request.scene, &frame, &request.method, |k, sky, method| {
             if cancelled() {
                 return Err(RenderError::Cancelled);
