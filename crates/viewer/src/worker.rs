@@ -729,22 +729,22 @@ impl Worker {
         let (backend, events, notify) = (&mut self.backend, &self.events, &self.notify);
         // Whole percents sent so far: a progress event per percent, not per row.
         let sent = AtomicU32::new(0);
+        let report = |fraction: f64| {
+            let percent = (100.0 * fraction) as u32;
+            if sent.fetch_max(percent, Ordering::SeqCst) < percent {
+                let _ = events.send(WorkerEvent::ColourProgress {
+                    generation,
+                    scale,
+                    fraction,
+                });
+                notify();
+            }
+        };
         // Full resolution on the CPU: the wavelength nodes rendered together (one table grid and
         // one walk along each line of sight for all of them, about a third of the node-by-node
         // cost), in the backend's pool.
         if let (1, Some(pool)) = (scale, backend.cpu_pool()) {
-            let progress = |done: usize, total: usize| {
-                let fraction = done as f64 / total.max(1) as f64;
-                let percent = (100.0 * fraction) as u32;
-                if sent.fetch_max(percent, Ordering::SeqCst) < percent {
-                    let _ = events.send(WorkerEvent::ColourProgress {
-                        generation,
-                        scale,
-                        fraction,
-                    });
-                    notify();
-                }
-            };
+            let progress = |done: usize, total: usize| report(done as f64 / total.max(1) as f64);
             let render = || {
                 render_bands_cpu(
                     &request.scene,
@@ -771,16 +771,7 @@ impl Worker {
             }
             .map_err(RenderError::Failed)?;
             let progress = |done: usize, total: usize| {
-                let fraction = (k as f64 + done as f64 / total.max(1) as f64) / skies as f64;
-                let percent = (100.0 * fraction) as u32;
-                if sent.fetch_max(percent, Ordering::SeqCst) < percent {
-                    let _ = events.send(WorkerEvent::ColourProgress {
-                        generation,
-                        scale,
-                        fraction,
-                    });
-                    notify();
-                }
+                report((k as f64 + done as f64 / total.max(1) as f64) / skies as f64)
             };
             let rendered = prepared.render(&frame, &progress, &cancelled)?;
             let image = &rendered.image;
