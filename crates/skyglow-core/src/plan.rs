@@ -82,6 +82,11 @@ pub struct RenderPlan {
     pub effects: PlanEffects,
     /// One decision per city, in the scene's order.
     pub cities: Vec<CityDecision>,
+    /// The relative change of the sky from the cities culled and the disks taken as points,
+    /// together: the joint change the plan holds to its shares (at the probes), not the sum of the
+    /// cities' own estimates, which over-counts it (3,000 towns at 200 to 1000 km: 1.03e-2 summed
+    /// at a tolerance of 1e-2).
+    pub cities_error: f64,
 }
 
 /// The directions a plan is made for.
@@ -333,6 +338,7 @@ impl RenderPlan {
                     extended_cities: none("disk integration"),
                 },
                 cities: Vec::new(),
+                cities_error: 0.0,
             };
         }
         // Probe: everything on (with the aerosol decision), then one simplification at a time.
@@ -462,11 +468,14 @@ impl RenderPlan {
         // Cull the faintest cities while their summed share of the total fits the share.
         let zero: Vec<Vec<f64>> = full.iter().map(|f| vec![0.0; f.len()]).collect();
         let mut culled = JointChange::new(&full, &zero);
+        let mut culled_joint = 0.0;
         let mut by_share: Vec<(f64, usize)> = (0..n).map(|i| (culled.with(i), i)).collect();
         by_share.sort_by(|a, b| a.0.total_cmp(&b.0));
         for (own, i) in by_share {
-            if culled.with(i) <= share && culled.count + 1 < n {
+            let joint = culled.with(i);
+            if joint <= share && culled.count + 1 < n {
                 culled.add(i);
+                culled_joint = joint;
                 models[i] = CityModel::Culled;
                 errors[i] = own;
                 reasons[i] = format!(
@@ -500,6 +509,7 @@ impl RenderPlan {
                 extended_cities,
             },
             cities,
+            cities_error: point_budget_used + culled_joint,
         }
     }
 
@@ -558,6 +568,7 @@ impl RenderPlan {
             tolerance: scene.render.tolerance,
             effects,
             cities,
+            cities_error: 0.0,
         }
     }
 
@@ -609,10 +620,15 @@ impl RenderPlan {
                 }
             }
         }
+        // The union's simplified cities were not probed together: the sum of their own changes
+        // bounds their joint one.
+        if plans.len() > 1 {
+            out.cities_error = out.cities.iter().map(|c| c.estimated_error).sum();
+        }
         Some(out)
     }
 
-    /// The plan's total estimated error: the sum of its decisions' estimates.
+    /// The plan's total estimated error: the effects' estimates plus the cities' joint one.
     pub fn estimated_error(&self) -> f64 {
         let e = &self.effects;
         let effects: f64 = [
@@ -624,6 +640,6 @@ impl RenderPlan {
         .map(|d| if d.enabled { 0.0 } else { d.estimated_error })
         .filter(|v| v.is_finite())
         .sum();
-        effects + self.cities.iter().map(|c| c.estimated_error).sum::<f64>()
+        effects + self.cities_error
     }
 }

@@ -288,3 +288,33 @@ fn the_horizon_band_keeps_its_tolerance_with_few_towns_evaluated_directly() {
         100.0 * spent as f64 / all as f64
     );
 }
+
+#[test]
+fn the_plans_estimate_is_the_joint_change_of_its_culled_towns() {
+    // Culling is held jointly to a share of the tolerance; summing each culled town's own share
+    // over-counts it and would take the method's tolerance down to half for nothing.
+    use skyglow_core::plan::{CityModel, PLAN_SHARE};
+    let tolerance = 0.01;
+    let scene = Scene::random_towns(3_000, 9);
+    let plan = RenderPlan::for_method(
+        &scene,
+        &skyglow_core::plan::Views::hemisphere(),
+        &Method::Fast(FastParams { tolerance }),
+    );
+    let culled = plan
+        .cities
+        .iter()
+        .filter(|c| c.model == CityModel::Culled)
+        .count();
+    let summed: f64 = plan.cities.iter().map(|c| c.estimated_error).sum();
+    println!(
+        "{culled} culled: joint {:.2e}, summed {summed:.2e}, method tolerance {:.2e}",
+        plan.cities_error,
+        plan.method_tolerance()
+    );
+    assert!(culled > 100, "{culled} culled");
+    assert!(plan.cities_error <= 0.25 * PLAN_SHARE * tolerance * (1.0 + 1e-12));
+    assert!(plan.cities_error <= summed * (1.0 + 1e-12));
+    assert!(plan.estimated_error() < plan.tolerance);
+    assert!(plan.method_tolerance() > (1.0 - PLAN_SHARE) * tolerance);
+}
