@@ -499,9 +499,8 @@ pub struct TownField {
     town_rings: Vec<TownRings>,
     /// The first member with a unit output at azimuth 0: the kernel's city.
     template: PreparedCity,
-    /// In the horizon band, a town's error bound as a multiple of its kernel spread...
-    band_spread_factor: f64,
-    /// ... plus this fraction of its light (the kernel's error beyond the spreads, relative to the
+    /// In the horizon band, a town's error bound is [`BAND_SPREAD_FACTOR`] times its kernel
+    /// spread plus this fraction of its light (the kernel's error beyond the spreads, relative to the
     /// sky, the worst the check found in the band).
     band_noise: f64,
     /// The horizon band's allowance: the towns' bounds left unevaluated are at most this fraction
@@ -549,7 +548,6 @@ impl TownField {
             sources,
             town_rings: Vec::new(),
             template: template.clone(),
-            band_spread_factor: BAND_SPREAD_FACTOR,
             band_noise: 1.0,
             band_share: BAND_SHARE * tolerance,
             rows: Vec::new(),
@@ -733,7 +731,7 @@ impl TownField {
                 let (t, spread) =
                     self.kernel
                         .value_and_spread_on(&rows, dir.azimuth_rad - azimuth, rings);
-                let bound = scale * (self.band_spread_factor * spread + self.band_noise * t);
+                let bound = scale * (BAND_SPREAD_FACTOR * spread + self.band_noise * t);
                 (scale * t, bound, c)
             })
             .collect();
@@ -877,10 +875,10 @@ impl TownField {
                         // Relative to the larger of the two: a town whose interpolated light is
                         // next to nothing counts as wholly missed, not as a factor of 1e300.
                         let error = (interpolated - exact).abs();
-                        kernel += error / interpolated.max(exact).max(1e-300);
+                        let larger = interpolated.max(exact).max(1e-300);
+                        kernel += error / larger;
                         // The band bounds a town's error by a multiple of its spread.
-                        band_noise += (error - BAND_SPREAD_FACTOR * spread).max(0.0)
-                            / interpolated.max(exact).max(1e-300);
+                        band_noise += (error - BAND_SPREAD_FACTOR * spread).max(0.0) / larger;
                         next += 1;
                     }
                 }
@@ -921,7 +919,7 @@ impl TownField {
             members: &self.members,
             sources: &self.sources,
             template: &self.template,
-            band_spread_factor: self.band_spread_factor,
+            band_spread_factor: BAND_SPREAD_FACTOR,
             band_noise: self.band_noise,
             band_share: self.band_share,
             band_floor: FIELD_FLOOR_CD_KM2,
