@@ -85,6 +85,15 @@ const BAND_SPREAD_FACTOR: f64 = 3.0;
 /// no aggregation error (its towns are summed one by one).
 const BAND_SHARE: f64 = 0.5;
 
+/// A group's towns from this distance on make a field of their own whose horizon band comes from
+/// its rows ([`BandRule::Rows`]); the nearer ones keep [`BandRule::PerTown`]. The split moves out
+/// (doubling) while the far field misses its tolerance. Why a distance: a point town's light near
+/// the horizon changes on the scale of its direction's depression below it, d / 2R (0.05° at
+/// 10 km), which the kernel's rows (0.006° apart there) follow for far towns and not for the
+/// nearest. Measured on 3,000 random towns (3 to 500 km) at 1 %, 120 band directions (half towards
+/// a town) against the towns' direct sum: from 10 km on the far field's band missed by at most
+/// 9e-4 and kept its kernel; from 5 km its checks refined the kernel (72 s cold, against 3 s).
+const BAND_ROWS_FROM_KM: f64 = 10.0;
 /// Members drawn at each check point to estimate the kernel's error there.
 const KERNEL_SAMPLES: usize = 16;
 /// Each refinement divides the kernel's steps by this.
@@ -483,6 +492,55 @@ impl Kernel {
     }
 }
 
+/// How a field sums its horizon band (below [`HORIZON_BAND_RAD`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BandRule {
+    /// Each town from the interpolated kernel with an error bound, those with the largest bounds
+    /// evaluated directly: the cost is a lookup per town and band pixel.
+    PerTown,
+    /// From the field's rows, as above the band, held to the tolerance by the field's checks (which
+    /// then sample the band too): for towns far enough that the kernel follows their light there
+    /// (see [`BAND_ROWS_FROM_KM`]).
+    Rows,
+}
+
+/// The fields of one kernel group (`members`, scene indices into `cities`, all with one
+/// [`kernel_key`]) at `tolerance` with the direct rule `method`: the towns from
+/// [`BAND_ROWS_FROM_KM`] on as a [`BandRule::Rows`] field, the nearer ones as a
+/// [`BandRule::PerTown`] field. Where the far field misses its tolerance the split moves out;
+/// where fewer towns than the near ones (or too few for a field) are left beyond it, the whole
+/// group is one per-town field.
+pub fn town_fields(
+    cities: &[PreparedCity],
+    mut members: Vec<usize>,
+    tolerance: f64,
+    method: &Method,
+) -> Vec<TownField> {
+    let distance = |i: usize| cities[i].distance_km;
+    members.sort_by(|&a, &b| distance(a).total_cmp(&distance(b)));
+    let mut split_km = BAND_ROWS_FROM_KM;
+    loop {
+        let near = members.partition_point(|&i| distance(i) < split_km);
+        let far = members.len() - near;
+        // Two fields check themselves twice (about 0.4 s at 1 %); the split pays where it takes
+        // most towns out of the per-town band.
+        if far < AGGREGATE_MIN_CITIES || far < near {
+            return vec![TownField::build(cities, members, tolerance, method)];
+        }
+        let far = members[near..].to_vec();
+        let far = TownField::build_with_band(cities, far, tolerance, method, BandRule::Rows);
+        if far.estimated_error <= tolerance {
+            let mut fields = vec![far];
+            if near > 0 {
+                members.truncate(near);
+                fields.push(TownField::build(cities, members, tolerance, method));
+            }
+            return fields;
+        }
+        split_km *= 2.0;
+    }
+}
+
 /// One row of the field: ln(S + floor) on a periodic grid of azimuths from north.
 struct FieldRow {
     samples: Vec<f64>,
@@ -492,6 +550,8 @@ struct FieldRow {
 pub struct TownField {
     /// The scene indices of its cities.
     pub members: Vec<usize>,
+    /// How its horizon band is summed.
+    pub band: BandRule,
     kernel: Kernel,
     /// Each member's output scale, azimuth and distance.
     sources: Vec<(f64, f64, f64)>,
@@ -519,12 +579,23 @@ pub struct TownField {
 
 impl TownField {
     /// The field of `members` (scene indices into `cities`, all with one [`kernel_key`]) for
-    /// `tolerance`, with the direct rule `method`.
+    /// `tolerance`, with the direct rule `method`, its horizon band summed per town.
     pub fn build(
         cities: &[PreparedCity],
         members: Vec<usize>,
         tolerance: f64,
         method: &Method,
+    ) -> TownField {
+        Self::build_with_band(cities, members, tolerance, method, BandRule::PerTown)
+    }
+
+    /// [`TownField::build`] with the horizon band summed by `band`.
+    pub fn build_with_band(
+        cities: &[PreparedCity],
+        members: Vec<usize>,
+        tolerance: f64,
+        method: &Method,
+        band: BandRule,
     ) -> TownField {
         let evaluations = AtomicU64::new(0);
         let template = &unit_city(&cities[members[0]]);
@@ -544,6 +615,7 @@ impl TownField {
             Kernel::build(template, (near, far), &resolution, method, &evaluations);
         let mut field = TownField {
             members,
+            band,
             kernel,
             sources,
             town_rings: Vec::new(),
@@ -609,9 +681,12 @@ impl TownField {
         // Rows below the horizon band's stencil are never looked up (the band takes each town
         // from the kernel) and are left empty: they are the finest in azimuth, most of the FFTs.
         // One row of margin for the GPU's f32 row position at the band's edge.
-        let first_used = kernel.row_stencil(HORIZON_BAND_RAD).0[0]
-            .saturating_sub(1)
-            .max(1);
+        let first_used = match self.band {
+            BandRule::PerTown => kernel.row_stencil(HORIZON_BAND_RAD).0[0]
+                .saturating_sub(1)
+                .max(1),
+            BandRule::Rows => 1,
+        };
         let rows: Vec<Vec<f64>> = (1..kernel.rows)
             .into_par_iter()
             .map(|row| {
@@ -720,7 +795,7 @@ impl TownField {
             return (0.0, 0);
         }
         let elevation = FRAC_PI_2 - dir.zenith_rad;
-        if elevation >= HORIZON_BAND_RAD {
+        if elevation >= HORIZON_BAND_RAD || self.band == BandRule::Rows {
             return (self.value(dir), 0);
         }
         // (light, bound, town)
@@ -759,14 +834,15 @@ impl TownField {
     }
 
     /// The luminance integral of the field in direction `dir` from its rows, cd km⁻²; in the
-    /// horizon band (which has no rows) the sum of its towns' interpolated kernel.
+    /// horizon band of a [`BandRule::PerTown`] field (which has no rows there) the sum of its
+    /// towns' interpolated kernel.
     /// [`TownField::luminance_integral`] is the render's: in the band it adds the direct rule.
     pub fn value(&self, dir: Direction) -> f64 {
         if !dir.is_above_horizon() {
             return 0.0;
         }
         let elevation = FRAC_PI_2 - dir.zenith_rad;
-        if elevation < HORIZON_BAND_RAD {
+        if elevation < HORIZON_BAND_RAD && self.band == BandRule::PerTown {
             return (0..self.sources.len())
                 .map(|c| self.sources[c].0 * self.member_kernel_value(c, dir))
                 .sum();
@@ -841,7 +917,7 @@ impl TownField {
                 if sum <= 0.0 {
                     return FieldCheck::default();
                 }
-                let in_band = elevation < HORIZON_BAND_RAD;
+                let in_band = elevation < HORIZON_BAND_RAD && self.band == BandRule::PerTown;
                 // Errors relative to the sky, or to the floor where the sky is darker.
                 let reference = sum.max(FIELD_FLOOR_CD_KM2);
                 let aggregation = if in_band {
@@ -917,6 +993,7 @@ impl TownField {
         let k = &self.kernel;
         TownFieldData {
             members: &self.members,
+            band_by_rows: self.band == BandRule::Rows,
             sources: &self.sources,
             template: &self.template,
             band_spread_factor: BAND_SPREAD_FACTOR,
@@ -972,6 +1049,8 @@ impl TownField {
 pub struct TownFieldData<'a> {
     /// The scene indices of its cities.
     pub members: &'a [usize],
+    /// Its horizon band comes from its rows (else from each member, see [`BandRule`]).
+    pub band_by_rows: bool,
     /// Each member's output scale, azimuth (rad) and distance (km).
     pub sources: &'a [(f64, f64, f64)],
     /// The kernel's unit city (output 1, azimuth 0).
@@ -1047,7 +1126,9 @@ pub fn probe_values(
 ) -> Vec<Vec<f64>> {
     let mut in_kernel = vec![false; cities.len()];
     let evaluations = AtomicU64::new(0);
-    let kernels: Vec<(Vec<usize>, Kernel)> = kernel_groups(cities, |_| true)
+    // Each group's kernel and its towns: (scene index, output scale, azimuth, rings).
+    type Town = (usize, f64, f64, [(usize, f64); 4]);
+    let kernels: Vec<(Vec<Town>, Kernel)> = kernel_groups(cities, |_| true)
         .into_iter()
         .map(|g| {
             g.iter().for_each(|&i| in_kernel[i] = true);
@@ -1062,7 +1143,17 @@ pub fn probe_values(
                 method,
                 &evaluations,
             );
-            (g, kernel)
+            // A town's rings depend on its distance only: found once, not once a probe.
+            let towns = g
+                .iter()
+                .map(|&i| {
+                    let c = &cities[i];
+                    let scale = unit_emission(c).map_or(0.0, |(s, _)| s);
+                    let rings = kernel.ring_weights(c.distance_km.max(1e-3));
+                    (i, scale, c.azimuth_rad, rings)
+                })
+                .collect();
+            (towns, kernel)
         })
         .collect();
     probes
@@ -1081,16 +1172,12 @@ pub fn probe_values(
                 .collect();
             if dir.is_above_horizon() {
                 let elevation = FRAC_PI_2 - dir.zenith_rad;
-                for (members, kernel) in &kernels {
-                    for &i in members {
-                        let c = &cities[i];
-                        let scale = unit_emission(c).map_or(0.0, |(s, _)| s);
-                        values[i] = scale
-                            * kernel.value(
-                                c.distance_km.max(1e-3),
-                                elevation,
-                                dir.azimuth_rad - c.azimuth_rad,
-                            );
+                for (towns, kernel) in &kernels {
+                    // One elevation a probe: its rows are every town's.
+                    let rows = kernel.row_stencil(elevation);
+                    for &(i, scale, azimuth, rings) in towns {
+                        let stencil = (rows, kernel.column_stencil(dir.azimuth_rad - azimuth));
+                        values[i] = scale * kernel.value_on(&stencil, &rings);
                     }
                 }
             }

@@ -20,7 +20,7 @@
 //! hard scene at 1 %: 3.9 s to build all five tables instead of about 40 s for the town around the
 //! observer alone.
 
-use crate::aggregate::{TownField, kernel_groups};
+use crate::aggregate::{TownField, kernel_groups, town_fields};
 use crate::kernel::ElementKernel;
 use crate::methods::{FastParams, Method};
 use crate::sky::{Direction, PreparedCity, Sky, wrap_angle};
@@ -918,7 +918,7 @@ pub(crate) fn build_fields(
     let (fields, missed): (Vec<TownField>, Vec<TownField>) =
         kernel_groups(&sky.cities, |i| sky.simulated[i])
             .into_iter()
-            .map(|members| TownField::build(&sky.cities, members, tolerance, direct))
+            .flat_map(|members| town_fields(&sky.cities, members, tolerance, direct))
             .partition(|f| f.estimated_error <= tolerance);
     let evaluations: u64 = fields
         .iter()

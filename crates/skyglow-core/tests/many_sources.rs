@@ -1,7 +1,7 @@
 //! Many point towns as one field (`aggregate`): the field against the sum of the towns' direct
 //! rule, the plan's shared-kernel probes against direct probes, and the towns generator.
 
-use skyglow_core::aggregate::{TownField, kernel_key, probe_values};
+use skyglow_core::aggregate::{BandRule, TownField, kernel_key, probe_values, town_fields};
 use skyglow_core::compare::ERROR_FLOOR_CD_M2;
 use skyglow_core::methods::FastParams;
 use skyglow_core::scene::{RANDOM_TOWNS_FARTHEST_KM, RANDOM_TOWNS_NEAREST_KM};
@@ -75,6 +75,18 @@ fn a_field_of_towns_keeps_its_tolerance_against_the_towns_direct_sum() {
             field.estimated_error, field.build_evaluations
         );
     }
+}
+
+/// Every pair of an elevation and an azimuth (degrees).
+fn grid(elevations_deg: &[f64], azimuths_deg: &[f64]) -> Vec<Direction> {
+    elevations_deg
+        .iter()
+        .flat_map(|&e| {
+            azimuths_deg
+                .iter()
+                .map(move |&a| Direction::from_degrees(90.0 - e, a))
+        })
+        .collect()
 }
 
 /// `count` towns within `spread_km` of a point `centre_km` away at azimuth `azimuth_deg`: a town
@@ -239,14 +251,7 @@ fn the_horizon_band_keeps_its_tolerance_with_few_towns_evaluated_directly() {
         let azimuth = scene.bearing(town).azimuth_rad.to_degrees();
         azimuths_deg.extend([azimuth, azimuth + 0.01, azimuth + 0.05]);
     }
-    let directions: Vec<Direction> = [0.0, 0.004, 0.012, 0.03, 0.08, 0.16]
-        .iter()
-        .flat_map(|&e| {
-            azimuths_deg
-                .iter()
-                .map(move |&a| Direction::from_degrees(90.0 - e, a))
-        })
-        .collect();
+    let directions = grid(&[0.0, 0.004, 0.012, 0.03, 0.08, 0.16], &azimuths_deg);
     let results: Vec<(f64, f64, u64, u64)> = directions
         .par_iter()
         .map(|&dir| {
@@ -286,6 +291,68 @@ fn the_horizon_band_keeps_its_tolerance_with_few_towns_evaluated_directly() {
         spent * 100 <= all,
         "the band integrated {:.1} % of the towns' work directly",
         100.0 * spent as f64 / all as f64
+    );
+}
+
+#[test]
+fn far_towns_take_the_horizon_band_from_their_fields_rows_within_the_tolerance() {
+    // A region (towns 5 to 200 km away, area-uniform): the towns from 10 km on make a field whose
+    // band comes from its rows (no lookup per town, no direct integral), the few nearer ones a
+    // field that sums its band per town. Looking along the azimuths of the nearest towns on either
+    // side of the split is the hardest for each.
+    use rayon::prelude::*;
+    let tolerance = 0.01;
+    let scene = Scene::towns(1_500);
+    let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
+    let direct = Method::Fast(FastParams { tolerance });
+    let fields = town_fields(
+        &sky.cities,
+        (0..scene.cities.len()).collect(),
+        tolerance,
+        &direct,
+    );
+    let bands: Vec<(BandRule, usize)> = fields.iter().map(|f| (f.band, f.members.len())).collect();
+    assert!(
+        bands.len() == 2 && bands[0].0 == BandRule::Rows && bands[0].1 > 1_400,
+        "the far towns make a field by rows: {bands:?}"
+    );
+    let mut by_distance: Vec<&skyglow_core::sky::PreparedCity> = sky.cities.iter().collect();
+    by_distance.sort_by(|a, b| a.distance_km.total_cmp(&b.distance_km));
+    let split = by_distance.partition_point(|c| c.distance_km < 10.0);
+    let mut azimuths_deg = vec![17.0, 143.0];
+    for town in [by_distance[0], by_distance[split], by_distance[split + 1]] {
+        let azimuth = town.azimuth_rad.to_degrees();
+        azimuths_deg.extend([azimuth, azimuth + 0.01, azimuth + 0.05]);
+    }
+    let directions = grid(&[0.0, 0.004, 0.012, 0.03, 0.08, 0.16, 0.3], &azimuths_deg);
+    let floor = ERROR_FLOOR_CD_M2 / CD_M2_PER_CD_KM2;
+    let worst = directions
+        .par_iter()
+        .map(|&dir| {
+            let exact: f64 = sky
+                .cities
+                .iter()
+                .map(|c| c.integral(dir, &direct).value)
+                .sum();
+            let (rows, rows_evaluations) = fields[0].luminance_integral(dir, &direct);
+            assert_eq!(
+                rows_evaluations, 0,
+                "{dir:?}: the rows field integrated a town"
+            );
+            let got = rows + fields[1].luminance_integral(dir, &direct).0;
+            assert!(got.is_finite() && got >= 0.0);
+            let error = (got - exact).abs() / exact.max(floor);
+            assert!(
+                error <= tolerance,
+                "{dir:?}: fields {got:.4e}, direct sum {exact:.4e} cd/km² ({:.2} %)",
+                100.0 * error
+            );
+            error
+        })
+        .reduce(|| 0.0, f64::max);
+    println!(
+        "band by rows: worst {worst:.2e} over {} directions; fields {bands:?}",
+        directions.len()
     );
 }
 

@@ -246,8 +246,8 @@ fn field_periodic(f: u32, row: u32, phi: f32) -> f32 {
     return sum;
 }
 
-// Twin of twin::field_value (core: TownField::value): the field at header f above its horizon
-// band, cd km^-2.
+// Twin of twin::field_value (core: TownField::value): the field at header f from its rows
+// (above its horizon band, or in it where its band is by rows), cd km^-2.
 fn field_value(f: u32, zenith: f32, azimuth: f32) -> f32 {
     let rows = tdata[f + FIELD_ROWS];
     let y = kernel_row_position(f, FRAC_PI_2 - zenith);
@@ -484,18 +484,22 @@ fn fast_items_main(@builtin(global_invocation_id) id: vec3<u32>,
 }
 
 // Twin of twin::fields_value: the fields' light in a pixel (cd km^-2), with the evaluations and
-// incomplete lines of its horizon band: the band's sums where the pixel is in it, else each
-// field's rows.
+// incomplete lines of its horizon band: where the pixel is in the band, the band's sums of the
+// fields that sum each town plus the rows of those whose band is by rows; else each field's rows.
 fn fields_value(pixel: u32, zenith: f32, azimuth: f32) -> GpuItem {
     let slot = band_slot(pixel);
-    if slot < tparams.band_count {
-        return band_sums[slot * (tparams.field_count + 1u) + tparams.field_count];
+    let in_band = slot < tparams.band_count;
+    var result = GpuItem(0.0, 0u, 0u, 0u);
+    if in_band {
+        result = band_sums[slot * (tparams.field_count + 1u) + tparams.field_count];
     }
-    var total = 0.0;
     for (var k = 0u; k < tparams.field_count; k++) {
-        total += field_value(tdata[tparams.field_directory + k], zenith, azimuth);
+        let f = tdata[tparams.field_directory + k];
+        if !in_band || tdata[f + FIELD_BAND_BY_ROWS] != 0u {
+            result.value += field_value(f, zenith, azimuth);
+        }
     }
-    return GpuItem(total, 0u, 0u, 0u);
+    return result;
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)

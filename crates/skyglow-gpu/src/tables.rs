@@ -109,8 +109,11 @@ pub mod field_word {
     pub const BAND_NOISE: u32 = 17;
     /// The bounds left unevaluated in a band pixel are at most this fraction of its sky.
     pub const BAND_SHARE: u32 = 18;
+    /// 1 when its horizon band comes from its rows (core: `BandRule::Rows`; its towns are then
+    /// not among the members), 0 when from each town.
+    pub const BAND_BY_ROWS: u32 = 19;
     /// Words of a header.
-    pub const LEN: u32 = 19;
+    pub const LEN: u32 = 20;
 }
 
 /// Bisections of the horizon band's threshold (the error bound above which a field's towns are
@@ -174,6 +177,7 @@ pub fn word_constants() -> Vec<(&'static str, &'static str, String)> {
         ("FIELD_BAND_NOISE", "u32", u(fw::BAND_NOISE)),
         ("FIELD_BAND_SHARE", "u32", u(fw::BAND_SHARE)),
         ("FIELD_BAND_FLOOR", "u32", u(fw::BAND_FLOOR)),
+        ("FIELD_BAND_BY_ROWS", "u32", u(fw::BAND_BY_ROWS)),
         ("FIELD_ROW_TABLE", "u32", u(fw::ROW_TABLE)),
         ("FIELD_LN_DISTANCE0", "u32", u(fw::LN_DISTANCE0)),
         ("FIELD_RING_STEP", "u32", u(fw::RING_STEP)),
@@ -242,7 +246,7 @@ pub struct TablesUpload {
     pub field_count: u32,
     /// Word offset of the members.
     pub members: u32,
-    /// Members of all fields.
+    /// Members of the fields whose horizon band sums each town.
     pub member_count: u32,
     /// The direct rule the tables fall back to.
     pub method: GpuMethod,
@@ -274,7 +278,9 @@ impl TablesUpload {
         let exported: Vec<TownFieldData> = fields.iter().map(|f| f.export()).collect();
         cities.extend(exported.iter().map(|f| GpuCity::from(f.template)));
         let n = slots.len() as u32;
-        let member_count: usize = exported.iter().map(|f| f.sources.len()).sum();
+        // The members are the towns the horizon band sums one by one.
+        let band_sources = |f: &TownFieldData| if f.band_by_rows { 0 } else { f.sources.len() };
+        let member_count: usize = exported.iter().map(band_sources).sum();
         // The fixed parts first, the headers and values after them.
         let table_directory = 0;
         let item_first = table_directory + n;
@@ -307,7 +313,7 @@ impl TablesUpload {
             let header = words.len() as u32;
             words[(field_directory + k as u32) as usize] = header;
             push_field(&mut words, field, item_cities + k as u32);
-            for &(scale, azimuth, distance) in field.sources {
+            for &(scale, azimuth, distance) in &field.sources[..band_sources(field)] {
                 words[member..member + 4].copy_from_slice(
                     &[f(scale), f(azimuth), f(distance)]
                         .into_iter()
@@ -428,6 +434,7 @@ fn push_field(words: &mut Vec<u32>, field: &TownFieldData, template: u32) {
         (fw::RING_TABLE, ring_table as u32),
         (fw::TEMPLATE, template),
         (fw::BAND_FLOOR, f(field.band_floor)),
+        (fw::BAND_BY_ROWS, u32::from(field.band_by_rows)),
     ] {
         words[start + word as usize] = value;
     }

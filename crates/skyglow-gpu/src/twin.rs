@@ -1768,7 +1768,8 @@ pub fn field_periodic(data: &[u32], f: u32, row: u32, phi: f32) -> f32 {
     sum
 }
 
-/// Core: `TownField::value`: the field at header `f` above its horizon band, cd km⁻².
+/// Core: `TownField::value`: the field at header `f` from its rows (above its horizon band, or
+/// in it where its band is by rows), cd km⁻².
 pub fn field_value(data: &[u32], f: u32, zenith: f32, azimuth: f32) -> f32 {
     let rows = data[(f + fw::ROWS) as usize];
     let y = kernel_row_position(data, f, FRAC_PI_2 - zenith);
@@ -1994,8 +1995,9 @@ pub fn band_threshold(
 }
 
 /// The fields' light in tile pixel `pixel` (cd km⁻²), with the evaluations and incomplete lines
-/// of its horizon band: the band's sums (`band_sums`, `field_count + 1` per band pixel, the last
-/// the sum) where the pixel is in the band, else each field's rows.
+/// of its horizon band: where the pixel is in the band, the band's sums (`band_sums`,
+/// `field_count + 1` per band pixel, the last the sum) of the fields that sum each town, plus the
+/// rows of the fields whose band is by rows; else each field's rows.
 pub fn fields_value(
     data: &[u32],
     p: &GpuTablesParams,
@@ -2006,24 +2008,24 @@ pub fn fields_value(
     azimuth: f32,
 ) -> GpuItem {
     let slot = band_slot(&band_pixels[..p.band_count as usize], pixel);
-    if slot < p.band_count {
-        return band_sums[(slot * (p.field_count + 1) + p.field_count) as usize];
-    }
-    let mut total = 0.0;
+    let in_band = slot < p.band_count;
+    let mut result = if in_band {
+        band_sums[(slot * (p.field_count + 1) + p.field_count) as usize]
+    } else {
+        GpuItem {
+            value: 0.0,
+            evaluations: 0,
+            incomplete: 0,
+            pad0: 0,
+        }
+    };
     for k in 0..p.field_count {
-        total += field_value(
-            data,
-            data[(p.field_directory + k) as usize],
-            zenith,
-            azimuth,
-        );
+        let f = data[(p.field_directory + k) as usize];
+        if !in_band || data[(f + fw::BAND_BY_ROWS) as usize] != 0 {
+            result.value += field_value(data, f, zenith, azimuth);
+        }
     }
-    GpuItem {
-        value: total,
-        evaluations: 0,
-        incomplete: 0,
-        pad0: 0,
-    }
+    result
 }
 
 /// Core: `CityTable::faint_bound` of the city in slot `c`, cd km⁻².

@@ -16,6 +16,7 @@
 mod common;
 
 use common::gpu;
+use skyglow_core::aggregate::BandRule;
 use skyglow_core::compare::{ImageErrors, compare_images};
 use skyglow_core::methods::FastParams;
 use skyglow_core::plan::RenderPlan;
@@ -70,8 +71,9 @@ fn cases() -> Vec<Case> {
             size: (96, 32),
         },
         Case {
-            // 120 towns: one field (100 and more of a kind), its horizon band (below 0.2°) in the
-            // bottom three rows.
+            // 120 towns: two fields (from 20 of a kind on), the towns from 10 km on with their
+            // horizon band (below 0.2°, the bottom three rows) from the field's rows, the nearer
+            // ones summed there town by town.
             name: "towns-120",
             scene: Scene::random_towns(120, 3),
             camera: Camera::Panorama {
@@ -225,6 +227,14 @@ fn the_twin_lookups_read_the_uploaded_tables_as_the_core_does() {
         let sky = Sky::prepare(&case.scene, &RenderPlan::everything(&case.scene));
         let fast = FastSky::build(&sky, &params);
         let up = TablesUpload::new(&sky, &fast, u64::MAX).expect("uploads");
+        if case.name == "towns-120" {
+            let bands: Vec<BandRule> = fast.fields().iter().map(|f| f.band).collect();
+            assert_eq!(
+                bands,
+                [BandRule::Rows, BandRule::PerTown],
+                "both kinds of field"
+            );
+        }
         let tables: Vec<_> = fast.tables().iter().flatten().collect();
         let mut worst: f64 = 0.0;
         let mut compared = 0;
@@ -256,8 +266,11 @@ fn the_twin_lookups_read_the_uploaded_tables_as_the_core_does() {
                 let mut member = 0;
                 for (i, field) in fast.fields().iter().enumerate() {
                     let f = up.words[up.field_directory as usize + i];
-                    // Every 17th town's interpolated kernel (the horizon band's light).
-                    for (c, source) in field.export().sources.iter().enumerate() {
+                    // Every 17th town's interpolated kernel (the horizon band's light), in the
+                    // fields that sum their band per town (the others' towns are not members).
+                    let per_town = field.band == BandRule::PerTown;
+                    let band_sources = if per_town { field.members.len() } else { 0 };
+                    for (c, source) in field.export().sources[..band_sources].iter().enumerate() {
                         if (member + c) % 17 == 0 {
                             let (t, spread) = field.member_kernel_spread(c, dir);
                             let want = source.0 * t;
@@ -285,8 +298,10 @@ fn the_twin_lookups_read_the_uploaded_tables_as_the_core_does() {
                             compared += 2;
                         }
                     }
-                    member += field.members.len();
-                    if 90f64.to_radians() - zenith >= skyglow_core::aggregate::HORIZON_BAND_RAD {
+                    member += band_sources;
+                    if !per_town
+                        || 90f64.to_radians() - zenith >= skyglow_core::aggregate::HORIZON_BAND_RAD
+                    {
                         let want = field.value(dir);
                         let got = twin::field_value(&up.words, f, zenith as f32, azimuth as f32);
                         worst = worst.max((f64::from(got) - want).abs() / want);
