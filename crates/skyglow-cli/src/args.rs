@@ -161,6 +161,10 @@ pub struct BenchArgs {
     /// With --scale: the largest number of towns.
     #[arg(long, default_value_t = 100_000)]
     pub max_towns: usize,
+    /// With --scale: towns of a region (5 to 200 km, area-uniform: most of them far) instead of
+    /// the default's log-uniform 3 to 500 km (a quarter of them within 10 km).
+    #[arg(long, requires = "scale")]
+    pub region: bool,
 }
 
 /// How the line-of-sight integral is computed.

@@ -35,7 +35,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     }
     if args.scale {
         let (width, height) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
-        return crate::scale::run(&args.output, width.min(height), args.max_towns);
+        return crate::scale::run(&args.output, width.min(height), args.max_towns, args.region);
     }
     let named = scene_arg::resolve(args.scene.as_deref())?;
     if let Some(t) = args.reference_tolerance {

@@ -1,5 +1,6 @@
 //! `skyglow bench --scale`: how a render's time grows with the number of towns. For n = 10 to
-//! 100,000 point towns ([`Scene::random_towns`], seed 1) an all-sky frame with `fast` at one
+//! 100,000 point towns ([`Scene::random_towns`], seed 1, or with `--region` [`Scene::towns`]) an
+//! all-sky frame with `fast` at one
 //! tolerance: the plan's time, the frame's time (the field or the tables built, every pixel),
 //! and the error against the reference on a stratified sample of the frame's pixels.
 
@@ -58,8 +59,18 @@ fn sample_pixels(camera: &Camera, size: usize, count: usize) -> Vec<(usize, usiz
     out
 }
 
-fn measure(towns: usize, size: usize, compare: usize) -> Row {
-    let scene = Scene::random_towns(towns, 1);
+/// The towns of a row: log-uniform in distance from 3 to 500 km (a third of them within 20 km),
+/// or with `region` area-uniform from 5 to 200 km (1 % within 20 km); and the scene's name.
+fn towns_scene(towns: usize, region: bool) -> (Scene, &'static str) {
+    if region {
+        (Scene::towns(towns), "Scene::towns(n)")
+    } else {
+        (Scene::random_towns(towns, 1), "Scene::random_towns(n, 1)")
+    }
+}
+
+fn measure(towns: usize, region: bool, size: usize, compare: usize) -> Row {
+    let (scene, _) = towns_scene(towns, region);
     let camera = Camera::AllSky;
     let fast = Method::Fast(FastParams {
         tolerance: TOLERANCE,
@@ -99,14 +110,14 @@ fn measure(towns: usize, size: usize, compare: usize) -> Row {
 
 /// Run the scale table for n = 10 … `max_towns`, print it and write `scale.csv`, `scale.md` and
 /// `scale.png` (time against n, log-log) under `output`.
-pub fn run(output: &Path, size: usize, max_towns: usize) -> Result<()> {
+pub fn run(output: &Path, size: usize, max_towns: usize, region: bool) -> Result<()> {
     std::fs::create_dir_all(output)?;
     let mut rows = Vec::new();
     let mut n = 10;
     while n <= max_towns {
         say!("{n} towns: planning, rendering {size}x{size}, comparing with the reference...");
         let compare = if n >= 10_000 { 16 } else { 64 };
-        let row = measure(n, size, compare);
+        let row = measure(n, region, size, compare);
         say!(
             "  plan {:.2} s, frame {:.2} s, {:.0} evaluations a sky pixel, max error {:.2e} on {} pixels",
             row.plan_seconds,
@@ -122,10 +133,11 @@ pub fn run(output: &Path, size: usize, max_towns: usize) -> Result<()> {
         "towns,plan_s,frame_s,total_s,evaluations_per_sky_pixel,max_error,compared_pixels\n",
     );
     let mut md = format!(
-        "All-sky {size}x{size}, `fast` at tolerance {TOLERANCE}, towns of `Scene::random_towns(n, 1)`; \
+        "All-sky {size}x{size}, `fast` at tolerance {TOLERANCE}, towns of `{}`; \
          error: the worst of the compared pixels against the reference at {REFERENCE_TOLERANCE:e}.\n\n\
          | towns | plan (s) | frame (s) | total (s) | evaluations / sky pixel | max error | pixels compared |\n\
-         |---:|---:|---:|---:|---:|---:|---:|\n"
+         |---:|---:|---:|---:|---:|---:|---:|\n",
+        towns_scene(0, region).1
     );
     for r in &rows {
         let total = r.plan_seconds + r.frame_seconds;

@@ -94,6 +94,11 @@ const BAND_SHARE: f64 = 0.5;
 /// a town) against the towns' direct sum: from 10 km on the far field's band missed by at most
 /// 9e-4 and kept its kernel; from 5 km its checks refined the kernel (72 s cold, against 3 s).
 const BAND_ROWS_FROM_KM: f64 = 10.0;
+/// A group is split only where at least this many towns are beyond the split (and no fewer than
+/// before it): the split saves a lookup per far town and band pixel (about 0.25 ms a town at
+/// 512x512) and costs a second field's checks (about 0.5 s at 1 %). Measured with the split from
+/// 20 towns on: 100 random towns took 1.40 s a frame against 0.74 s as one field.
+const BAND_ROWS_MIN_TOWNS: usize = 2_000;
 /// Members drawn at each check point to estimate the kernel's error there.
 const KERNEL_SAMPLES: usize = 16;
 /// Each refinement divides the kernel's steps by this.
@@ -156,10 +161,17 @@ pub fn kernel_key(city: &PreparedCity) -> Option<String> {
 
 /// The cities (indices into `cities`, those `include` takes) that share a kernel, in groups of
 /// at least [`AGGREGATE_MIN_CITIES`]: the fields of `fast` and the plan's shared probes.
-pub fn kernel_groups(cities: &[PreparedCity], include: impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
+pub fn kernel_groups(
+    cities: &[PreparedCity],
+    include: impl Fn(usize) -> bool + Sync,
+) -> Vec<Vec<usize>> {
+    // The keys in parallel: a million towns' keys (each a formatted string) were seconds.
+    let keys: Vec<Option<String>> = (cities.par_iter().enumerate())
+        .map(|(i, city)| include(i).then(|| kernel_key(city)).flatten())
+        .collect();
     let mut groups: std::collections::BTreeMap<String, Vec<usize>> = Default::default();
-    for (i, city) in cities.iter().enumerate() {
-        if let Some(key) = include(i).then(|| kernel_key(city)).flatten() {
+    for (i, key) in keys.into_iter().enumerate() {
+        if let Some(key) = key {
             groups.entry(key).or_default().push(i);
         }
     }
@@ -508,8 +520,8 @@ pub enum BandRule {
 /// [`kernel_key`]) at `tolerance` with the direct rule `method`: the towns from
 /// [`BAND_ROWS_FROM_KM`] on as a [`BandRule::Rows`] field, the nearer ones as a
 /// [`BandRule::PerTown`] field. Where the far field misses its tolerance the split moves out;
-/// where fewer towns than the near ones (or too few for a field) are left beyond it, the whole
-/// group is one per-town field.
+/// where fewer towns than the near ones, or fewer than [`BAND_ROWS_MIN_TOWNS`], are left beyond
+/// it, the whole group is one per-town field.
 pub fn town_fields(
     cities: &[PreparedCity],
     mut members: Vec<usize>,
@@ -522,9 +534,7 @@ pub fn town_fields(
     loop {
         let near = members.partition_point(|&i| distance(i) < split_km);
         let far = members.len() - near;
-        // Two fields check themselves twice (about 0.4 s at 1 %); the split pays where it takes
-        // most towns out of the per-town band.
-        if far < AGGREGATE_MIN_CITIES || far < near {
+        if far < BAND_ROWS_MIN_TOWNS || far < near {
             return vec![TownField::build(cities, members, tolerance, method)];
         }
         let far = members[near..].to_vec();
@@ -1124,6 +1134,23 @@ pub fn probe_values(
     probes: &[Direction],
     method: &Method,
 ) -> Vec<Vec<f64>> {
+    map_probes(cities, probes, method, |values| values)
+}
+
+/// The sum over the cities of [`probe_values`] at each probe, cd km⁻², without holding a value per
+/// city and probe (1,000,000 towns at 96 probes would be 768 MB a variant).
+pub fn probe_sums(cities: &[PreparedCity], probes: &[Direction], method: &Method) -> Vec<f64> {
+    map_probes(cities, probes, method, |values| values.iter().sum())
+}
+
+/// `reduce` of each probe's [`probe_values`] row, in the probes' order, each row made and reduced
+/// on its own.
+fn map_probes<T: Send>(
+    cities: &[PreparedCity],
+    probes: &[Direction],
+    method: &Method,
+    reduce: impl Fn(Vec<f64>) -> T + Sync,
+) -> Vec<T> {
     let mut in_kernel = vec![false; cities.len()];
     let evaluations = AtomicU64::new(0);
     // Each group's kernel and its towns: (scene index, output scale, azimuth, rings).
@@ -1156,34 +1183,59 @@ pub fn probe_values(
             (towns, kernel)
         })
         .collect();
-    probes
+    // Probes of one azimuth share each town's column stencil (the hemisphere's 96 probes have 12
+    // azimuths): made once an azimuth, not once a probe.
+    let mut by_azimuth: std::collections::BTreeMap<u64, Vec<usize>> = Default::default();
+    for (p, dir) in probes.iter().enumerate() {
+        by_azimuth
+            .entry(dir.azimuth_rad.to_bits())
+            .or_default()
+            .push(p);
+    }
+    let groups: Vec<Vec<usize>> = by_azimuth.into_values().collect();
+    let (kernels, in_kernel, reduce) = (&kernels, &in_kernel, &reduce);
+    let mut reduced: Vec<(usize, T)> = groups
         .par_iter()
-        .map(|&dir| {
-            let mut values: Vec<f64> = cities
-                .iter()
-                .zip(&in_kernel)
-                .map(|(c, &k)| {
-                    if k {
-                        0.0
-                    } else {
-                        c.integral(dir, method).value.max(0.0)
-                    }
+        .flat_map(|group| {
+            let azimuth = probes[group[0]].azimuth_rad;
+            let columns: Vec<Vec<([usize; 4], [f64; 4])>> = (kernels.iter())
+                .map(|(towns, kernel)| {
+                    (towns.iter())
+                        .map(|town| kernel.column_stencil(azimuth - town.2))
+                        .collect()
                 })
                 .collect();
-            if dir.is_above_horizon() {
-                let elevation = FRAC_PI_2 - dir.zenith_rad;
-                for (towns, kernel) in &kernels {
-                    // One elevation a probe: its rows are every town's.
-                    let rows = kernel.row_stencil(elevation);
-                    for &(i, scale, azimuth, rings) in towns {
-                        let stencil = (rows, kernel.column_stencil(dir.azimuth_rad - azimuth));
-                        values[i] = scale * kernel.value_on(&stencil, &rings);
+            let columns = &columns;
+            group
+                .par_iter()
+                .map(move |&p| {
+                    let dir = probes[p];
+                    let mut values: Vec<f64> = (cities.iter().zip(in_kernel))
+                        .map(|(c, &k)| {
+                            if k {
+                                0.0
+                            } else {
+                                c.integral(dir, method).value.max(0.0)
+                            }
+                        })
+                        .collect();
+                    if dir.is_above_horizon() {
+                        let elevation = FRAC_PI_2 - dir.zenith_rad;
+                        for ((towns, kernel), columns) in kernels.iter().zip(columns) {
+                            // One elevation a probe: its rows are every town's.
+                            let rows = kernel.row_stencil(elevation);
+                            for (&(i, scale, _, rings), column) in towns.iter().zip(columns) {
+                                values[i] = scale * kernel.value_on(&(rows, *column), &rings);
+                            }
+                        }
                     }
-                }
-            }
-            values
+                    (p, reduce(values))
+                })
+                .collect::<Vec<_>>()
         })
-        .collect()
+        .collect();
+    reduced.sort_by_key(|r| r.0);
+    reduced.into_iter().map(|r| r.1).collect()
 }
 
 /// A periodic row of samples (over 2π) interpolated at `phi` by Catmull-Rom.

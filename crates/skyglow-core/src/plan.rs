@@ -15,6 +15,7 @@
 use crate::methods::{FastParams, Method};
 use crate::prepared::{Direction, Effects, PreparedCity};
 use crate::scene::{EffectSetting, Scene};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
 
@@ -191,6 +192,20 @@ fn probe(cities: &[PreparedCity], probes: &[Direction], method: &Method) -> Vec<
     crate::aggregate::probe_values(cities, probes, method)
 }
 
+/// The sum over the cities at each probe of [`probe`], without a value per city and probe.
+fn probe_sums(cities: &[PreparedCity], probes: &[Direction], method: &Method) -> Vec<f64> {
+    crate::aggregate::probe_sums(cities, probes, method)
+}
+
+/// The largest, over the probes, of |variant − full| / full, of sums over every city.
+fn relative_change_of_sums(full: &[f64], variant: &[f64]) -> f64 {
+    full.iter()
+        .zip(variant)
+        .filter(|(f, _)| **f > 0.0)
+        .map(|(f, v)| (v - f).abs() / f)
+        .fold(0.0, f64::max)
+}
+
 /// The largest, over the probes, of |Σ over `cities` of (variant − full)| / total.
 fn relative_change(full: &[Vec<f64>], variant: &[Vec<f64>], cities: &[usize]) -> f64 {
     full.iter()
@@ -210,7 +225,8 @@ fn relative_change(full: &[Vec<f64>], variant: &[Vec<f64>], cities: &[usize]) ->
 /// costs one pass over the probes (the plan's greedy loops were quadratic in the cities).
 struct JointChange<'a> {
     full: &'a [Vec<f64>],
-    variant: &'a [Vec<f64>],
+    /// The variant's values; None: every city's is zero (culled).
+    variant: Option<&'a [Vec<f64>]>,
     totals: Vec<f64>,
     /// Σ (variant − full) over the set, per probe.
     sums: Vec<f64>,
@@ -218,7 +234,7 @@ struct JointChange<'a> {
 }
 
 impl<'a> JointChange<'a> {
-    fn new(full: &'a [Vec<f64>], variant: &'a [Vec<f64>]) -> Self {
+    fn new(full: &'a [Vec<f64>], variant: Option<&'a [Vec<f64>]>) -> Self {
         JointChange {
             full,
             variant,
@@ -228,17 +244,22 @@ impl<'a> JointChange<'a> {
         }
     }
 
+    /// City `i`'s change at probe `p`.
+    fn change(&self, p: usize, i: usize) -> f64 {
+        self.variant.map_or(0.0, |v| v[p][i]) - self.full[p][i]
+    }
+
     /// The set's relative change with city `i` added.
     fn with(&self, i: usize) -> f64 {
         (0..self.full.len())
             .filter(|&p| self.totals[p] > 0.0)
-            .map(|p| (self.sums[p] + self.variant[p][i] - self.full[p][i]).abs() / self.totals[p])
+            .map(|p| (self.sums[p] + self.change(p, i)).abs() / self.totals[p])
             .fold(0.0, f64::max)
     }
 
     fn add(&mut self, i: usize) {
         for p in 0..self.full.len() {
-            self.sums[p] += self.variant[p][i] - self.full[p][i];
+            self.sums[p] += self.change(p, i);
         }
         self.count += 1;
     }
@@ -350,20 +371,17 @@ impl RenderPlan {
                 double_scattering: ds,
                 earth_curvature: curved,
             };
-            scene
-                .cities
-                .iter()
+            (scene.cities.par_iter())
                 .map(|c| PreparedCity::new(scene, c, effects, disks && c.radius_km > 0.0))
                 .collect()
         };
         let full = probe(&variant(true, true, true), &probes, &method);
-        let all: Vec<usize> = (0..n).collect();
+        let full_sums: Vec<f64> = full.iter().map(|f| f.iter().sum()).collect();
         // A simplification the scene forces on is not probed (its estimate would go unused).
         let change = |ds: bool, curved: bool, disks: bool| {
-            relative_change(
-                &full,
-                &probe(&variant(ds, curved, disks), &probes, &method),
-                &all,
+            relative_change_of_sums(
+                &full_sums,
+                &probe_sums(&variant(ds, curved, disks), &probes, &method),
             )
         };
         let ds_error = if fx.double_scattering == EffectSetting::On {
@@ -388,10 +406,12 @@ impl RenderPlan {
         let disks: Vec<usize> = (0..n)
             .filter(|&i| scene.cities[i].radius_km > 0.0)
             .collect();
+        let disks_as_points;
         let points = if disks.is_empty() || fx.extended_cities == EffectSetting::On {
-            full.clone()
+            &full
         } else {
-            probe(&variant(true, true, false), &probes, &method)
+            disks_as_points = probe(&variant(true, true, false), &probes, &method);
+            &disks_as_points
         };
         let mut models: Vec<CityModel> = (0..n)
             .map(|i| {
@@ -419,7 +439,7 @@ impl RenderPlan {
         let mut as_points: Vec<usize> = Vec::new();
         let mut point_budget_used = 0.0;
         if fx.extended_cities == EffectSetting::Auto {
-            let mut joint_change = JointChange::new(&full, &points);
+            let mut joint_change = JointChange::new(&full, Some(points));
             // Each disk's own change: the empty set's change with it (the totals summed once).
             let mut candidates: Vec<(f64, usize)> =
                 disks.iter().map(|&i| (joint_change.with(i), i)).collect();
@@ -447,7 +467,7 @@ impl RenderPlan {
             }
         }
         let extended_cities =
-            match forced(fx.extended_cities, relative_change(&full, &points, &disks)) {
+            match forced(fx.extended_cities, relative_change(&full, points, &disks)) {
                 Some(decision) => decision,
                 None => EffectDecision {
                     enabled: models.contains(&CityModel::Disk),
@@ -466,8 +486,7 @@ impl RenderPlan {
             };
 
         // Cull the faintest cities while their summed share of the total fits the share.
-        let zero: Vec<Vec<f64>> = full.iter().map(|f| vec![0.0; f.len()]).collect();
-        let mut culled = JointChange::new(&full, &zero);
+        let mut culled = JointChange::new(&full, None);
         let mut culled_joint = 0.0;
         let mut by_share: Vec<(f64, usize)> = (0..n).map(|i| (culled.with(i), i)).collect();
         by_share.sort_by(|a, b| a.0.total_cmp(&b.0));

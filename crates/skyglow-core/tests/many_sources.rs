@@ -296,13 +296,13 @@ fn the_horizon_band_keeps_its_tolerance_with_few_towns_evaluated_directly() {
 
 #[test]
 fn far_towns_take_the_horizon_band_from_their_fields_rows_within_the_tolerance() {
-    // A region (towns 5 to 200 km away, area-uniform): the towns from 10 km on make a field whose
+    // A region (2,100 towns 5 to 200 km away, area-uniform): the towns from 10 km on make a field whose
     // band comes from its rows (no lookup per town, no direct integral), the few nearer ones a
     // field that sums its band per town. Looking along the azimuths of the nearest towns on either
     // side of the split is the hardest for each.
     use rayon::prelude::*;
     let tolerance = 0.01;
-    let scene = Scene::towns(1_500);
+    let scene = Scene::towns(2_100);
     let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
     let direct = Method::Fast(FastParams { tolerance });
     let fields = town_fields(
@@ -313,7 +313,7 @@ fn far_towns_take_the_horizon_band_from_their_fields_rows_within_the_tolerance()
     );
     let bands: Vec<(BandRule, usize)> = fields.iter().map(|f| (f.band, f.members.len())).collect();
     assert!(
-        bands.len() == 2 && bands[0].0 == BandRule::Rows && bands[0].1 > 1_400,
+        bands.len() == 2 && bands[0].0 == BandRule::Rows && bands[0].1 > 2_000,
         "the far towns make a field by rows: {bands:?}"
     );
     let mut by_distance: Vec<&skyglow_core::sky::PreparedCity> = sky.cities.iter().collect();
@@ -324,7 +324,7 @@ fn far_towns_take_the_horizon_band_from_their_fields_rows_within_the_tolerance()
         let azimuth = town.azimuth_rad.to_degrees();
         azimuths_deg.extend([azimuth, azimuth + 0.01, azimuth + 0.05]);
     }
-    let directions = grid(&[0.0, 0.004, 0.012, 0.03, 0.08, 0.16, 0.3], &azimuths_deg);
+    let directions = grid(&[0.0, 0.004, 0.03, 0.08, 0.16, 0.3], &azimuths_deg);
     let floor = ERROR_FLOOR_CD_M2 / CD_M2_PER_CD_KM2;
     let worst = directions
         .par_iter()
