@@ -60,17 +60,26 @@ fn sample_pixels(camera: &Camera, size: usize, count: usize) -> Vec<(usize, usiz
 }
 
 /// The towns of a row: log-uniform in distance from 3 to 500 km (a third of them within 20 km),
-/// or with `region` area-uniform from 5 to 200 km (1 % within 20 km); and the scene's name.
-fn towns_scene(towns: usize, region: bool) -> (Scene, &'static str) {
+/// or with `region` area-uniform from 5 to 200 km (1 % within 20 km).
+fn towns_scene(towns: usize, region: bool) -> Scene {
     if region {
-        (Scene::towns(towns), "Scene::towns(n)")
+        Scene::towns(towns)
     } else {
-        (Scene::random_towns(towns, 1), "Scene::random_towns(n, 1)")
+        Scene::random_towns(towns, 1)
+    }
+}
+
+/// The name of [`towns_scene`]'s generator, for the table.
+fn towns_scene_name(region: bool) -> &'static str {
+    if region {
+        "Scene::towns(n)"
+    } else {
+        "Scene::random_towns(n, 1)"
     }
 }
 
 fn measure(towns: usize, region: bool, size: usize, compare: usize) -> Row {
-    let (scene, _) = towns_scene(towns, region);
+    let scene = towns_scene(towns, region);
     let camera = Camera::AllSky;
     let fast = Method::Fast(FastParams {
         tolerance: TOLERANCE,
@@ -137,7 +146,7 @@ pub fn run(output: &Path, size: usize, max_towns: usize, region: bool) -> Result
          error: the worst of the compared pixels against the reference at {REFERENCE_TOLERANCE:e}.\n\n\
          | towns | plan (s) | frame (s) | total (s) | evaluations / sky pixel | max error | pixels compared |\n\
          |---:|---:|---:|---:|---:|---:|---:|\n",
-        towns_scene(0, region).1
+        towns_scene_name(region)
     );
     for r in &rows {
         let total = r.plan_seconds + r.frame_seconds;

@@ -537,10 +537,10 @@ pub fn town_fields(
         if far < BAND_ROWS_MIN_TOWNS || far < near {
             return vec![TownField::build(cities, members, tolerance, method)];
         }
-        let far = members[near..].to_vec();
-        let far = TownField::build_with_band(cities, far, tolerance, method, BandRule::Rows);
-        if far.estimated_error <= tolerance {
-            let mut fields = vec![far];
+        let beyond = members[near..].to_vec();
+        let rows = TownField::build_with_band(cities, beyond, tolerance, method, BandRule::Rows);
+        if rows.estimated_error <= tolerance {
+            let mut fields = vec![rows];
             if near > 0 {
                 members.truncate(near);
                 fields.push(TownField::build(cities, members, tolerance, method));
