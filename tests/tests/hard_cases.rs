@@ -463,7 +463,9 @@ fn whole_1024_images_of_hard_scenes_have_no_nan_inf_or_negative_pixel() {
         assert_all_good(&pixels, "fast tables");
         for (method, band_stride, grid) in [
             (Method::from_name("uniform").expect("uniform"), 64, 64),
-            (Method::from_name("paper").expect("paper"), 1024, 128),
+            // The paper's sampler spends seconds a pixel inside the disk: a sparser sample
+            // (about 25 pixels a scene) keeps this test to a few minutes on two cores.
+            (Method::from_name("paper").expect("paper"), 4096, 256),
             (
                 Method::Reference(ReferenceParams { rel_tol: 1e-4 }),
                 8192,
