@@ -24,6 +24,7 @@ pub mod colour_tables;
 pub mod compare;
 pub mod dataset;
 pub mod disk;
+pub mod edit;
 pub mod emission;
 pub mod error;
 pub mod extinction;

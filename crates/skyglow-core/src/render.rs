@@ -4,7 +4,9 @@
 //! (the command line, its bench, the viewer, the tests) renders through it.
 
 use crate::camera::{Camera, Frame};
+use crate::edit::EditedSky;
 use crate::methods::Method;
+use crate::scene::Scene;
 use crate::sky::{Direction, Sky};
 use crate::tables::FastSky;
 use rayon::prelude::*;
@@ -88,6 +90,13 @@ pub trait PreparedRenderer: Send + Sync {
         None
     }
 
+    /// This renderer, prepared for `base_scene`, turned at once into one for `scene` where that
+    /// differs in a few cities only: an approximate preview while `scene`'s own preparation is
+    /// made ([`EditedSky`]: the CPU's tables can). None where it cannot.
+    fn edited(&self, _base_scene: &Scene, _scene: &Scene) -> Option<Box<dyn PreparedRenderer>> {
+        None
+    }
+
     /// Render `frame`, calling `progress` as rows complete and stopping with
     /// [`RenderError::Cancelled`] once `cancel` says so.
     fn render(
@@ -110,14 +119,16 @@ pub enum Evaluator {
     /// Each direction integrated on its own.
     Direct(Arc<Sky>, Method),
     /// Each city's sky tabulated once and interpolated.
-    Tables(Box<FastSky>),
+    Tables(Arc<FastSky>),
+    /// Tables built for a scene that has since changed in a few cities, corrected for them.
+    Edited(Box<EditedSky>),
 }
 
 impl Evaluator {
     /// The evaluator of `method` (the fast method builds its tables).
     pub fn new(sky: Arc<Sky>, method: &Method) -> Self {
         match method {
-            Method::Fast(params) => Evaluator::Tables(Box::new(FastSky::build(&sky, params))),
+            Method::Fast(params) => Evaluator::Tables(Arc::new(FastSky::build(&sky, params))),
             _ => Evaluator::Direct(sky, method.clone()),
         }
     }
@@ -140,6 +151,7 @@ impl Evaluator {
         match self {
             Evaluator::Direct(..) => 0,
             Evaluator::Tables(t) => t.build_evaluations(),
+            Evaluator::Edited(e) => e.build_evaluations(),
         }
     }
 
@@ -151,6 +163,7 @@ impl Evaluator {
                 (e.luminance_cd_m2, e.evaluations)
             }
             Evaluator::Tables(t) => t.luminance(dir),
+            Evaluator::Edited(e) => e.luminance(dir),
         }
     }
 }
@@ -187,11 +200,14 @@ impl CpuRenderer {
 
 impl PreparedRenderer for CpuRenderer {
     fn describe(&self) -> String {
-        match self.evaluator {
-            Evaluator::Direct(..) => "direct",
-            Evaluator::Tables(_) => "tables",
+        match &self.evaluator {
+            Evaluator::Direct(..) => "direct".to_string(),
+            Evaluator::Tables(_) => "tables".to_string(),
+            Evaluator::Edited(e) => {
+                let (out, put_in) = e.edited_cities();
+                format!("tables, {out} cities out and {put_in} in directly (a preview)")
+            }
         }
-        .to_string()
     }
 
     fn setup_evaluations(&self) -> u64 {
@@ -202,7 +218,19 @@ impl PreparedRenderer for CpuRenderer {
         match &self.evaluator {
             Evaluator::Direct(..) => None,
             Evaluator::Tables(t) => Some(t.estimated_error()),
+            Evaluator::Edited(e) => Some(e.estimated_error()),
         }
+    }
+
+    /// The tables with the edit from `base_scene` (theirs) to `scene`, if it is a few cities.
+    fn edited(&self, base_scene: &Scene, scene: &Scene) -> Option<Box<dyn PreparedRenderer>> {
+        let Evaluator::Tables(tables) = &self.evaluator else {
+            return None;
+        };
+        let edited = EditedSky::new(tables.clone(), base_scene, scene)?;
+        Some(Box::new(
+            CpuRenderer::new(Evaluator::Edited(Box::new(edited))).with_pool(self.pool.clone()),
+        ))
     }
 
     fn render(

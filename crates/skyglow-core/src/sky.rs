@@ -31,15 +31,20 @@ pub struct Sky {
     pub plan: RenderPlan,
 }
 
+/// The effects a city is prepared with under `plan`.
+pub fn effects_of(plan: &RenderPlan) -> Effects {
+    let fx = &plan.effects;
+    Effects {
+        aerosol_scattering: fx.aerosol_scattering.enabled,
+        double_scattering: fx.double_scattering.enabled,
+        earth_curvature: fx.earth_curvature.enabled,
+    }
+}
+
 impl Sky {
     /// The scene prepared under `plan` (decided first, e.g. by [`RenderPlan::for_method`]).
     pub fn prepare(scene: &Scene, plan: &RenderPlan) -> Sky {
-        let fx = &plan.effects;
-        let effects = Effects {
-            aerosol_scattering: fx.aerosol_scattering.enabled,
-            double_scattering: fx.double_scattering.enabled,
-            earth_curvature: fx.earth_curvature.enabled,
-        };
+        let effects = effects_of(plan);
         let models: Vec<CityModel> = (0..scene.cities.len())
             .map(|i| {
                 plan.cities

@@ -982,6 +982,11 @@ impl FastSky {
         &self.direct
     }
 
+    /// The sky the tables were built for.
+    pub fn sky(&self) -> &Sky {
+        &self.sky
+    }
+
     /// The tolerance the tables and fields were built for.
     pub fn tolerance(&self) -> f64 {
         self.tolerance

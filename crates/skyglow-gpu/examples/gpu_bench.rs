@@ -135,7 +135,7 @@ fn fast_tables(
         return Ok(());
     }
     let t = Instant::now();
-    let cpu = CpuRenderer::new(Evaluator::Tables(Box::new(fast))).render(
+    let cpu = CpuRenderer::new(Evaluator::Tables(std::sync::Arc::new(fast))).render(
         frame,
         &no_progress,
         &never_cancelled,

@@ -356,6 +356,7 @@ impl GpuRenderer {
                 Ok(fast.build_evaluations())
             }
             Evaluator::Direct(..) => self.prepare(sky, method).map(|()| 0),
+            Evaluator::Edited(_) => unreachable!("Evaluator::for_pixels builds no edit"),
         }
     }
 

@@ -130,7 +130,7 @@ fn render_both(
     let (parts, timing_tiled) = tiled.render_to_end(&frame, &no_progress).expect("renders");
     assert!(timing_tiled.tiles > 50, "{} tiles", timing_tiled.tiles);
     assert_eq!(parts, gpu, "{}: tiling changed the image", case.name);
-    let cpu = CpuRenderer::new(Evaluator::Tables(Box::new(fast)))
+    let cpu = CpuRenderer::new(Evaluator::Tables(std::sync::Arc::new(fast)))
         .render(&frame, &no_progress, &never_cancelled)
         .expect("never cancelled");
     (sky, cpu, gpu, timing.gpu_seconds)

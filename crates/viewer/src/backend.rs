@@ -104,7 +104,7 @@ impl Backend for CpuBackend {
         Some(Box::new(move || {
             // The tables are built in parallel: in the backend's pool, beside its renders.
             let tables = run_in(&pool, || FastSky::build(&sky, &params));
-            let renderer = CpuRenderer::new(Evaluator::Tables(Box::new(tables))).with_pool(pool);
+            let renderer = CpuRenderer::new(Evaluator::Tables(Arc::new(tables))).with_pool(pool);
             Ok(Box::new(renderer) as Box<dyn PreparedRenderer>)
         }))
     }

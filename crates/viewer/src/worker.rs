@@ -244,6 +244,7 @@ impl RenderWorker {
             latest: latest.clone(),
             notify,
             current: None,
+            edit_base: None,
             building: false,
             queued_build: None,
             finest_sent: None,
@@ -325,14 +326,25 @@ struct Current {
     /// The scene, lamps left out ([`without_lamps`]).
     luminance_scene: Scene,
     method: Method,
-    sky: Arc<Sky>,
-    prepared: Box<dyn PreparedRenderer>,
+    /// The prepared sky and its plan; None while an edit preview waits for its scene's own plan
+    /// (made once a frame of the preview was shown).
+    sky: Option<Arc<Sky>>,
+    prepared: Arc<dyn PreparedRenderer>,
     /// Measured seconds per pixel of `prepared`.
     pace: Option<f64>,
     /// A slow preparation for this sky is on its way (not started, running or queued).
     slow_pending: bool,
     /// The slow preparation, until it is started.
     slow_start: Option<Preparation>,
+}
+
+/// The newest tables the slow preparation built, and the scene they are for (lamps left out):
+/// an edit of a few of its cities is rendered from them at once ([`PreparedRenderer::edited`])
+/// while the edited scene's own plan and tables are made.
+struct EditBase {
+    scene: Scene,
+    method: Method,
+    renderer: Arc<dyn PreparedRenderer>,
 }
 
 struct Worker {
@@ -343,6 +355,7 @@ struct Worker {
     latest: Arc<AtomicU64>,
     notify: Notify,
     current: Option<Current>,
+    edit_base: Option<EditBase>,
     /// A slow preparation is running (at most one at a time: the machine has few cores).
     building: bool,
     /// The newest slow preparation waiting for the running one to end.
@@ -508,6 +521,12 @@ impl Worker {
                     estimated_error: prepared.estimated_error(),
                     more_to_come: false,
                 };
+                let prepared: Arc<dyn PreparedRenderer> = Arc::from(prepared);
+                self.edit_base = Some(EditBase {
+                    scene: current.luminance_scene.clone(),
+                    method: current.method.clone(),
+                    renderer: prepared.clone(),
+                });
                 current.prepared = prepared;
                 current.pace = None;
                 self.send(WorkerEvent::Prepared(Box::new(report)));
@@ -560,7 +579,7 @@ impl Worker {
                 c.serves_revision = request.scene_revision;
                 let report = PreparedReport {
                     scene_revision: request.scene_revision,
-                    plan: Some(c.sky.plan.clone()),
+                    plan: c.sky.as_ref().map(|s| s.plan.clone()),
                     stage: format!("{}, kept (only lamps changed)", c.prepared.describe()),
                     prepare_time: Duration::ZERO,
                     setup_evaluations: 0,
@@ -572,11 +591,15 @@ impl Worker {
             }
         }
         let started = Instant::now();
+        if self.prepare_edit(request, started) {
+            return Ok(());
+        }
         let sky = Arc::new(Sky::prepare(
             &request.scene,
             &skyglow_core::RenderPlan::for_scene(&request.scene),
         ));
-        let prepared = self.backend.prepare(&sky, &request.method)?;
+        let prepared: Arc<dyn PreparedRenderer> =
+            Arc::from(self.backend.prepare(&sky, &request.method)?);
         let slow = self.backend.slow_preparation(&sky, &request.method);
         self.send(WorkerEvent::Prepared(Box::new(PreparedReport {
             scene_revision: request.scene_revision,
@@ -592,13 +615,83 @@ impl Worker {
             serves_revision: request.scene_revision,
             luminance_scene: without_lamps(&request.scene),
             method: request.method.clone(),
-            sky,
+            sky: Some(sky),
             prepared,
             pace: None,
             slow_pending: slow.is_some(),
             slow_start: slow,
         });
         Ok(())
+    }
+
+    /// Make `current` an edit preview if `request`'s scene is the newest tables' with a few cities
+    /// edited: those tables, corrected for the edited cities, at once. Whether it did.
+    fn prepare_edit(&mut self, request: &RenderRequest, started: Instant) -> bool {
+        let Some(base) = &self.edit_base else {
+            return false;
+        };
+        let luminance_scene = without_lamps(&request.scene);
+        if base.method != request.method {
+            return false;
+        }
+        let Some(edited) = base.renderer.edited(&base.scene, &luminance_scene) else {
+            return false;
+        };
+        let prepared: Arc<dyn PreparedRenderer> = Arc::from(edited);
+        self.send(WorkerEvent::Prepared(Box::new(PreparedReport {
+            scene_revision: request.scene_revision,
+            plan: None,
+            stage: prepared.describe(),
+            prepare_time: started.elapsed(),
+            setup_evaluations: 0,
+            estimated_error: prepared.estimated_error(),
+            more_to_come: true,
+        })));
+        // The preview renders as fast as the tables: their pace is its first guess.
+        let pace = (self.current.as_ref())
+            .filter(|c| Arc::ptr_eq(&c.prepared, &base.renderer))
+            .and_then(|c| c.pace);
+        self.current = Some(Current {
+            revision: request.scene_revision,
+            serves_revision: request.scene_revision,
+            luminance_scene,
+            method: request.method.clone(),
+            sky: None,
+            prepared,
+            pace,
+            slow_pending: true,
+            slow_start: None,
+        });
+        true
+    }
+
+    /// An edit preview was shown: plan its scene and queue the scene's own tables (planning 10,000
+    /// towns takes a few tenths of a second, so a drag plans only where it stops).
+    fn plan_edited_scene(&mut self, request: &RenderRequest) {
+        let Some(current) = &mut self.current else {
+            return;
+        };
+        if current.sky.is_some() || current.serves_revision != request.scene_revision {
+            return;
+        }
+        let started = Instant::now();
+        let sky = Arc::new(Sky::prepare(
+            &request.scene,
+            &skyglow_core::RenderPlan::for_scene(&request.scene),
+        ));
+        current.slow_start = self.backend.slow_preparation(&sky, &request.method);
+        current.slow_pending = current.slow_start.is_some();
+        let report = PreparedReport {
+            scene_revision: request.scene_revision,
+            plan: Some(sky.plan.clone()),
+            stage: current.prepared.describe(),
+            prepare_time: started.elapsed(),
+            setup_evaluations: 0,
+            estimated_error: current.prepared.estimated_error(),
+            more_to_come: current.slow_pending,
+        };
+        current.sky = Some(sky);
+        self.send(WorkerEvent::Prepared(Box::new(report)));
     }
 
     /// Render every level of `request` that is worth it now, then check the final frame.
@@ -613,6 +706,9 @@ impl Worker {
         }
         self.prepare(request)?;
         let final_image = self.render_levels(generation, request, received);
+        if self.is_current(generation) {
+            self.plan_edited_scene(request);
+        }
         // Start the slow preparation once a frame of this sky was shown and no newer request has
         // come meanwhile: dragging a city makes a sky per step, and each would be wasted.
         if self.is_current(generation)
@@ -625,8 +721,9 @@ impl Worker {
         if let Some(image) = final_image
             && !matches!(request.method, Method::Reference(_))
             && let Some(current) = &self.current
+            && let Some(sky) = &current.sky
         {
-            self.probe(&current.sky, generation, &request.frame, &image);
+            self.probe(sky, generation, &request.frame, &image);
         }
         if request.colour {
             // Full-resolution colour waits for the full-resolution luminance frame (which may
@@ -1069,6 +1166,64 @@ mod tests {
         let events = wait_until(&worker, is_final_of(g2));
         let last = frames(&events).pop().expect("a frame").clone();
         assert!(last.method.ends_with("tables"), "{}", last.method);
+    }
+
+    #[test]
+    fn moving_one_city_renders_from_the_tables_at_once_then_from_its_own_tables() {
+        let mut worker = spawn();
+        let frame = Frame::whole(Camera::AllSky, 32, 32);
+        let g1 = worker.submit(request(frame, 1, "fast"));
+        wait_until(
+            &worker,
+            |e| matches!(e, WorkerEvent::Prepared(p) if p.stage == "tables"),
+        );
+        let _ = g1;
+        let mut moved = request(frame, 2, "fast");
+        let city = &mut moved.scene.cities[0];
+        *city = skyglow_core::City::point(&city.name, 25.0, -30.0, 2e5);
+        let g2 = worker.submit(moved.clone());
+        let events = wait_until(
+            &worker,
+            |e| matches!(e, WorkerEvent::Prepared(p) if p.stage == "tables"),
+        );
+        let stages: Vec<(&str, bool, bool)> = events
+            .iter()
+            .filter_map(|e| match e {
+                WorkerEvent::Prepared(p) => {
+                    Some((p.stage.as_str(), p.plan.is_some(), p.more_to_come))
+                }
+                _ => None,
+            })
+            .collect();
+        // The preview at once (no plan yet), its plan after its first frame, then its own tables.
+        let preview = "tables, 1 cities out and 1 in directly (a preview)";
+        assert_eq!(
+            stages,
+            vec![
+                (preview, false, true),
+                (preview, true, true),
+                ("tables", false, false)
+            ]
+        );
+        let f = frames(&events);
+        assert!(
+            f.first()
+                .is_some_and(|f| f.generation == g2 && f.method.ends_with(preview))
+        );
+        // The same view again renders from the scene's own tables: the preview's full-resolution
+        // frame, if it came before them, is within the tolerance of it.
+        let preview_final = f.iter().rev().find(|f| f.generation == g2 && f.is_final);
+        let g3 = worker.submit(moved);
+        let own = frames(&wait_until(&worker, is_final_of(g3)))
+            .pop()
+            .expect("a frame")
+            .clone();
+        assert!(own.method.ends_with("tables"), "{}", own.method);
+        if let Some(p) = preview_final {
+            for (a, b) in (p.image.luminance_cd_m2.iter()).zip(&own.image.luminance_cd_m2) {
+                assert!((a - b).abs() <= 0.25 * b.max(1e-9), "preview {a} vs {b}");
+            }
+        }
     }
 
     /// Linear-sRGB blue over red, summed over the sky pixels of a colour frame.
