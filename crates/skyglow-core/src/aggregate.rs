@@ -494,6 +494,12 @@ impl Kernel {
         self.value_on(&stencil, &self.ring_weights(distance_km))
     }
 
+    /// Whether `distance_km` lies between the kernel's first and last real rings.
+    fn covers(&self, distance_km: f64) -> bool {
+        let n = self.rings.len();
+        n >= 4 && (self.rings[1].distance_km..=self.rings[n - 2].distance_km).contains(&distance_km)
+    }
+
     /// T on an (e, β) stencil from rings with their weights.
     fn value_on(&self, stencil: &Stencil, weights: &[(usize, f64); 4]) -> f64 {
         weights
@@ -1028,6 +1034,26 @@ impl TownField {
                 step_azimuth: k.step_azimuth,
             },
         }
+    }
+
+    /// Whether `city` (a point town, not necessarily a member) can be looked up in this field's
+    /// kernel: of the field's kind and within the kernel's distances.
+    pub fn can_look_up(&self, city: &PreparedCity) -> bool {
+        kernel_key(city).is_some_and(|k| Some(k) == kernel_key(&self.template))
+            && self.kernel.covers(city.distance_km)
+    }
+
+    /// `city`'s light in `dir` from this field's kernel (see [`TownField::can_look_up`]), cd km⁻²,
+    /// above the horizon band; None in the band, where the kernel alone is not held to the
+    /// tolerance for near towns (the band's bounds do that for the field's own towns).
+    pub fn town_value(&self, city: &PreparedCity, dir: Direction) -> Option<f64> {
+        let elevation = FRAC_PI_2 - dir.zenith_rad;
+        if elevation < HORIZON_BAND_RAD {
+            return None;
+        }
+        let (scale, _) = unit_emission(city)?;
+        let beta = dir.azimuth_rad - city.azimuth_rad;
+        Some(scale * self.kernel.value(city.distance_km, elevation, beta))
     }
 
     /// The interpolated kernel's T of member `c` and its spread (the band's error estimate, before

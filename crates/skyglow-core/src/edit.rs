@@ -1,7 +1,8 @@
 //! A tabulated sky after a few of its cities were edited (moved, resized, added): the old tables,
 //! less what the edited cities gave in them, plus what they give now, each edited city integrated
 //! directly. It is what an editor shows at once while the scene's own plan and tables are built:
-//! 10,000 towns take seconds to plan and tabulate, one moved town two small tables.
+//! 10,000 towns take seconds to plan and tabulate; one moved town is two lookups in their field's
+//! kernel a pixel (or two small tables, for a city of another kind).
 //!
 //! Its error: the base tables' (their tolerance of the old sky) plus the removed cities' table
 //! error, which the subtraction leaves in. Relative to the new sky that is the tolerance times the
@@ -14,6 +15,7 @@ use crate::prepared::PreparedCity;
 use crate::scene::{City, Scene};
 use crate::sky::{Direction, Sky, effects_of};
 use crate::tables::FastSky;
+use crate::units::CD_M2_PER_CD_KM2;
 use std::sync::Arc;
 
 /// The most cities an edit may change: beyond it the direct integrals cost more than new tables.
@@ -22,10 +24,19 @@ pub const MAX_EDITED_CITIES: usize = 8;
 /// `base`'s tables with some cities taken out and others put in.
 pub struct EditedSky {
     base: Arc<FastSky>,
-    /// Tables of the base sky's cities taken out (those it simulated).
+    /// The point towns taken out (`Taken::Out`) and put in that a field's kernel looks up.
+    looked_up: Vec<(Taken, usize, PreparedCity)>,
+    /// Tables of the other cities taken out (those the base sky simulated).
     removed: FastSky,
-    /// Tables of the cities put in, prepared with the base plan's effects.
+    /// Tables of the other cities put in, prepared with the base plan's effects.
     added: FastSky,
+}
+
+/// Whether an edited city is taken out of the sky or put in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Taken {
+    Out,
+    In,
 }
 
 impl EditedSky {
@@ -34,9 +45,10 @@ impl EditedSky {
     /// and the render settings are the tables'). Cities are matched by position in the list: an
     /// edited or appended city is one change, a city removed from the end another.
     ///
-    /// The edited cities get tables of their own, at the base's tolerance: a city's table costs
-    /// tens of thousands of evaluations, its direct rule about fifty a pixel (a 200x150 preview
-    /// took 1.8 s with two cities integrated directly, against 0.09 s from the tables).
+    /// A point town of a field's kind within its kernel's distances is looked up in the kernel
+    /// (integrated directly in the horizon band); any other edited city gets a table of its own at
+    /// the base's tolerance. A city's direct rule costs about fifty evaluations a pixel: a 200x150
+    /// preview took 1.8 s with two cities integrated directly, 0.33 s with their tables.
     pub fn new(base: Arc<FastSky>, base_scene: &Scene, scene: &Scene) -> Option<Self> {
         let same_but_cities = Scene {
             cities: base_scene.cities.clone(),
@@ -50,15 +62,27 @@ impl EditedSky {
             return None;
         }
         let sky = base.sky();
-        let removed = (changed.iter())
-            .filter(|&&i| i < base_scene.cities.len() && sky.simulated[i])
-            .map(|&i| sky.cities[i].clone())
-            .collect();
         let effects = effects_of(&sky.plan);
-        let added = (changed.iter())
+        let out = (changed.iter())
+            .filter(|&&i| i < base_scene.cities.len() && sky.simulated[i])
+            .map(|&i| (Taken::Out, sky.cities[i].clone()));
+        let put_in = (changed.iter())
             .filter_map(|&i| scene.cities.get(i))
-            .map(|c| PreparedCity::new(scene, c, effects, c.radius_km > 0.0))
-            .collect();
+            .map(|c| {
+                (
+                    Taken::In,
+                    PreparedCity::new(scene, c, effects, c.radius_km > 0.0),
+                )
+            });
+        let mut looked_up = Vec::new();
+        let (mut removed, mut added) = (Vec::new(), Vec::new());
+        for (taken, city) in out.chain(put_in) {
+            match base.fields().iter().position(|f| f.can_look_up(&city)) {
+                Some(field) => looked_up.push((taken, field, city)),
+                None if taken == Taken::Out => removed.push(city),
+                None => added.push(city),
+            }
+        }
         let params = FastParams {
             tolerance: base.tolerance(),
         };
@@ -73,17 +97,24 @@ impl EditedSky {
         let (removed, added) = rayon::join(|| tables(removed), || tables(added));
         Some(EditedSky {
             base,
+            looked_up,
             removed,
             added,
         })
     }
 
-    /// The cities edited (taken out and put in).
+    /// The cities edited: taken out and put in.
     pub fn edited_cities(&self) -> (usize, usize) {
+        let looked_up = |t: Taken| self.looked_up.iter().filter(|e| e.0 == t).count();
         (
-            self.removed.sky().cities.len(),
-            self.added.sky().cities.len(),
+            self.removed.sky().cities.len() + looked_up(Taken::Out),
+            self.added.sky().cities.len() + looked_up(Taken::In),
         )
+    }
+
+    /// Of them, those looked up in a field's kernel (the others have tables).
+    pub fn looked_up_cities(&self) -> usize {
+        self.looked_up.len()
     }
 
     /// Integrand evaluations spent on the edited cities' tables.
@@ -101,15 +132,29 @@ impl EditedSky {
 
     /// Luminance (cd/m²) in `dir` and the integrand evaluations it took.
     pub fn luminance(&self, dir: Direction) -> (f64, u64) {
-        let (base, n_base) = self.base.luminance(dir);
+        let (base, mut evaluations) = self.base.luminance(dir);
+        if !dir.is_above_horizon() {
+            return (0.0, evaluations);
+        }
         let (removed, n_removed) = self.removed.luminance(dir);
         let (added, n_added) = self.added.luminance(dir);
+        evaluations += n_removed + n_added;
+        let mut looked_up = 0.0;
+        for (taken, field, city) in &self.looked_up {
+            let value = match self.base.fields()[*field].town_value(city, dir) {
+                Some(v) => v,
+                None => {
+                    let r = city.integral(dir, self.base.direct_method());
+                    evaluations += r.evaluations;
+                    r.value
+                }
+            };
+            looked_up += if *taken == Taken::In { value } else { -value };
+        }
         // The tables hold a removed city to their tolerance, not exactly: the difference can dip
         // below zero where it was nearly all the light.
-        (
-            (base - removed + added).max(0.0),
-            n_base + n_removed + n_added,
-        )
+        let total = base - removed + added + looked_up * CD_M2_PER_CD_KM2;
+        (total.max(0.0), evaluations)
     }
 }
 

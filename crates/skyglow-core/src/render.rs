@@ -205,7 +205,7 @@ impl PreparedRenderer for CpuRenderer {
             Evaluator::Tables(_) => "tables".to_string(),
             Evaluator::Edited(e) => {
                 let (out, put_in) = e.edited_cities();
-                format!("tables, {out} cities out and {put_in} in directly (a preview)")
+                format!("tables, {out} cities out and {put_in} in (a preview)")
             }
         }
     }

@@ -72,15 +72,23 @@ fn moving_adding_and_removing_towns_of_a_tabulated_field_keeps_about_the_toleran
     let towards = az.to_degrees().rem_euclid(360.0);
     // And a new city, and the last town gone.
     let mut grown = moved.clone();
-    grown.cities.push(City::point("new", 30.0, -40.0, 2e5));
+    // A disk has no field: it gets tables of its own.
+    grown
+        .cities
+        .push(City::point("new", 30.0, -40.0, 2e5).with_radius(3.0));
     let mut shrunk = base_scene.clone();
     shrunk.cities.pop();
-    for (what, scene, towards) in [
-        ("moved", &moved, towards),
-        ("moved and added", &grown, 323.0),
-        ("removed", &shrunk, 0.0),
+    for (what, scene, towards, looked_up) in [
+        ("moved", &moved, towards, Some(2)),
+        ("moved and added", &grown, 323.0, Some(2)),
+        // The last town: culled or not, in the kernel's distances or not.
+        ("removed", &shrunk, 0.0, None),
     ] {
         let edited = EditedSky::new(base.clone(), &base_scene, scene).expect("a few cities edited");
+        // The moved town, out and in, is looked up in the field's kernel; the disk is tabulated.
+        if let Some(n) = looked_up {
+            assert_eq!(edited.looked_up_cities(), n, "{what}");
+        }
         let worst = worst_error(&edited, scene, towards);
         eprintln!("{what}: worst {worst:.2e}");
         // The tables' tolerance, plus what the removed town's table error leaves.

@@ -1196,7 +1196,7 @@ mod tests {
             })
             .collect();
         // The preview at once (no plan yet), its plan after its first frame, then its own tables.
-        let preview = "tables, 1 cities out and 1 in directly (a preview)";
+        let preview = "tables, 1 cities out and 1 in (a preview)";
         assert_eq!(
             stages,
             vec![
