@@ -8,6 +8,10 @@
 //! resolution on the CPU `colour::render_bands_cpu`, the nodes together, about 3x a luminance
 //! render), a preview first and then full resolution, each sent with its progress and dropped like
 //! any level when a newer request overtakes it.
+//!
+//! An edit of a few cities of a tabulated sky is first a preview from the last tables (core
+//! `PreparedRenderer::edited`); the edited scene is planned once a frame of it was shown, and its
+//! own tables replace the preview when they are built.
 
 use crate::backend::{Backend, Preparation};
 use skyglow_core::Frame;
@@ -43,7 +47,8 @@ pub struct RenderRequest {
 pub struct PreparedReport {
     /// The scene revision.
     pub scene_revision: u64,
-    /// The render plan the sky follows (with the quick preparation only).
+    /// The render plan the sky follows: with the quick preparation, and with an edit preview once
+    /// its scene was planned (None with the preview itself and with the slow preparation).
     pub plan: Option<RenderPlan>,
     /// How it renders ("direct", "tables").
     pub stage: String,
