@@ -1,6 +1,6 @@
 //! A tabulated sky after a few of its cities were edited (moved, resized, added): the old tables,
-//! less what the edited cities gave in them, plus what they give now, each edited city integrated
-//! directly. It is what an editor shows at once while the scene's own plan and tables are built:
+//! less what the edited cities gave in them, plus what they give now. It is what an editor shows
+//! at once while the scene's own plan and tables are built:
 //! 10,000 towns take seconds to plan and tabulate; one moved town is two lookups in their field's
 //! kernel a pixel (or two small tables, for a city of another kind).
 //!
@@ -18,7 +18,8 @@ use crate::tables::FastSky;
 use crate::units::CD_M2_PER_CD_KM2;
 use std::sync::Arc;
 
-/// The most cities an edit may change: beyond it the direct integrals cost more than new tables.
+/// The most cities an edit may change: a preview of more would spend on their lookups and tables
+/// what the scene's own tables cost.
 pub const MAX_EDITED_CITIES: usize = 8;
 
 /// `base`'s tables with some cities taken out and others put in.
