@@ -1210,14 +1210,18 @@ mod tests {
                 ("tables", false, false)
             ]
         );
-        let f = frames(&events);
+        // (Frames of the first request, rendered again from its tables, may come before them.)
+        let f: Vec<&FrameReport> = (frames(&events).into_iter())
+            .filter(|f| f.generation == g2)
+            .collect();
         assert!(
-            f.first()
-                .is_some_and(|f| f.generation == g2 && f.method.ends_with(preview))
+            f.first().is_some_and(|f| f.method.ends_with(preview)),
+            "{:?}",
+            f.first().map(|f| &f.method)
         );
         // The same view again renders from the scene's own tables: the preview's full-resolution
         // frame, if it came before them, is within the tolerance of it.
-        let preview_final = f.iter().rev().find(|f| f.generation == g2 && f.is_final);
+        let preview_final = f.iter().rev().find(|f| f.is_final);
         let g3 = worker.submit(moved);
         let own = frames(&wait_until(&worker, is_final_of(g3)))
             .pop()
