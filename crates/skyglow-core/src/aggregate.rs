@@ -85,6 +85,25 @@ const BAND_SPREAD_FACTOR: f64 = 3.0;
 /// no aggregation error (its towns are summed one by one).
 const BAND_SHARE: f64 = 0.5;
 
+/// In the horizon band of a [`BandRule::PerTown`] field of at least [`BAND_WINDOW_MIN_TOWNS`],
+/// only the towns within this relative azimuth of a pixel are summed one by one (with a weight
+/// falling smoothly from 1 at half of it to 0 at it, [`window_weight`]); the light of the rest
+/// comes from the field's band rows (a convolution, as above the band). Why: a near town's light
+/// changes by a factor of a few within a kernel cell only next to its own direction; away from it
+/// the kernel follows it as above the band. Measured on 100,000 random towns (43,232 in the
+/// field) at 1 %: 474 towns a band pixel in the window, against every town before. Doubled while
+/// the rows' share of the band's error misses (see [`BAND_WINDOW_SHARE`]).
+const BAND_WINDOW_RAD: f64 = 0.069_813_17; // 4°
+/// Fields with fewer towns sum the whole band town by town (the window's rows and checks would
+/// cost more than the lookups they save).
+const BAND_WINDOW_MIN_TOWNS: usize = 1_000;
+/// The band rows' estimated error (relative to their light) may take at most this share of the
+/// band's allowance; else the window widens.
+const BAND_WINDOW_SHARE: f64 = 0.75;
+/// Azimuth samples of a band row per window width (the window's rows only hold towns beyond half
+/// of it, whose light changes on the scale of their relative azimuth).
+const BAND_WINDOW_SAMPLES_PER_WIDTH: f64 = 16.0;
+
 /// A group's towns from this distance on make a field of their own whose horizon band comes from
 /// its rows ([`BandRule::Rows`]); the nearer ones keep [`BandRule::PerTown`]. The split moves out
 /// (doubling) while the far field misses its tolerance. Why a distance: a point town's light near
@@ -584,6 +603,8 @@ pub struct TownField {
     band_share: f64,
     /// Rows index-aligned with the kernel's (row 0 a ghost below the horizon).
     rows: Vec<FieldRow>,
+    /// A per-town band's split in azimuth (see [`BAND_WINDOW_RAD`]); None: every town one by one.
+    window: Option<BandWindow>,
     floor: f64,
     /// The worst error the self-checks found: the kernel's plus the field's (relative).
     pub estimated_error: f64,
@@ -639,25 +660,46 @@ impl TownField {
             band_noise: 1.0,
             band_share: BAND_SHARE * tolerance,
             rows: Vec::new(),
+            window: None,
             floor: 0.0,
             estimated_error: 0.0,
             build_evaluations: 0,
             kernel_rings: CacheUse::default(),
         };
+        let mut window_width = (band == BandRule::PerTown
+            && field.sources.len() >= BAND_WINDOW_MIN_TOWNS)
+            .then_some(BAND_WINDOW_RAD);
         // Each half of the tolerance refined on its own: the kernel (finer rings and grid) where
-        // its sampled error misses, the azimuth grids where the aggregation misses.
+        // its sampled error misses, the azimuth grids where the aggregation misses; the band's
+        // window widens where its rows' error takes too much of the band's allowance.
         for refinement in 0..=MAX_REFINEMENTS {
             field.assemble(resolution.azimuth_factor);
+            field.window =
+                window_width.map(|w| BandWindow::build(&field, w, resolution.azimuth_factor));
             let check = field.self_check(template, method, &evaluations);
             field.estimated_error = check.kernel.max(check.faint_band) + check.aggregation;
             // Twice the worst seen (the check samples the band), and at least the kernel's error
             // above the band: where every band check is darker than the floor (a lone cluster away
             // from its azimuth) none measures it.
             field.band_noise = (2.0 * check.band_noise).max(check.kernel).min(1.0);
+            let band_share = field.band_share;
+            let window_fails = field.window.as_mut().is_some_and(|w| {
+                // Twice the worst seen, as for the band noise.
+                w.error = (2.0 * check.window).max(check.kernel).min(1.0);
+                w.error > BAND_WINDOW_SHARE * band_share
+            });
+            if window_fails {
+                window_width = window_width.map(|w| 2.0 * w).filter(|&w| w < FRAC_PI_2);
+            }
             let kernel_fails = check.kernel > REFINE_ABOVE * share;
             let aggregation_fails = check.aggregation > REFINE_ABOVE * share
                 && resolution.azimuth_factor * MIN_AZIMUTH_SAMPLES < MAX_AZIMUTH_SAMPLES;
-            if refinement == MAX_REFINEMENTS || !(kernel_fails || aggregation_fails) {
+            if refinement == MAX_REFINEMENTS || !(kernel_fails || aggregation_fails || window_fails)
+            {
+                if window_fails {
+                    // Its rows still miss: the band town by town, which holds to its share.
+                    field.window = None;
+                }
                 break;
             }
             if kernel_fails {
@@ -710,7 +752,7 @@ impl TownField {
                     return Vec::new();
                 }
                 let n = Self::azimuth_samples(kernel.row_elevation(row), factor);
-                Self::row_sum(kernel, &per_ring, row, n)
+                Self::row_sum(kernel, &per_ring, row, n, None)
             })
             .collect();
         let open_row = (1..kernel.rows)
@@ -759,7 +801,15 @@ impl TownField {
 
     /// One row's S at `n` azimuths: Σ over rings of the circular convolution of the ring's bins
     /// with its kernel row, by FFT.
-    fn row_sum(kernel: &Kernel, per_ring: &[Vec<(f64, f64)>], row: usize, n: usize) -> Vec<f64> {
+    /// With a `window` width, each town's light is weighted by 1 − [`window_weight`] (the band
+    /// window's rows).
+    fn row_sum(
+        kernel: &Kernel,
+        per_ring: &[Vec<(f64, f64)>],
+        row: usize,
+        n: usize,
+        window: Option<f64>,
+    ) -> Vec<f64> {
         let mut planner = FftPlanner::<f64>::new();
         let forward = planner.plan_fft_forward(n);
         let inverse = planner.plan_fft_inverse(n);
@@ -768,6 +818,9 @@ impl TownField {
         // The row's azimuths fall on the same columns of every ring.
         let stencils: Vec<([usize; 4], [f64; 4])> = (0..n)
             .map(|m| kernel.column_stencil(m as f64 * step))
+            .collect();
+        let beyond_window: Vec<f64> = (0..n)
+            .map(|m| window.map_or(1.0, |w| 1.0 - window_weight(m as f64 * step, w)))
             .collect();
         for (ring, sources) in kernel.rings.iter().zip(per_ring) {
             if sources.is_empty() {
@@ -784,11 +837,10 @@ impl TownField {
                 }
             }
             let values = &ring.values.values[row * kernel.columns..(row + 1) * kernel.columns];
-            let mut response: Vec<Complex<f64>> = stencils
-                .iter()
-                .map(|(columns, w)| {
+            let mut response: Vec<Complex<f64>> = (stencils.iter().zip(&beyond_window))
+                .map(|((columns, w), share)| {
                     let ln: f64 = (0..4).map(|a| w[a] * values[columns[a]]).sum();
-                    Complex::new((ln.exp() - ring.values.floor).max(0.0), 0.0)
+                    Complex::new(share * (ln.exp() - ring.values.floor).max(0.0), 0.0)
                 })
                 .collect();
             forward.process(&mut bins);
@@ -814,23 +866,35 @@ impl TownField {
         if elevation >= HORIZON_BAND_RAD || self.band == BandRule::Rows {
             return (self.value(dir), 0);
         }
-        // (light, bound, town)
         let rows = self.kernel.row_stencil(elevation);
-        let mut towns: Vec<(f64, f64, usize)> = (self.sources.iter().zip(&self.town_rings))
-            .enumerate()
-            .map(|(c, (&(scale, azimuth, _), rings))| {
-                let (t, spread) =
-                    self.kernel
-                        .value_and_spread_on(&rows, dir.azimuth_rad - azimuth, rings);
-                let bound = scale * (BAND_SPREAD_FACTOR * spread + self.band_noise * t);
-                (scale * t, bound, c)
-            })
-            .collect();
+        // (light, bound, town, its weight): each town's share of the pixel summed one by one.
+        let town = |c: usize, weight: f64| {
+            let (scale, azimuth, _) = self.sources[c];
+            let beta = dir.azimuth_rad - azimuth;
+            let (t, spread) = (self.kernel).value_and_spread_on(&rows, beta, &self.town_rings[c]);
+            let bound = scale * (BAND_SPREAD_FACTOR * spread + self.band_noise * t);
+            (weight * scale * t, weight * bound, c, weight)
+        };
+        // The towns beyond the window come from its rows, bounded by their estimated error.
+        let (mut towns, beyond): (Vec<_>, f64) = match &self.window {
+            Some(window) => {
+                let beyond = window.value(&rows, dir.azimuth_rad, self.floor);
+                let towns = (window.members_near(dir.azimuth_rad))
+                    .map(|c| {
+                        let beta = dir.azimuth_rad - self.sources[c].1;
+                        town(c, window_weight(beta, window.width_rad))
+                    })
+                    .collect();
+                (towns, beyond)
+            }
+            None => ((0..self.sources.len()).map(|c| town(c, 1.0)).collect(), 0.0),
+        };
         towns.sort_by(|a, b| b.1.total_cmp(&a.1));
-        let mut total: f64 = towns.iter().map(|t| t.0).sum();
-        let mut unchecked: f64 = towns.iter().map(|t| t.1).sum();
+        let mut total: f64 = beyond + towns.iter().map(|t| t.0).sum::<f64>();
+        let beyond_bound = self.window.as_ref().map_or(0.0, |w| w.error * total);
+        let mut unchecked: f64 = beyond_bound + towns.iter().map(|t| t.1).sum::<f64>();
         let evaluated = AtomicU64::new(0);
-        for &(light, bound, c) in &towns {
+        for &(light, bound, c, weight) in &towns {
             if unchecked <= self.band_share * total.max(FIELD_FLOOR_CD_KM2) {
                 break;
             }
@@ -843,7 +907,7 @@ impl TownField {
                 method,
                 &evaluated,
             );
-            total += scale * exact - light;
+            total += weight * scale * exact - light;
             unchecked -= bound;
         }
         (total.max(0.0), evaluated.into_inner())
@@ -936,55 +1000,67 @@ impl TownField {
                 let in_band = elevation < HORIZON_BAND_RAD && self.band == BandRule::PerTown;
                 // Errors relative to the sky, or to the floor where the sky is darker.
                 let reference = sum.max(FIELD_FLOOR_CD_KM2);
-                let aggregation = if in_band {
-                    0.0
-                } else {
-                    (self.value(dir) - sum).abs() / reference
-                };
-                // Stratified draws from the cumulative light.
-                let mut kernel = 0.0;
-                let mut band_noise = 0.0;
-                let mut cumulative = 0.0;
-                let mut next = 0;
-                let offset = (m as f64 * 0.618_033_988_749_895).fract();
-                for (c, &l) in light.iter().enumerate() {
-                    cumulative += l;
-                    while next < KERNEL_SAMPLES
-                        && (next as f64 + offset) / KERNEL_SAMPLES as f64 * sum <= cumulative
-                    {
-                        let (_, azimuth, distance) = self.sources[c];
-                        let beta = dir.azimuth_rad - azimuth;
-                        let exact = Kernel::direct(
-                            template,
-                            distance,
-                            elevation,
-                            beta,
-                            method,
-                            evaluations,
-                        );
-                        let (interpolated, spread) =
-                            self.kernel.value_and_spread(distance, elevation, beta);
-                        // Relative to the larger of the two: a town whose interpolated light is
-                        // next to nothing counts as wholly missed, not as a factor of 1e300.
-                        let error = (interpolated - exact).abs();
-                        let larger = interpolated.max(exact).max(1e-300);
-                        kernel += error / larger;
-                        // The band bounds a town's error by a multiple of its spread.
-                        band_noise += (error - BAND_SPREAD_FACTOR * spread).max(0.0) / larger;
-                        next += 1;
+                let window = self.window.as_ref().filter(|_| in_band);
+                // The light of the towns beyond the band's window, the window's rows' share.
+                let beyond: Vec<f64> = window.map_or_else(Vec::new, |w| {
+                    (light.iter().zip(&self.sources))
+                        .map(|(l, s)| l * (1.0 - window_weight(dir.azimuth_rad - s.1, w.width_rad)))
+                        .collect()
+                });
+                let beyond_sum: f64 = beyond.iter().sum();
+                let aggregation = match window {
+                    _ if !in_band => (self.value(dir) - sum).abs() / reference,
+                    Some(w) => {
+                        let rows = self.kernel.row_stencil(elevation);
+                        (w.value(&rows, dir.azimuth_rad, self.floor) - beyond_sum).abs() / reference
                     }
+                    None => 0.0,
+                };
+                // (relative error, its part beyond the band's bound) of the interpolated kernel.
+                let town_error = |c: usize| {
+                    let (_, azimuth, distance) = self.sources[c];
+                    let beta = dir.azimuth_rad - azimuth;
+                    let exact =
+                        Kernel::direct(template, distance, elevation, beta, method, evaluations);
+                    let (interpolated, spread) =
+                        self.kernel.value_and_spread(distance, elevation, beta);
+                    // Relative to the larger of the two: a town whose interpolated light is next
+                    // to nothing counts as wholly missed, not as a factor of 1e300.
+                    let error = (interpolated - exact).abs();
+                    let larger = interpolated.max(exact).max(1e-300);
+                    // The band bounds a town's error by a multiple of its spread.
+                    let beyond_bound = (error - BAND_SPREAD_FACTOR * spread).max(0.0);
+                    (error / larger, beyond_bound / larger)
+                };
+                let offset = (m as f64 * 0.618_033_988_749_895).fract();
+                let (mut kernel, mut band_noise) = (0.0, 0.0);
+                for c in stratified_draws(&light, offset) {
+                    let (error, beyond_bound) = town_error(c);
+                    kernel += error;
+                    band_noise += beyond_bound;
                 }
                 // The weighted mean relative error times the sum estimates the sum's error.
                 let kernel = kernel / KERNEL_SAMPLES as f64 * sum / reference;
+                // The same for the towns beyond the window (the window's rows), relative to the sky.
+                let window_error = if beyond_sum > 0.0 && sum >= FIELD_FLOOR_CD_KM2 {
+                    let drawn = stratified_draws(&beyond, offset);
+                    let relative: f64 = drawn.into_iter().map(|c| town_error(c).0).sum();
+                    relative / KERNEL_SAMPLES as f64 * beyond_sum / reference
+                } else {
+                    0.0
+                };
                 match (in_band, sum < FIELD_FLOOR_CD_KM2) {
                     // The band's per-town bound is made where the sky is above the floor; below
                     // it the towns' error is held to the floor's share in absolute terms.
                     (true, false) => FieldCheck {
                         band_noise: band_noise / KERNEL_SAMPLES as f64,
+                        aggregation,
+                        window: window_error,
                         ..FieldCheck::default()
                     },
                     (true, true) => FieldCheck {
                         faint_band: kernel,
+                        aggregation,
                         ..FieldCheck::default()
                     },
                     (false, _) => FieldCheck {
@@ -999,6 +1075,7 @@ impl TownField {
                 aggregation: a.aggregation.max(b.aggregation),
                 band_noise: a.band_noise.max(b.band_noise),
                 faint_band: a.faint_band.max(b.faint_band),
+                window: a.window.max(b.window),
             })
     }
 }
@@ -1034,6 +1111,12 @@ impl TownField {
                 step_azimuth: k.step_azimuth,
             },
         }
+    }
+
+    /// The width of the horizon band's window (see [`BAND_WINDOW_RAD`]) and its rows' error
+    /// bound (relative to their light); None where every town of the band is summed one by one.
+    pub fn band_window(&self) -> Option<(f64, f64)> {
+        self.window.as_ref().map(|w| (w.width_rad, w.error))
     }
 
     /// Whether `city` (a point town, not necessarily a member) can be looked up in this field's
@@ -1142,6 +1225,9 @@ struct FieldCheck {
     /// In the horizon band where the sky is below [`FIELD_FLOOR_CD_KM2`], the towns' summed error
     /// from the interpolated kernel relative to the floor.
     faint_band: f64,
+    /// In the horizon band, the kernel's error for the towns beyond the band's window, relative to
+    /// the sky (estimated as the kernel's, from towns drawn by their light beyond the window).
+    window: f64,
 }
 
 /// The resolution of the kernel the render plan probes with: coarser than a render's (its values
@@ -1274,4 +1360,115 @@ fn periodic(samples: &[f64], phi: f64) -> f64 {
     (0..4)
         .map(|a| w[a] * samples[(i - 1 + a as isize).rem_euclid(n as isize) as usize])
         .sum()
+}
+
+/// `KERNEL_SAMPLES` towns drawn in proportion to `light`, stratified on its cumulative sum from
+/// `offset` (in [0, 1)): the mean of their relative errors is an unbiased estimate of the sum's.
+fn stratified_draws(light: &[f64], offset: f64) -> Vec<usize> {
+    let sum: f64 = light.iter().sum();
+    let mut drawn = Vec::with_capacity(KERNEL_SAMPLES);
+    let mut cumulative = 0.0;
+    for (c, &l) in light.iter().enumerate() {
+        cumulative += l;
+        while drawn.len() < KERNEL_SAMPLES
+            && (drawn.len() as f64 + offset) / KERNEL_SAMPLES as f64 * sum <= cumulative
+        {
+            drawn.push(c);
+        }
+    }
+    drawn
+}
+
+/// The share of a town at relative azimuth β that a band window of `width` sums one by one: 1
+/// within half the width, 0 beyond it, a smootherstep between (so that the rows' share, one less
+/// this, is smooth on their azimuth grid).
+fn window_weight(beta: f64, width: f64) -> f64 {
+    let x = (2.0 * wrap_angle(beta).abs() / width - 1.0).clamp(0.0, 1.0);
+    1.0 - x * x * x * (x * (6.0 * x - 15.0) + 10.0)
+}
+
+/// A per-town horizon band split in azimuth (see [`BAND_WINDOW_RAD`]): the towns near a pixel's
+/// azimuth one by one, the others from rows.
+struct BandWindow {
+    /// Towns within this relative azimuth of a pixel are summed one by one.
+    width_rad: f64,
+    /// The members (indices into the field's sources) by azimuth in [0, 2π), and those azimuths.
+    order: Vec<usize>,
+    azimuths: Vec<f64>,
+    /// ln(S + the field's floor) of the towns' light weighted by 1 − [`window_weight`], on the
+    /// kernel's rows from 0 (a ghost below the horizon) to the top of the band's stencil.
+    rows: Vec<FieldRow>,
+    /// The error of the towns beyond the window relative to the sky: twice the worst the field's
+    /// check estimated (the kernel's for those towns), the band's bound for the towns it does
+    /// not sum one by one. Why relative to the sky and not to their light: near the horizon every
+    /// town within a few km is off by a few 1e-3 in the kernel, whatever its azimuth, but beyond
+    /// the window they are a small part of the light (a tenth to a quarter on 100,000 random
+    /// towns at 4°).
+    error: f64,
+}
+
+impl BandWindow {
+    fn build(field: &TownField, width_rad: f64, factor: usize) -> BandWindow {
+        let kernel = &field.kernel;
+        let mut order: Vec<usize> = (0..field.sources.len()).collect();
+        let azimuth = |c: usize| field.sources[c].1.rem_euclid(TAU);
+        order.sort_by(|&a, &b| azimuth(a).total_cmp(&azimuth(b)));
+        let azimuths = order.iter().map(|&c| azimuth(c)).collect();
+        let per_ring = field.ring_sources();
+        let top = kernel.row_stencil(HORIZON_BAND_RAD).0[3];
+        let n = ((BAND_WINDOW_SAMPLES_PER_WIDTH * TAU / width_rad).ceil() as usize)
+            .next_power_of_two()
+            .saturating_mul(factor)
+            .clamp(MIN_AZIMUTH_SAMPLES, MAX_AZIMUTH_SAMPLES);
+        let ln = |s: Vec<f64>| FieldRow {
+            samples: s.iter().map(|&v| (v.max(0.0) + field.floor).ln()).collect(),
+        };
+        let mut rows: Vec<FieldRow> = (1..=top)
+            .into_par_iter()
+            .map(|row| {
+                ln(TownField::row_sum(
+                    kernel,
+                    &per_ring,
+                    row,
+                    n,
+                    Some(width_rad),
+                ))
+            })
+            .collect();
+        // The ghost row below the horizon, extrapolated linearly (same samples as row 1).
+        let ghost = (rows[0].samples.iter().zip(&rows[1].samples))
+            .map(|(a, b)| 2.0 * a - b)
+            .collect();
+        rows.insert(0, FieldRow { samples: ghost });
+        BandWindow {
+            width_rad,
+            order,
+            azimuths,
+            rows,
+            error: 1.0,
+        }
+    }
+
+    /// The members within the window of a pixel at `azimuth`.
+    fn members_near(&self, azimuth: f64) -> impl Iterator<Item = usize> + '_ {
+        let start = (azimuth - self.width_rad).rem_euclid(TAU);
+        let end = start + 2.0 * self.width_rad;
+        let index = |a: f64| self.azimuths.partition_point(|&x| x < a);
+        let first = index(start)..index(end.min(TAU));
+        let wrapped = 0..if end > TAU {
+            index(end - TAU).min(first.start)
+        } else {
+            0
+        };
+        (first.chain(wrapped)).map(|i| self.order[i])
+    }
+
+    /// The towns' light beyond the window at an elevation's row stencil and `azimuth`, cd km⁻².
+    fn value(&self, rows: &([usize; 4], [f64; 4]), azimuth: f64, floor: f64) -> f64 {
+        let (rows, w) = rows;
+        let ln: f64 = (0..4)
+            .map(|a| w[a] * periodic(&self.rows[rows[a]].samples, azimuth))
+            .sum();
+        (ln.exp() - floor).max(0.0)
+    }
 }

@@ -295,6 +295,62 @@ fn the_horizon_band_keeps_its_tolerance_with_few_towns_evaluated_directly() {
 }
 
 #[test]
+fn a_large_fields_band_window_keeps_the_tolerance_where_towns_pass_from_it_to_its_rows() {
+    // A per-town band of many towns sums only those within a few degrees of a pixel's azimuth one
+    // by one; the rest come from the window's rows. The hardest directions: grazing, along the
+    // nearest towns and where they pass from the window (half its width to all of it) to its rows.
+    use rayon::prelude::*;
+    let tolerance = 0.01;
+    let scene = Scene::random_towns(N_WINDOW_TOWNS, 7);
+    let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
+    let direct = Method::Fast(FastParams { tolerance });
+    let all = (0..scene.cities.len()).collect();
+    let field = TownField::build(&sky.cities, all, tolerance, &direct);
+    let (width_rad, error) = field
+        .band_window()
+        .expect("a field of this many towns has a band window");
+    let width_deg = width_rad.to_degrees();
+    // (distance km, azimuth °) of the towns, nearest first.
+    let mut nearest: Vec<(f64, f64)> = (scene.cities.iter())
+        .map(|c| scene.bearing(c))
+        .map(|b| (b.distance_km, b.azimuth_rad.to_degrees()))
+        .collect();
+    nearest.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut azimuths_deg = vec![17.0, 143.0, 260.0];
+    for offset in [0.0, 0.3, 0.6, 0.8, 1.0, 1.3] {
+        azimuths_deg.push(nearest[0].1 + offset * width_deg);
+    }
+    azimuths_deg.extend([0.0, 0.7].map(|offset| nearest[1].1 - offset * width_deg));
+    let directions = grid(&[0.0, 0.002, 0.01, 0.05, 0.15], &azimuths_deg);
+    let floor = ERROR_FLOOR_CD_M2 / CD_M2_PER_CD_KM2;
+    let worst = directions
+        .par_iter()
+        .map(|&dir| {
+            let exact: f64 = (sky.cities.iter())
+                .map(|c| c.integral(dir, &direct).value)
+                .sum();
+            let (got, _) = field.luminance_integral(dir, &direct);
+            assert!(got.is_finite() && got >= 0.0);
+            let error = (got - exact).abs() / exact.max(floor);
+            assert!(
+                error <= tolerance,
+                "{dir:?}: band {got:.4e}, direct sum {exact:.4e} cd/km² ({:.2} %)",
+                100.0 * error
+            );
+            error
+        })
+        .reduce(|| 0.0, f64::max);
+    println!(
+        "band window {width_deg:.1}° (its rows' bound {error:.1e}): worst {worst:.2e} over {} \
+         directions",
+        directions.len()
+    );
+}
+
+/// Towns of the band-window test: enough that the window's rows pass their check.
+const N_WINDOW_TOWNS: usize = 5_000;
+
+#[test]
 fn far_towns_take_the_horizon_band_from_their_fields_rows_within_the_tolerance() {
     // A region (2,100 towns 5 to 200 km away, area-uniform): the towns from 10 km on make a field whose
     // band comes from its rows (no lookup per town, no direct integral), the few nearer ones a
