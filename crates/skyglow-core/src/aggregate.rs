@@ -166,8 +166,7 @@ pub fn kernel_key(city: &PreparedCity) -> Option<String> {
     }
     let (_, unit) = unit_emission(city)?;
     let mut optics = city.optics;
-    // The share of the ψ⁴ term to 12 digits: cities of one emission law differ in its last bits.
-    let psi4_share = format!("{:.12e}", unit.psi4_cd);
+    let psi4_share = psi4_share(&unit);
     optics.emission = crate::emission::Emission {
         lambertian_cd: 0.0,
         psi4_cd: 0.0,
@@ -178,26 +177,62 @@ pub fn kernel_key(city: &PreparedCity) -> Option<String> {
     ))
 }
 
+/// The share of the ψ⁴ term of a unit emission to 12 digits: cities of one emission law differ in
+/// its last bits.
+fn psi4_share(unit: &crate::emission::Emission) -> String {
+    format!("{:.12e}", unit.psi4_cd)
+}
+
 /// The cities (indices into `cities`, those `include` takes) that share a kernel, in groups of
 /// at least [`AGGREGATE_MIN_CITIES`]: the fields of `fast` and the plan's shared probes.
 pub fn kernel_groups(
     cities: &[PreparedCity],
     include: impl Fn(usize) -> bool + Sync,
 ) -> Vec<Vec<usize>> {
-    // The keys in parallel: a million towns' keys (each a formatted string) were seconds.
-    let keys: Vec<Option<String>> = (cities.par_iter().enumerate())
-        .map(|(i, city)| include(i).then(|| kernel_key(city)).flatten())
-        .collect();
+    // Each city is first compared with the previous one's group (towns of a scene mostly come in
+    // runs of one kind); only a city of another kind than that gets its key, a formatted string
+    // (a million towns' keys were about 8 % of a million-town plan, three times over).
     let mut groups: std::collections::BTreeMap<String, Vec<usize>> = Default::default();
-    for (i, key) in keys.into_iter().enumerate() {
-        if let Some(key) = key {
-            groups.entry(key).or_default().push(i);
+    let mut last: Option<(usize, String)> = None;
+    for (i, city) in cities.iter().enumerate() {
+        if !include(i) {
+            continue;
         }
+        let key = match &last {
+            Some((j, key)) if same_kind(&cities[*j], city) => key.clone(),
+            _ => match kernel_key(city) {
+                Some(key) => key,
+                None => continue,
+            },
+        };
+        groups.entry(key.clone()).or_default().push(i);
+        last = Some((i, key));
     }
     groups
         .into_values()
         .filter(|g| g.len() >= AGGREGATE_MIN_CITIES)
         .collect()
+}
+
+/// Whether two point cities have the same [`kernel_key`] for certain, without formatting it: all
+/// but their output the same, bit for bit (false does not mean that the keys differ).
+fn same_kind(a: &PreparedCity, b: &PreparedCity) -> bool {
+    let (Some((_, unit_a)), Some((_, unit_b))) = (unit_emission(a), unit_emission(b)) else {
+        return false;
+    };
+    let without_emission = |c: &PreparedCity| crate::integrand::Optics {
+        emission: crate::emission::Emission {
+            lambertian_cd: 0.0,
+            psi4_cd: 0.0,
+        },
+        ..c.optics
+    };
+    a.disk_radius_km.is_none()
+        && b.disk_radius_km.is_none()
+        && a.observer_height_km.to_bits() == b.observer_height_km.to_bits()
+        && without_emission(a) == without_emission(b)
+        && (unit_a.psi4_cd.to_bits() == unit_b.psi4_cd.to_bits()
+            || psi4_share(&unit_a) == psi4_share(&unit_b))
 }
 
 /// `city` with a unit output at azimuth 0: the kernel's city, whose distance each ring sets.
@@ -790,13 +825,7 @@ impl TownField {
 
     /// Each ring's sources: (output × ring weight, azimuth).
     fn ring_sources(&self) -> Vec<Vec<(f64, f64)>> {
-        let mut per_ring = vec![Vec::new(); self.kernel.rings.len()];
-        for &(scale, azimuth, distance) in &self.sources {
-            for (k, w) in self.kernel.ring_weights(distance) {
-                per_ring[k].push((scale * w, azimuth));
-            }
-        }
-        per_ring
+        ring_sources(&self.kernel, &self.sources)
     }
 
     /// One row's S at `n` azimuths: Σ over rings of the circular convolution of the ring's bins
@@ -810,49 +839,79 @@ impl TownField {
         n: usize,
         window: Option<f64>,
     ) -> Vec<f64> {
-        let mut planner = FftPlanner::<f64>::new();
-        let forward = planner.plan_fft_forward(n);
-        let inverse = planner.plan_fft_inverse(n);
-        let step = TAU / n as f64;
-        let mut total = vec![Complex::new(0.0, 0.0); n];
-        // The row's azimuths fall on the same columns of every ring.
-        let stencils: Vec<([usize; 4], [f64; 4])> = (0..n)
-            .map(|m| kernel.column_stencil(m as f64 * step))
-            .collect();
-        let beyond_window: Vec<f64> = (0..n)
-            .map(|m| window.map_or(1.0, |w| 1.0 - window_weight(m as f64 * step, w)))
-            .collect();
-        for (ring, sources) in kernel.rings.iter().zip(per_ring) {
-            if sources.is_empty() {
-                continue;
-            }
-            let mut bins = vec![Complex::new(0.0, 0.0); n];
-            for &(weight, azimuth) in sources {
-                let p = azimuth.rem_euclid(TAU) / step;
-                let i = p.floor();
-                let w = catmull_rom(p - i);
-                for (a, wa) in w.iter().enumerate() {
-                    let j = (i as isize - 1 + a as isize).rem_euclid(n as isize) as usize;
-                    bins[j].re += weight * wa;
-                }
-            }
-            let values = &ring.values.values[row * kernel.columns..(row + 1) * kernel.columns];
-            let mut response: Vec<Complex<f64>> = (stencils.iter().zip(&beyond_window))
-                .map(|((columns, w), share)| {
-                    let ln: f64 = (0..4).map(|a| w[a] * values[columns[a]]).sum();
-                    Complex::new(share * (ln.exp() - ring.values.floor).max(0.0), 0.0)
-                })
-                .collect();
-            forward.process(&mut bins);
-            forward.process(&mut response);
-            for ((t, b), r) in total.iter_mut().zip(&bins).zip(&response) {
-                *t += b * r;
+        let columns = kernel.columns;
+        let row_ln = |ring: &RingValues, column: usize| ring.values[row * columns + column];
+        convolve_rings(kernel, per_ring, row_ln, n, window)
+    }
+}
+
+/// Each ring's sources, (output × ring weight, azimuth), of `sources` (output scale, azimuth,
+/// distance).
+fn ring_sources(kernel: &Kernel, sources: &[(f64, f64, f64)]) -> Vec<Vec<(f64, f64)>> {
+    let mut per_ring = vec![Vec::new(); kernel.rings.len()];
+    for &(scale, azimuth, distance) in sources {
+        for (k, w) in kernel.ring_weights(distance) {
+            per_ring[k].push((scale * w, azimuth));
+        }
+    }
+    per_ring
+}
+
+/// S at `n` azimuths of the kernel row whose ln(T + floor) at a ring's column is `row_ln`: Σ over
+/// rings of the circular convolution of the ring's bins with that row, by FFT (see
+/// [`TownField::row_sum`]).
+fn convolve_rings(
+    kernel: &Kernel,
+    per_ring: &[Vec<(f64, f64)>],
+    row_ln: impl Fn(&RingValues, usize) -> f64,
+    n: usize,
+    window: Option<f64>,
+) -> Vec<f64> {
+    let mut planner = FftPlanner::<f64>::new();
+    let forward = planner.plan_fft_forward(n);
+    let inverse = planner.plan_fft_inverse(n);
+    let step = TAU / n as f64;
+    let mut total = vec![Complex::new(0.0, 0.0); n];
+    // The row's azimuths fall on the same columns of every ring.
+    let stencils: Vec<([usize; 4], [f64; 4])> = (0..n)
+        .map(|m| kernel.column_stencil(m as f64 * step))
+        .collect();
+    let beyond_window: Vec<f64> = (0..n)
+        .map(|m| window.map_or(1.0, |w| 1.0 - window_weight(m as f64 * step, w)))
+        .collect();
+    for (ring, sources) in kernel.rings.iter().zip(per_ring) {
+        if sources.is_empty() {
+            continue;
+        }
+        let mut bins = vec![Complex::new(0.0, 0.0); n];
+        for &(weight, azimuth) in sources {
+            let p = azimuth.rem_euclid(TAU) / step;
+            let i = p.floor();
+            let w = catmull_rom(p - i);
+            for (a, wa) in w.iter().enumerate() {
+                let j = (i as isize - 1 + a as isize).rem_euclid(n as isize) as usize;
+                bins[j].re += weight * wa;
             }
         }
-        inverse.process(&mut total);
-        total.iter().map(|c| c.re / n as f64).collect()
+        let mut response: Vec<Complex<f64>> = (stencils.iter().zip(&beyond_window))
+            .map(|((columns, w), share)| {
+                let ln: f64 = (0..4)
+                    .map(|a| w[a] * row_ln(&ring.values, columns[a]))
+                    .sum();
+                Complex::new(share * (ln.exp() - ring.values.floor).max(0.0), 0.0)
+            })
+            .collect();
+        forward.process(&mut bins);
+        forward.process(&mut response);
+        for ((t, b), r) in total.iter_mut().zip(&bins).zip(&response) {
+            *t += b * r;
+        }
     }
+    inverse.process(&mut total);
+    total.iter().map(|c| c.re / n as f64).collect()
+}
 
+impl TownField {
     /// The luminance integral of the field in direction `dir`, cd km⁻², and the integrand
     /// evaluations it took: from the field above the horizon band; in the band from each town's
     /// interpolated kernel with an error bound (a multiple of its spread plus the field's band noise
@@ -1249,10 +1308,79 @@ pub fn probe_values(
     map_probes(cities, probes, method, |values| values)
 }
 
-/// The sum over the cities of [`probe_values`] at each probe, cd km⁻², without holding a value per
-/// city and probe (1,000,000 towns at 96 probes would be 768 MB a variant).
+/// The sum over the cities of [`probe_values`] at each probe, cd km⁻², without a value per city
+/// and probe: a group's towns (see [`probe_values`]) summed as a field's rows are, by one
+/// convolution per ring and probe elevation on that elevation's azimuth grid (their lookups,
+/// 96 probes × 1,000,000 towns a variant, were most of a million-town plan), the other cities
+/// directly.
 pub fn probe_sums(cities: &[PreparedCity], probes: &[Direction], method: &Method) -> Vec<f64> {
-    map_probes(cities, probes, method, |values| values.iter().sum())
+    let groups = kernel_groups(cities, |_| true);
+    let mut in_kernel = vec![false; cities.len()];
+    groups.iter().flatten().for_each(|&i| in_kernel[i] = true);
+    let mut sums: Vec<f64> = probes
+        .par_iter()
+        .map(|&dir| {
+            (cities.iter().zip(&in_kernel))
+                .filter(|(_, k)| !**k)
+                .map(|(c, _)| c.integral(dir, method).value.max(0.0))
+                .sum()
+        })
+        .collect();
+    // The probes above the horizon by elevation: one row a group's ring and elevation.
+    let mut by_elevation: std::collections::BTreeMap<u64, Vec<usize>> = Default::default();
+    for (p, dir) in probes.iter().enumerate() {
+        if dir.is_above_horizon() {
+            let elevation = FRAC_PI_2 - dir.zenith_rad;
+            by_elevation.entry(elevation.to_bits()).or_default().push(p);
+        }
+    }
+    let evaluations = AtomicU64::new(0);
+    for group in &groups {
+        let (kernel, sources) = probe_kernel(cities, group, method, &evaluations);
+        let per_ring = ring_sources(&kernel, &sources);
+        let rows: Vec<(Vec<f64>, &Vec<usize>)> = (by_elevation.par_iter())
+            .map(|(bits, at)| {
+                let rows = kernel.row_stencil(f64::from_bits(*bits));
+                let columns = kernel.columns;
+                let row_ln = |ring: &RingValues, column: usize| {
+                    (0..4)
+                        .map(|r| rows.1[r] * ring.values[rows.0[r] * columns + column])
+                        .sum()
+                };
+                let n = TownField::azimuth_samples(f64::from_bits(*bits), 1);
+                (convolve_rings(&kernel, &per_ring, row_ln, n, None), at)
+            })
+            .collect();
+        for (row, at) in rows {
+            for &p in at {
+                sums[p] += periodic(&row, probes[p].azimuth_rad).max(0.0);
+            }
+        }
+    }
+    sums
+}
+
+/// The coarse probe kernel of a group of towns (scene indices into `cities`) and their sources
+/// (output scale, azimuth, distance).
+fn probe_kernel(
+    cities: &[PreparedCity],
+    group: &[usize],
+    method: &Method,
+    evaluations: &AtomicU64,
+) -> (Kernel, Vec<(f64, f64, f64)>) {
+    let sources: Vec<(f64, f64, f64)> = (group.iter())
+        .map(|&i| {
+            let c = &cities[i];
+            let scale = unit_emission(c).map_or(0.0, |(s, _)| s);
+            (scale, c.azimuth_rad, c.distance_km.max(1e-3))
+        })
+        .collect();
+    let range = (sources.iter()).fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
+        (lo.min(s.2), hi.max(s.2))
+    });
+    let template = unit_city(&cities[group[0]]);
+    let (kernel, _) = Kernel::build(&template, range, &PROBE_RESOLUTION, method, evaluations);
+    (kernel, sources)
 }
 
 /// `reduce` of each probe's [`probe_values`] row, in the probes' order, each row made and reduced
@@ -1271,25 +1399,11 @@ fn map_probes<T: Send>(
         .into_iter()
         .map(|g| {
             g.iter().for_each(|&i| in_kernel[i] = true);
-            let range = g.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &i| {
-                let d = cities[i].distance_km.max(1e-3);
-                (lo.min(d), hi.max(d))
-            });
-            let (kernel, _) = Kernel::build(
-                &unit_city(&cities[g[0]]),
-                range,
-                &PROBE_RESOLUTION,
-                method,
-                &evaluations,
-            );
+            let (kernel, sources) = probe_kernel(cities, &g, method, &evaluations);
             // A town's rings depend on its distance only: found once, not once a probe.
-            let towns = g
-                .iter()
-                .map(|&i| {
-                    let c = &cities[i];
-                    let scale = unit_emission(c).map_or(0.0, |(s, _)| s);
-                    let rings = kernel.ring_weights(c.distance_km.max(1e-3));
-                    (i, scale, c.azimuth_rad, rings)
+            let towns = (g.iter().zip(&sources))
+                .map(|(&i, &(scale, azimuth, distance))| {
+                    (i, scale, azimuth, kernel.ring_weights(distance))
                 })
                 .collect();
             (towns, kernel)

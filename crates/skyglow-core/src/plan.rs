@@ -375,8 +375,11 @@ impl RenderPlan {
                 .map(|c| PreparedCity::new(scene, c, effects, disks && c.radius_km > 0.0))
                 .collect()
         };
-        let full = probe(&variant(true, true, true), &probes, &method);
-        let full_sums: Vec<f64> = full.iter().map(|f| f.iter().sum()).collect();
+        let full_cities = variant(true, true, true);
+        let full = probe(&full_cities, &probes, &method);
+        // Summed as the variants are (a group's towns by convolution), so that the change of a
+        // variant is not that of the summation.
+        let full_sums = probe_sums(&full_cities, &probes, &method);
         // A simplification the scene forces on is not probed (its estimate would go unused).
         let change = |ds: bool, curved: bool, disks: bool| {
             relative_change_of_sums(

@@ -1,7 +1,9 @@
 //! Many point towns as one field (`aggregate`): the field against the sum of the towns' direct
 //! rule, the plan's shared-kernel probes against direct probes, and the towns generator.
 
-use skyglow_core::aggregate::{BandRule, TownField, kernel_key, probe_values, town_fields};
+use skyglow_core::aggregate::{
+    BandRule, TownField, kernel_key, probe_sums, probe_values, town_fields,
+};
 use skyglow_core::compare::ERROR_FLOOR_CD_M2;
 use skyglow_core::methods::FastParams;
 use skyglow_core::scene::{RANDOM_TOWNS_FARTHEST_KM, RANDOM_TOWNS_NEAREST_KM};
@@ -162,7 +164,15 @@ fn the_plans_shared_kernel_probes_agree_with_direct_probes() {
         .map(|(z, a)| Direction::from_degrees(z, a))
         .collect();
     let values = probe_values(&sky.cities, &probes, &method);
+    // The effect variants' sums come from convolutions of the same kernel.
+    let sums = probe_sums(&sky.cities, &probes, &method);
     for (p, dir) in probes.iter().enumerate() {
+        let looked_up: f64 = values[p].iter().sum();
+        assert!(
+            (sums[p] - looked_up).abs() <= 2e-3 * looked_up,
+            "{dir:?}: convolved {:.4e}, looked up {looked_up:.4e} cd/km²",
+            sums[p]
+        );
         let direct: Vec<f64> = sky
             .cities
             .iter()
