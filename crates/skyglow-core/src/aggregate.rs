@@ -1308,13 +1308,35 @@ pub fn probe_values(
     map_probes(cities, probes, method, |values| values)
 }
 
+/// [`probe_sums`] convolves a group's towns where some group has this many; else it looks each
+/// town up (the convolutions, about a thousand FFTs of up to 32,768 samples for the hemisphere's
+/// probes and three variants, cost about as much as looking up 20,000 towns; measured: 1,000
+/// towns planned in 0.23 s convolved against 0.03 s looked up).
+const PROBE_CONVOLUTION_MIN_TOWNS: usize = 20_000;
+
 /// The sum over the cities of [`probe_values`] at each probe, cd km⁻², without a value per city
-/// and probe: a group's towns (see [`probe_values`]) summed as a field's rows are, by one
+/// and probe: where a group has [`PROBE_CONVOLUTION_MIN_TOWNS`] or more, the groups' towns (see
+/// [`probe_values`]) summed as a field's rows are, by one
 /// convolution per ring and probe elevation on that elevation's azimuth grid (their lookups,
 /// 96 probes × 1,000,000 towns a variant, were most of a million-town plan), the other cities
 /// directly.
 pub fn probe_sums(cities: &[PreparedCity], probes: &[Direction], method: &Method) -> Vec<f64> {
     let groups = kernel_groups(cities, |_| true);
+    if groups.iter().all(|g| g.len() < PROBE_CONVOLUTION_MIN_TOWNS) {
+        map_probes(cities, probes, method, |values| values.iter().sum())
+    } else {
+        convolved_probe_sums(cities, &groups, probes, method)
+    }
+}
+
+/// [`probe_sums`] with the towns of `groups` (see [`kernel_groups`]) convolved, whatever their
+/// number.
+pub fn convolved_probe_sums(
+    cities: &[PreparedCity],
+    groups: &[Vec<usize>],
+    probes: &[Direction],
+    method: &Method,
+) -> Vec<f64> {
     let mut in_kernel = vec![false; cities.len()];
     groups.iter().flatten().for_each(|&i| in_kernel[i] = true);
     let mut sums: Vec<f64> = probes
@@ -1335,7 +1357,7 @@ pub fn probe_sums(cities: &[PreparedCity], probes: &[Direction], method: &Method
         }
     }
     let evaluations = AtomicU64::new(0);
-    for group in &groups {
+    for group in groups {
         let (kernel, sources) = probe_kernel(cities, group, method, &evaluations);
         let per_ring = ring_sources(&kernel, &sources);
         let rows: Vec<(Vec<f64>, &Vec<usize>)> = (by_elevation.par_iter())

@@ -2,7 +2,7 @@
 //! rule, the plan's shared-kernel probes against direct probes, and the towns generator.
 
 use skyglow_core::aggregate::{
-    BandRule, TownField, kernel_key, probe_sums, probe_values, town_fields,
+    BandRule, TownField, convolved_probe_sums, kernel_groups, kernel_key, probe_values, town_fields,
 };
 use skyglow_core::compare::ERROR_FLOOR_CD_M2;
 use skyglow_core::methods::FastParams;
@@ -164,8 +164,9 @@ fn the_plans_shared_kernel_probes_agree_with_direct_probes() {
         .map(|(z, a)| Direction::from_degrees(z, a))
         .collect();
     let values = probe_values(&sky.cities, &probes, &method);
-    // The effect variants' sums come from convolutions of the same kernel.
-    let sums = probe_sums(&sky.cities, &probes, &method);
+    // A large scene's effect variants' sums come from convolutions of the same kernel.
+    let groups = kernel_groups(&sky.cities, |_| true);
+    let sums = convolved_probe_sums(&sky.cities, &groups, &probes, &method);
     for (p, dir) in probes.iter().enumerate() {
         let looked_up: f64 = values[p].iter().sum();
         assert!(
