@@ -986,13 +986,9 @@ impl TownField {
                 .map(|c| self.sources[c].0 * self.member_kernel_value(c, dir))
                 .sum();
         }
-        let f = self.kernel.row_position(elevation);
-        let i = (f.floor() as isize).clamp(1, self.rows.len() as isize - 3) as usize;
-        let w = catmull_rom((f - i as f64).clamp(0.0, 1.0));
-        let ln: f64 = (0..4)
-            .map(|a| w[a] * periodic(&self.rows[i - 1 + a].samples, dir.azimuth_rad))
-            .sum();
-        (ln.exp() - self.floor).max(0.0)
+        // The rows are index-aligned with the kernel's.
+        let stencil = self.kernel.row_stencil(elevation);
+        rows_value(&self.rows, &stencil, dir.azimuth_rad, self.floor)
     }
 
     /// The check points: quarter points between the rows and azimuth samples, spread by fixed
@@ -1173,7 +1169,7 @@ impl TownField {
     }
 
     /// The width of the horizon band's window (see [`BAND_WINDOW_RAD`]) and its rows' error
-    /// bound (relative to their light); None where every town of the band is summed one by one.
+    /// bound (relative to the sky); None where every town of the band is summed one by one.
     pub fn band_window(&self) -> Option<(f64, f64)> {
         self.window.as_ref().map(|w| (w.width_rad, w.error))
     }
@@ -1498,6 +1494,21 @@ fn periodic(samples: &[f64], phi: f64) -> f64 {
         .sum()
 }
 
+/// S at `azimuth` from rows of ln(S + `floor`) index-aligned with a kernel's, on the kernel's row
+/// `stencil` of an elevation, cd km⁻².
+fn rows_value(
+    rows: &[FieldRow],
+    stencil: &([usize; 4], [f64; 4]),
+    azimuth: f64,
+    floor: f64,
+) -> f64 {
+    let (rows_at, w) = stencil;
+    let ln: f64 = (0..4)
+        .map(|a| w[a] * periodic(&rows[rows_at[a]].samples, azimuth))
+        .sum();
+    (ln.exp() - floor).max(0.0)
+}
+
 /// `KERNEL_SAMPLES` towns drawn in proportion to `light`, stratified on its cumulative sum from
 /// `offset` (in [0, 1)): the mean of their relative errors is an unbiased estimate of the sum's.
 fn stratified_draws(light: &[f64], offset: f64) -> Vec<usize> {
@@ -1601,10 +1612,6 @@ impl BandWindow {
 
     /// The towns' light beyond the window at an elevation's row stencil and `azimuth`, cd km⁻².
     fn value(&self, rows: &([usize; 4], [f64; 4]), azimuth: f64, floor: f64) -> f64 {
-        let (rows, w) = rows;
-        let ln: f64 = (0..4)
-            .map(|a| w[a] * periodic(&self.rows[rows[a]].samples, azimuth))
-            .sum();
-        (ln.exp() - floor).max(0.0)
+        rows_value(&self.rows, rows, azimuth, floor)
     }
 }
