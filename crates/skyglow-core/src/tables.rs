@@ -157,7 +157,30 @@ impl TableSettings {
             horizon_band_rad: 0.2f64.to_radians(),
         }
     }
+
+    /// The elevation warp of `city`'s table and the band above its horizon evaluated directly.
+    /// From inside a disk the grazing lines of sight run over lit ground all the way: the sky is
+    /// smooth in ln(elevation) down to the horizon (measured on the hard scene's home town: 3.2e5,
+    /// 2.9e5, 2.8e5, 2.6e5, 2.5e5, 2.2e5 cd km⁻² at 0, 0.002°, 0.005°, 0.01°, 0.02°, 0.05°), so
+    /// its rows are spaced for that and start next to the horizon. Evaluated directly instead,
+    /// the band's disk integrals (about 50,000 evaluations each) were 70 % of a frame.
+    fn elevation_axis(&self, city: &PreparedCity) -> (Warp, f64) {
+        match city.disk_radius_km {
+            Some(r) if city.distance_km <= r => (
+                Warp {
+                    fine_rad: INSIDE_DISK_FINE_ELEVATION_RAD,
+                    ..self.elevation_warp
+                },
+                0.0,
+            ),
+            _ => (self.elevation_warp, self.horizon_band_rad),
+        }
+    }
 }
+
+/// The fine scale of the elevation warp of a disk's table seen from inside it, rad (0.002°: the
+/// scale on which its sky bends over at the horizon).
+const INSIDE_DISK_FINE_ELEVATION_RAD: f64 = 3.5e-5;
 
 /// One city's tabulated sky.
 #[derive(Debug, Clone)]
@@ -380,9 +403,22 @@ impl CityTable {
         self.estimated_error = checked.iter().map(|c| c.2).fold(0.0, f64::max);
         let good = REFINE_ABOVE * settings.tolerance;
         let missed = checked.iter().filter(|c| c.2 > good);
-        let (band_top, band_beta) =
+        let (band_top, missed_beta) =
             missed.fold((0.0f64, 0.0f64), |(e, b), c| (e.max(c.0), b.max(c.1)));
+        // The check strides over columns: the cells between the last miss and the next checked
+        // cell that passed are not known to pass, so the box reaches over that cell too (from
+        // inside a disk the first rows miss at every β; a box that stopped at the last checked
+        // miss left 5 % errors beyond it).
+        let band_beta = checked
+            .iter()
+            .filter(|c| c.0 <= band_top && c.1 > missed_beta)
+            .map(|c| c.1)
+            .fold(PI, f64::min);
         if self.estimated_error > good && band_top <= MAX_DIRECT_BAND_RAD {
+            // And over the row of cells above it, whose stencils lean on the missed rows' nodes
+            // (measured from inside a disk: 0.6 % there where the checked cells passed at 0.05 %).
+            let row_above = self.elevation_warp.forward(band_top) + self.step_elevation;
+            let band_top = self.elevation_warp.inverse(row_above);
             self.low_band = Some((band_top, band_beta));
             self.estimated_error = checked
                 .iter()
@@ -404,7 +440,7 @@ impl CityTable {
         let city = &lanes[0];
         let count = lanes.len();
         let warp = settings.warp;
-        let elevation_warp = settings.elevation_warp;
+        let (elevation_warp, horizon_band_rad) = settings.elevation_axis(city);
         let edge_tan_chi = Self::edge(city);
         let span_beta = warp.forward(PI);
         let span_elevation = elevation_warp.forward(FRAC_PI_2);
@@ -482,9 +518,7 @@ impl CityTable {
                     warp,
                     elevation_warp,
                     edge_tan_chi,
-                    first_elevation: elevation_warp
-                        .inverse(step_elevation)
-                        .max(settings.horizon_band_rad),
+                    first_elevation: elevation_warp.inverse(step_elevation).max(horizon_band_rad),
                     low_band: None,
                     tolerance: settings.tolerance,
                     values,
