@@ -197,6 +197,11 @@ impl PreparedCity {
         })
     }
 
+    /// A disk city the observer stands in (or on the edge of).
+    pub fn holds_observer(&self) -> bool {
+        self.disk_radius_km.is_some_and(|r| self.distance_km <= r)
+    }
+
     /// The line integral (cd km⁻² per unit of the city's output) of one element of this city at
     /// ground distance `rho_km`, seen at relative azimuth `beta_element` (radians) and `zenith`.
     pub fn element_integral(

@@ -165,15 +165,14 @@ impl TableSettings {
     /// its rows are spaced for that and start next to the horizon. Evaluated directly instead,
     /// the band's disk integrals (about 50,000 evaluations each) were 70 % of a frame.
     fn elevation_axis(&self, city: &PreparedCity) -> (Warp, f64) {
-        match city.disk_radius_km {
-            Some(r) if city.distance_km <= r => (
-                Warp {
-                    fine_rad: INSIDE_DISK_FINE_ELEVATION_RAD,
-                    ..self.elevation_warp
-                },
-                0.0,
-            ),
-            _ => (self.elevation_warp, self.horizon_band_rad),
+        if city.holds_observer() {
+            let warp = Warp {
+                fine_rad: INSIDE_DISK_FINE_ELEVATION_RAD,
+                ..self.elevation_warp
+            };
+            (warp, 0.0)
+        } else {
+            (self.elevation_warp, self.horizon_band_rad)
         }
     }
 }
@@ -405,16 +404,16 @@ impl CityTable {
         let missed = checked.iter().filter(|c| c.2 > good);
         let (band_top, missed_beta) =
             missed.fold((0.0f64, 0.0f64), |(e, b), c| (e.max(c.0), b.max(c.1)));
-        // The check strides over columns: the cells between the last miss and the next checked
-        // cell that passed are not known to pass, so the box reaches over that cell too (from
-        // inside a disk the first rows miss at every β; a box that stopped at the last checked
-        // miss left 5 % errors beyond it).
-        let band_beta = checked
-            .iter()
-            .filter(|c| c.0 <= band_top && c.1 > missed_beta)
-            .map(|c| c.1)
-            .fold(PI, f64::min);
         if self.estimated_error > good && band_top <= MAX_DIRECT_BAND_RAD {
+            // The check strides over columns: the cells between the last miss and the next
+            // checked cell that passed are not known to pass, so the box reaches over that cell
+            // too (from inside a disk the first rows miss at every β; a box that stopped at the
+            // last checked miss left 5 % errors beyond it).
+            let band_beta = checked
+                .iter()
+                .filter(|c| c.0 <= band_top && c.1 > missed_beta)
+                .map(|c| c.1)
+                .fold(PI, f64::min);
             // And over the row of cells above it, whose stencils lean on the missed rows' nodes
             // (measured from inside a disk: 0.6 % there where the checked cells passed at 0.05 %).
             let row_above = self.elevation_warp.forward(band_top) + self.step_elevation;
@@ -581,11 +580,12 @@ impl CityTable {
         // in the sky (and above all for a city higher than the observer) the light switches on
         // where lines of sight start to pass above its ground, a step no table resolves (measured:
         // up to 200 % at 0.3° of elevation for a town 0.4 km up at 41 km). Around it: direct.
-        let disk_radius = match city.disk_radius_km {
-            Some(r) if c.distance_km <= r => return (direction, 2.0),
-            Some(r) => 1.2 * (r / c.distance_km).min(1.0).asin(),
-            None => 0.0,
-        };
+        if city.holds_observer() {
+            return (direction, 2.0);
+        }
+        let disk_radius = city
+            .disk_radius_km
+            .map_or(0.0, |r| 1.2 * (r / c.distance_km).min(1.0).asin());
         // Wide enough that no interpolation stencil outside it reaches the singular point.
         let radius = disk_radius
             + settings.direct_radius_in_fine * settings.warp.fine_rad
