@@ -39,20 +39,44 @@ pub fn ridge_half_width(zenith: f64) -> f64 {
 /// Ridges wider than this (radians) are smooth on the scale of a piece and need no pieces of their own.
 pub const RIDGE_MAX_HALF_WIDTH: f64 = 0.2;
 
+/// Outside a narrow ridge the element integrals still fall like 1/|α − β| out to about
+/// [`RIDGE_MAX_HALF_WIDTH`], which one piece of a fixed rule cannot follow over many decades: the
+/// pieces beside the ridge end at [`RIDGE_MAX_HALF_WIDTH`] / ratio^k, k = 1 to
+/// [`RIDGE_LADDER_STEPS`] (those wider than the ridge). Measured from inside the hard scene's home
+/// town at the horizon (16 × 6 nodes): +7.5 % without the ladder, −0.33 % with it; its last step,
+/// 4.9e-5 rad, already holds where the ridge's own width goes to zero (a fourth step changed
+/// nothing).
+pub const RIDGE_LADDER_RATIO: f64 = 16.0;
+
+/// How many steps the ladder beside the ridge has (see [`RIDGE_LADDER_RATIO`]).
+pub const RIDGE_LADDER_STEPS: i32 = 3;
+
+/// The half-widths (radians of α) at which pieces end beside the line of sight's ground track:
+/// the ridge's own and the ladder's steps wider than it; none when the ridge is smooth anyway.
+pub fn ridge_offsets(zenith: f64) -> impl Iterator<Item = f64> {
+    let ridge = ridge_half_width(zenith);
+    let with_ridge = ridge < RIDGE_MAX_HALF_WIDTH;
+    let ladder = (1..=RIDGE_LADDER_STEPS)
+        .map(|k| RIDGE_MAX_HALF_WIDTH / RIDGE_LADDER_RATIO.powi(k))
+        .filter(move |&w| w > ridge);
+    std::iter::once(ridge)
+        .chain(ladder)
+        .filter(move |_| with_ridge)
+}
+
 impl Disk {
     fn outer(&self, beta: f64, zenith: f64) -> Outer {
         let (d, r) = (self.centre_distance_km, self.radius_km);
-        let ridge = ridge_half_width(zenith);
-        let with_ridge = ridge < RIDGE_MAX_HALF_WIDTH;
         if d >= r {
             let mut points = vec![-FRAC_PI_2, 0.0, FRAC_PI_2];
             let s = d * beta.sin() / r;
             if beta.cos() > 0.0 && s.abs() < 1.0 {
                 let crossing = s.asin();
                 points.push(crossing);
-                if with_ridge {
-                    // dτ/dα at the crossing turns the ridge's width in α into one in τ.
-                    let width = ridge * beta.cos() * d / (r * crossing.cos()).max(1e-12);
+                // dτ/dα at the crossing turns widths in α into ones in τ.
+                let dtau_dalpha = beta.cos() * d / (r * crossing.cos()).max(1e-12);
+                for width in ridge_offsets(zenith) {
+                    let width = width * dtau_dalpha;
                     points.extend([crossing - width, crossing + width]);
                 }
             }
@@ -67,8 +91,8 @@ impl Disk {
             let mut points = vec![-PI, -FRAC_PI_2, 0.0, FRAC_PI_2, PI];
             let b = crate::sky::wrap_angle(beta);
             points.push(b);
-            if with_ridge {
-                points.extend([b - ridge, b + ridge]);
+            for width in ridge_offsets(zenith) {
+                points.extend([b - width, b + width]);
             }
             points.retain(|t| t.abs() <= PI);
             points.sort_by(f64::total_cmp);

@@ -1,8 +1,9 @@
 //! A disk city's table seen from inside the disk: it reaches the horizon, and keeps the tolerance
-//! there, where the grazing lines of sight run over lit ground.
+//! there, where the grazing lines of sight run over lit ground; and the direct disk rule it is
+//! built from keeps its tolerance at the horizon itself.
 
 use rayon::prelude::*;
-use skyglow_core::methods::FastParams;
+use skyglow_core::methods::{FastParams, ReferenceParams};
 use skyglow_core::plan::Views;
 use skyglow_core::scene::{City, Scene};
 use skyglow_core::tables::FastSky;
@@ -50,6 +51,59 @@ fn a_disks_table_seen_from_inside_reaches_the_horizon_and_keeps_the_tolerance_th
             let truth = sky.cities[0].integral(dir, &independent).value;
             let error = (looked_up - truth).abs() / truth;
             (error > tolerance).then(|| format!("{dir:?}: off by {error:.2e}"))
+        })
+        .collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The direct disk rule (what a table is built from, and what the band below it evaluates) at the
+/// horizon and just above it, from inside a town and from beside one, against the nested adaptive
+/// reference: the elements under the ground track peak sharply there, and the rule must still keep
+/// every tolerance it is chosen for.
+#[test]
+fn the_direct_disk_rule_keeps_its_tolerance_at_the_horizon_inside_and_beside_a_disk() {
+    let towns = [
+        City::point("home", 0.8, -0.6, 40_000.0).with_radius(3.0),
+        City::point("beside", 3.0, 4.0, 40_000.0).with_radius(3.0),
+    ];
+    let mut cases = Vec::new();
+    for town in towns {
+        let scene = Scene {
+            cities: vec![town],
+            ..Scene::default()
+        };
+        let method = Method::Fast(FastParams { tolerance: 0.01 });
+        let sky = Sky::prepare(
+            &scene,
+            &RenderPlan::for_method(&scene, &Views::hemisphere(), &method),
+        );
+        let azimuth = sky.cities[0].azimuth_rad.to_degrees();
+        // At the horizon the ridge has no width of its own (only the ladder beside it); 0.001°
+        // above it has both.
+        for (elevation, beta) in [(0.0, 0.0), (0.0, 20.0), (0.001, 20.0)] {
+            let dir = Direction::from_degrees(90.0 - elevation, azimuth + beta);
+            cases.push((sky.clone(), dir));
+        }
+    }
+    let reference = Method::Reference(ReferenceParams { rel_tol: 1e-4 });
+    let failures: Vec<String> = cases
+        .par_iter()
+        .flat_map(|(sky, dir)| {
+            let city = &sky.cities[0];
+            let truth = city.integral(*dir, &reference).value;
+            [0.01, 1e-3]
+                .into_iter()
+                .filter_map(|tolerance| {
+                    let fast = city.integral(*dir, &Method::Fast(FastParams { tolerance }));
+                    let error = (fast.value - truth).abs() / truth;
+                    (error > tolerance).then(|| {
+                        format!(
+                            "{}, {dir:?}, tolerance {tolerance}: off by {error:.2e}",
+                            city.name
+                        )
+                    })
+                })
+                .collect::<Vec<_>>()
         })
         .collect();
     assert!(failures.is_empty(), "{}", failures.join("\n"));

@@ -4,7 +4,7 @@
 // Twin of twin::DiskOuter (core: disk::Outer).
 struct DiskOuter {
     outside: bool,
-    points: array<f32, 8>,
+    points: array<f32, DISK_MAX_BREAKPOINTS>,
     count: u32,
 }
 
@@ -13,13 +13,41 @@ fn disk_ridge_half_width(zenith: f32) -> f32 {
     return 4.0 * abs(cos(zenith));
 }
 
+// Twin of twin::disk_ridge_offset (core: disk::ridge_offsets): the half-width of ladder slot k
+// beside the ridge (0: the ridge's own), or a negative value where core has none.
+fn disk_ridge_offset(zenith: f32, k: u32) -> f32 {
+    let ridge = disk_ridge_half_width(zenith);
+    if ridge >= DISK_RIDGE_MAX_HALF_WIDTH {
+        return -1.0;
+    }
+    if k == 0u {
+        return ridge;
+    }
+    let width = DISK_RIDGE_MAX_HALF_WIDTH / pow(DISK_RIDGE_LADDER_RATIO, f32(k));
+    return select(-1.0, width, width > ridge);
+}
+
+// Twin of twin::sort_disk_breakpoints: sort_ascending (common.wgsl) for the disk's longer array,
+// the same adjacent-swap insertion sort (WGSL has no generic array length).
+fn sort_disk_breakpoints(values: ptr<function, array<f32, DISK_MAX_BREAKPOINTS>>, n: u32) {
+    for (var i = 1u; i < n; i++) {
+        for (var j = i; j > 0u; j--) {
+            let a = (*values)[j - 1u];
+            let b = (*values)[j];
+            if a <= b {
+                break;
+            }
+            (*values)[j - 1u] = b;
+            (*values)[j] = a;
+        }
+    }
+}
+
 // Twin of Disk::outer (twin::disk_outer).
 fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -> DiskOuter {
     let d = centre_distance_km;
     let r = radius_km;
-    let ridge = disk_ridge_half_width(zenith);
-    let with_ridge = ridge < DISK_RIDGE_MAX_HALF_WIDTH;
-    var raw: array<f32, 8>;
+    var raw: array<f32, DISK_MAX_BREAKPOINTS>;
     var n = 0u;
     let outside = d >= r;
     if outside {
@@ -32,14 +60,20 @@ fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -
             let crossing = asin(s);
             raw[n] = crossing;
             n += 1u;
-            if with_ridge {
-                let width = ridge * cos(beta) * d / max(r * cos(crossing), 1e-12);
-                if abs(crossing - width) <= FRAC_PI_2 {
-                    raw[n] = crossing - width;
+            let dtau_dalpha = cos(beta) * d / max(r * cos(crossing), 1e-12);
+            for (var k = 0u; k <= DISK_RIDGE_LADDER_STEPS; k++) {
+                let width = disk_ridge_offset(zenith, k);
+                if width < 0.0 {
+                    continue;
+                }
+                let low = crossing - width * dtau_dalpha;
+                let high = crossing + width * dtau_dalpha;
+                if abs(low) <= FRAC_PI_2 {
+                    raw[n] = low;
                     n += 1u;
                 }
-                if abs(crossing + width) <= FRAC_PI_2 {
-                    raw[n] = crossing + width;
+                if abs(high) <= FRAC_PI_2 {
+                    raw[n] = high;
                     n += 1u;
                 }
             }
@@ -53,18 +87,22 @@ fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -
         let b = wrap_angle(beta);
         raw[5] = b;
         n = 6u;
-        if with_ridge {
-            if abs(b - ridge) <= PI {
-                raw[n] = b - ridge;
+        for (var k = 0u; k <= DISK_RIDGE_LADDER_STEPS; k++) {
+            let width = disk_ridge_offset(zenith, k);
+            if width < 0.0 {
+                continue;
+            }
+            if abs(b - width) <= PI {
+                raw[n] = b - width;
                 n += 1u;
             }
-            if abs(b + ridge) <= PI {
-                raw[n] = b + ridge;
+            if abs(b + width) <= PI {
+                raw[n] = b + width;
                 n += 1u;
             }
         }
     }
-    sort_ascending(&raw, n);
+    sort_disk_breakpoints(&raw, n);
     var out: DiskOuter;
     out.outside = outside;
     out.count = 0u;

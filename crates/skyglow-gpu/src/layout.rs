@@ -26,11 +26,17 @@ pub const PAPER_STACK_SIZE: u32 = 16;
 /// Most breakpoints of one line integrand: the start, u*, the element's horizon plane, two phase
 /// kinks, two scale heights and the end of a flat atmosphere.
 pub const MAX_BREAKPOINTS: u32 = 8;
-/// Most pieces of a disk city's outer variable (the observer inside: seven, between −π, −π/2, 0,
-/// π/2, π, β and the ridge's two sides β ± w, core: `Disk::outer`).
-pub const DISK_MAX_PIECES: u32 = 7;
 /// Core's `disk::RIDGE_MAX_HALF_WIDTH`: ridges wider than this get no pieces of their own.
 pub const DISK_RIDGE_MAX_HALF_WIDTH: f32 = skyglow_core::disk::RIDGE_MAX_HALF_WIDTH as f32;
+/// Core's `disk::RIDGE_LADDER_RATIO`: the ladder of pieces beside a narrow ridge.
+pub const DISK_RIDGE_LADDER_RATIO: f32 = skyglow_core::disk::RIDGE_LADDER_RATIO as f32;
+/// Core's `disk::RIDGE_LADDER_STEPS`.
+pub const DISK_RIDGE_LADDER_STEPS: u32 = skyglow_core::disk::RIDGE_LADDER_STEPS as u32;
+/// Most breakpoints of a disk city's outer variable (the observer inside: −π, −π/2, 0, π/2, π, β
+/// and both sides of the ridge and of each ladder step, core: `Disk::outer`).
+pub const DISK_MAX_BREAKPOINTS: u32 = 6 + 2 * (1 + DISK_RIDGE_LADDER_STEPS);
+/// Most pieces of a disk city's outer variable.
+pub const DISK_MAX_PIECES: u32 = DISK_MAX_BREAKPOINTS - 1;
 /// Most doublings of the far range in the fast method's tail (core: `fast::MAX_DOUBLINGS`).
 pub const FAST_MAX_DOUBLINGS: u32 = 40;
 /// Stand-in for "no end" (an infinite upper limit): WGSL has no infinity and implementations may
@@ -85,6 +91,13 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         ("MAX_BREAKPOINTS", "u32", u(MAX_BREAKPOINTS)),
         ("FAST_MAX_DOUBLINGS", "u32", u(FAST_MAX_DOUBLINGS)),
         ("DISK_MAX_PIECES", "u32", u(DISK_MAX_PIECES)),
+        ("DISK_MAX_BREAKPOINTS", "u32", u(DISK_MAX_BREAKPOINTS)),
+        ("DISK_RIDGE_LADDER_STEPS", "u32", u(DISK_RIDGE_LADDER_STEPS)),
+        (
+            "DISK_RIDGE_LADDER_RATIO",
+            "f32",
+            wgsl_f32(DISK_RIDGE_LADDER_RATIO),
+        ),
         (
             "DISK_RIDGE_MAX_HALF_WIDTH",
             "f32",

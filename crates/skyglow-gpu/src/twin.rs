@@ -12,9 +12,10 @@
 
 use crate::layout::consts::*;
 use crate::layout::{
-    DISK_MAX_PIECES, DISK_RIDGE_MAX_HALF_WIDTH, FAST_MAX_DOUBLINGS, GpuCamera, GpuCity, GpuMethod,
-    GpuOptics, GpuPixel, HUGE_BOUND, MAX_BREAKPOINTS, PAPER_STACK_SIZE, UNBOUNDED_KM,
-    kink_cotangents_f64, tag,
+    DISK_MAX_BREAKPOINTS, DISK_MAX_PIECES, DISK_RIDGE_LADDER_RATIO, DISK_RIDGE_LADDER_STEPS,
+    DISK_RIDGE_MAX_HALF_WIDTH, FAST_MAX_DOUBLINGS, GpuCamera, GpuCity, GpuMethod, GpuOptics,
+    GpuPixel, HUGE_BOUND, MAX_BREAKPOINTS, PAPER_STACK_SIZE, UNBOUNDED_KM, kink_cotangents_f64,
+    tag,
 };
 use skyglow_core::atmosphere::AerosolPhase;
 
@@ -1152,7 +1153,7 @@ pub struct DiskOuter {
     /// Whether the observer is outside the disk (the variable is τ).
     pub outside: bool,
     /// The breakpoints, increasing: `points[..count]`.
-    pub points: [f32; 8],
+    pub points: [f32; DISK_MAX_BREAKPOINTS as usize],
     /// How many.
     pub count: u32,
 }
@@ -1162,12 +1163,30 @@ pub fn disk_ridge_half_width(zenith: f32) -> f32 {
     4.0 * zenith.cos().abs()
 }
 
+/// Twin of `disk::ridge_offsets`: the half-width of ladder slot `k` beside the ridge (0: the
+/// ridge's own), or none where core has none.
+pub fn disk_ridge_offset(zenith: f32, k: u32) -> Option<f32> {
+    let ridge = disk_ridge_half_width(zenith);
+    if ridge >= DISK_RIDGE_MAX_HALF_WIDTH {
+        return None;
+    }
+    if k == 0 {
+        return Some(ridge);
+    }
+    let width = DISK_RIDGE_MAX_HALF_WIDTH / DISK_RIDGE_LADDER_RATIO.powi(k as i32);
+    (width > ridge).then_some(width)
+}
+
+/// The disk's breakpoints sorted in place: WGSL needs a second [`sort_ascending`] for their longer
+/// array.
+pub fn sort_disk_breakpoints(values: &mut [f32]) {
+    sort_ascending(values);
+}
+
 /// Twin of `Disk::outer`.
 pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -> DiskOuter {
     let (d, r) = (centre_distance_km, radius_km);
-    let ridge = disk_ridge_half_width(zenith);
-    let with_ridge = ridge < DISK_RIDGE_MAX_HALF_WIDTH;
-    let mut raw = [0.0f32; 8];
+    let mut raw = [0.0f32; DISK_MAX_BREAKPOINTS as usize];
     let mut n = 0usize;
     let mut push = |v: f32, limit: f32| {
         if v.abs() <= limit {
@@ -1184,10 +1203,12 @@ pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f3
         if beta.cos() > 0.0 && s.abs() < 1.0 {
             let crossing = s.asin();
             push(crossing, FRAC_PI_2);
-            if with_ridge {
-                let width = ridge * beta.cos() * d / (r * crossing.cos()).max(1e-12);
-                push(crossing - width, FRAC_PI_2);
-                push(crossing + width, FRAC_PI_2);
+            let dtau_dalpha = beta.cos() * d / (r * crossing.cos()).max(1e-12);
+            for k in 0..=DISK_RIDGE_LADDER_STEPS {
+                if let Some(width) = disk_ridge_offset(zenith, k) {
+                    push(crossing - width * dtau_dalpha, FRAC_PI_2);
+                    push(crossing + width * dtau_dalpha, FRAC_PI_2);
+                }
             }
         }
     } else {
@@ -1198,15 +1219,17 @@ pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f3
         push(PI, PI);
         let b = wrap_angle(beta);
         push(b, PI);
-        if with_ridge {
-            push(b - ridge, PI);
-            push(b + ridge, PI);
+        for k in 0..=DISK_RIDGE_LADDER_STEPS {
+            if let Some(width) = disk_ridge_offset(zenith, k) {
+                push(b - width, PI);
+                push(b + width, PI);
+            }
         }
     }
-    sort_ascending(&mut raw[..n]);
+    sort_disk_breakpoints(&mut raw[..n]);
     let mut out = DiskOuter {
         outside,
-        points: [0.0; 8],
+        points: [0.0; DISK_MAX_BREAKPOINTS as usize],
         count: 0,
     };
     for &v in raw.iter().take(n) {

@@ -67,14 +67,16 @@ impl FastParams {
     /// The rule over extended cities for this tolerance.
     pub fn disk_rule(&self) -> DiskRule {
         let t = self.tolerance.clamp(1e-9, 0.5);
+        // Measured from inside the hard scene's home town, at the horizon and 1e-4° above it,
+        // against the reference (with the ladder of pieces beside the ridge, disk::ridge_offsets):
+        // 16 × 6 −0.33 %, 16 × 10 −0.11 %, 16 × 12 −0.05 %, 24 × 16 −0.05 %. The radial rule
+        // limits it there (the elements next to the observer, under the ground track).
         let (azimuth_nodes, radial_nodes) = if t >= 3e-3 {
-            // Azimuth limits it: at 10 nodes an observer inside a disk is off by 0.9% at the horizon,
-            // at 16 by 0.08% (the ridge along the ground track, see disk::ridge_half_width). Looser
-            // tolerances get no coarser rule: at 6x4 the hard scene's bench found 8 % at tolerance
-            // 0.05 and 9 % at 0.1 low over the horizon inside a disk.
+            // Looser tolerances get no coarser rule: at 6x4 the hard scene's bench found 8 % at
+            // tolerance 0.05 and 9 % at 0.1 low over the horizon inside a disk.
             (16, 6)
         } else if t >= 3e-4 {
-            (16, 10)
+            (16, 12)
         } else {
             (24, 16)
         };
