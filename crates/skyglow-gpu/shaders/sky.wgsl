@@ -14,9 +14,9 @@ fn disk_ridge_half_width(zenith: f32) -> f32 {
 }
 
 // Twin of twin::disk_ridge_offset (core: disk::ridge_offsets): the half-width of ladder slot k
-// beside the ridge (0: the ridge's own), or a negative value where core has none.
-fn disk_ridge_offset(zenith: f32, k: u32) -> f32 {
-    let ridge = disk_ridge_half_width(zenith);
+// beside a ridge of half-width `ridge` (slot 0: the ridge's own), or a negative value where core
+// has none.
+fn disk_ridge_offset(ridge: f32, k: u32) -> f32 {
     if ridge >= DISK_RIDGE_MAX_HALF_WIDTH {
         return -1.0;
     }
@@ -47,6 +47,7 @@ fn sort_disk_breakpoints(values: ptr<function, array<f32, DISK_MAX_BREAKPOINTS>>
 fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -> DiskOuter {
     let d = centre_distance_km;
     let r = radius_km;
+    let ridge = disk_ridge_half_width(zenith);
     var raw: array<f32, DISK_MAX_BREAKPOINTS>;
     var n = 0u;
     let outside = d >= r;
@@ -62,7 +63,7 @@ fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -
             n += 1u;
             let dtau_dalpha = cos(beta) * d / max(r * cos(crossing), 1e-12);
             for (var k = 0u; k <= DISK_RIDGE_LADDER_STEPS; k++) {
-                let width = disk_ridge_offset(zenith, k);
+                let width = disk_ridge_offset(ridge, k);
                 if width < 0.0 {
                     continue;
                 }
@@ -88,7 +89,7 @@ fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -
         raw[5] = b;
         n = 6u;
         for (var k = 0u; k <= DISK_RIDGE_LADDER_STEPS; k++) {
-            let width = disk_ridge_offset(zenith, k);
+            let width = disk_ridge_offset(ridge, k);
             if width < 0.0 {
                 continue;
             }

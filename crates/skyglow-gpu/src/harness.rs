@@ -255,8 +255,8 @@ pub fn twin_leaf(
             let outer = disk_outer(city.distance_km, city.disk_radius_km, ay, ax);
             let chord = disk_chord(city.distance_km, city.disk_radius_km, outer.outside, az);
             let p = outer.points;
-            // Four slots of four: the breakpoints after the seventh are not reported (the value covers
-            // them).
+            // Four slots of four: the breakpoints after the seventh are not reported (the value
+            // covers them).
             put(
                 0,
                 [

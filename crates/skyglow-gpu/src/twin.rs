@@ -1163,10 +1163,9 @@ pub fn disk_ridge_half_width(zenith: f32) -> f32 {
     4.0 * zenith.cos().abs()
 }
 
-/// Twin of `disk::ridge_offsets`: the half-width of ladder slot `k` beside the ridge (0: the
-/// ridge's own), or none where core has none.
-pub fn disk_ridge_offset(zenith: f32, k: u32) -> Option<f32> {
-    let ridge = disk_ridge_half_width(zenith);
+/// Twin of `disk::ridge_offsets`: the half-width of ladder slot `k` beside a ridge of half-width
+/// `ridge` (`disk_ridge_half_width`; slot 0: the ridge's own), or none where core has none.
+pub fn disk_ridge_offset(ridge: f32, k: u32) -> Option<f32> {
     if ridge >= DISK_RIDGE_MAX_HALF_WIDTH {
         return None;
     }
@@ -1186,6 +1185,7 @@ pub fn sort_disk_breakpoints(values: &mut [f32]) {
 /// Twin of `Disk::outer`.
 pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -> DiskOuter {
     let (d, r) = (centre_distance_km, radius_km);
+    let ridge = disk_ridge_half_width(zenith);
     let mut raw = [0.0f32; DISK_MAX_BREAKPOINTS as usize];
     let mut n = 0usize;
     let mut push = |v: f32, limit: f32| {
@@ -1205,7 +1205,7 @@ pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f3
             push(crossing, FRAC_PI_2);
             let dtau_dalpha = beta.cos() * d / (r * crossing.cos()).max(1e-12);
             for k in 0..=DISK_RIDGE_LADDER_STEPS {
-                if let Some(width) = disk_ridge_offset(zenith, k) {
+                if let Some(width) = disk_ridge_offset(ridge, k) {
                     push(crossing - width * dtau_dalpha, FRAC_PI_2);
                     push(crossing + width * dtau_dalpha, FRAC_PI_2);
                 }
@@ -1220,7 +1220,7 @@ pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f3
         let b = wrap_angle(beta);
         push(b, PI);
         for k in 0..=DISK_RIDGE_LADDER_STEPS {
-            if let Some(width) = disk_ridge_offset(zenith, k) {
+            if let Some(width) = disk_ridge_offset(ridge, k) {
                 push(b - width, PI);
                 push(b + width, PI);
             }
