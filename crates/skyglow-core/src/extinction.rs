@@ -89,7 +89,12 @@ pub fn curved_column_km(
     let w_branch = w_branch_sq.sqrt();
     // Far from the range (a path that climbs) or too close to 0 to matter (its share of the
     // column is about w_c / W): one panel.
-    if w_branch >= 0.5 * w_end || w_branch < 1e-10 * w_end {
+    if w_branch < 1e-10 * w_end {
+        return (-k * h0).exp() * gl.integrate(0.0, w_end, factor) / k;
+    }
+    if w_branch >= 0.5 * w_end {
+        let nodes = one_panel_nodes(w_end, w_branch).min(rule.nodes);
+        let gl = GaussLegendre::of_order(nodes);
         return (-k * h0).exp() * gl.integrate(0.0, w_end, factor) / k;
     }
     let graded = GaussLegendre::of_order(rule.nodes.div_ceil(2));
@@ -101,6 +106,44 @@ pub fn curved_column_km(
         lower = upper;
     }
     (-k * h0).exp() * integral / k
+}
+
+/// Gauss–Legendre points that hold a one-panel curved column (branch points at ±i w_c with
+/// w_c ≥ W/2) to about 1e-13 relative: the factor is smoother the shorter the range W (fewer
+/// e-folds of e^{−w²} to follow) and the farther the branch points (w_c / W). Most columns of a
+/// render are short climbs (a city's light rising a few km to the line of sight), where the 20
+/// points of a long one were spent on what 8 hold. Measured against 48 points over k 0.1 to
+/// 2 km⁻¹, h0 0 to 10 km, cos ζ 1e-7 to 1 and L 1 m to 3000 km, the worst of each class at most
+/// 1e-13 (W reaches 6 at 36 e-folds).
+fn one_panel_nodes(w_end: f64, w_branch: f64) -> usize {
+    let near_branch = w_branch < w_end;
+    match w_end {
+        w if w >= 4.0 => 20,
+        w if w >= 3.0 => {
+            if near_branch {
+                20
+            } else {
+                16
+            }
+        }
+        w if w >= 2.0 => {
+            if near_branch {
+                16
+            } else {
+                14
+            }
+        }
+        w if w >= 1.0 => {
+            if near_branch {
+                14
+            } else {
+                12
+            }
+        }
+        _ if near_branch => 14,
+        _ if w_branch < 2.0 * w_end => 10,
+        _ => 8,
+    }
 }
 
 #[cfg(test)]
@@ -169,6 +212,34 @@ mod tests {
             }
         }
         eprintln!("worst relative error of the curved column: {worst:.2e}");
+    }
+
+    #[test]
+    fn short_climbs_on_fewer_nodes_keep_the_column_to_1e_11() {
+        // Every class of `one_panel_nodes` (W from 0.03 to 6, w_c / W from 1/2 to 100s): a
+        // city's light rising to the line of sight, a steep path out of the atmosphere.
+        let mut classes = std::collections::BTreeMap::new();
+        for k in [0.104, 0.716, 2.0] {
+            for h0 in [0.0, 1.0] {
+                for mu in [0.02, 0.05, 0.1, 0.2, 0.5, 1.0] {
+                    for l in [0.01, 0.1, 0.5, 2.0, 5.0, 20.0, 60.0] {
+                        let want = column_along_the_path(k, 6371.0, h0, l, mu);
+                        let got = curved_column_km(k, 6371.0, h0, l, mu, ColumnRule::REFERENCE);
+                        let rel = (got - want).abs() / want;
+                        assert!(rel < 1e-11, "k={k} h0={h0} mu={mu} L={l}: {rel:.1e}");
+                        let r0 = 6371.0 + h0;
+                        let rise = (l * l + 2.0 * l * r0 * mu)
+                            / ((r0 * r0 + l * l + 2.0 * l * r0 * mu).sqrt() + r0);
+                        let w_end = (k * rise).min(36.0).sqrt();
+                        let w_branch = (k * r0 * mu * mu / (1.0 + (1.0 - mu * mu).sqrt())).sqrt();
+                        if w_branch >= 0.5 * w_end {
+                            classes.insert(one_panel_nodes(w_end, w_branch), ());
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(classes.len(), 6, "classes reached: {:?}", classes.keys());
     }
 
     #[test]
