@@ -79,11 +79,12 @@ pub fn curved_column_km(
     let w_end = (k * rise).min(rule.max_efolds).sqrt();
     // w_c² = k r0 (1 − sin ζ), written without cancellation.
     let w_branch_sq = k * r0 * mu * mu / (1.0 + sin_zeta);
-    let far_radius = r0 * (1.0 + sin_zeta);
+    // The factor below with k multiplied through (k r0 + y over √((y + w_c²)(y + k r0 (1 + sin ζ))),
+    // the same value): no division by k at each node.
+    let (k_r0, k_far_radius) = (k * r0, k * r0 * (1.0 + sin_zeta));
     let factor = |w: f64| {
         let y = w * w;
-        let dr = y / k;
-        (-y).exp() * 2.0 * w * (r0 + dr) / ((y + w_branch_sq) / k * (dr + far_radius)).sqrt()
+        (-y).exp() * 2.0 * w * (k_r0 + y) / ((y + w_branch_sq) * (y + k_far_radius)).sqrt()
     };
     let gl = GaussLegendre::of_order(rule.nodes);
     let w_branch = w_branch_sq.sqrt();
