@@ -15,12 +15,11 @@ fn flat_column_km(k: f32, start_height_km: f32, length_km: f32, cos_zenith: f32)
     return exp(-k * start_height_km) * length_km * one_minus_exp_ratio(k * length_km * cos_zenith);
 }
 
-// Twin of twin::curved_column_factor (core: the factor closure of extinction::curved_column_km):
-// the column's integrand in w, given w_c^2 and r0 (1 + sin zeta).
-fn curved_column_factor(k: f32, r0: f32, w_branch_sq: f32, far_radius: f32, w: f32) -> f32 {
+// Twin of twin::curved_column_factor (core: the factor closure of extinction::curved_column_km,
+// with k multiplied through): the column's integrand in w, given k r0, w_c^2 and k r0 (1 + sin zeta).
+fn curved_column_factor(k_r0: f32, w_branch_sq: f32, k_far_radius: f32, w: f32) -> f32 {
     let y = w * w;
-    let dr = y / k;
-    return exp(-y) * 2.0 * w * (r0 + dr) / sqrt((y + w_branch_sq) / k * (dr + far_radius));
+    return exp(-y) * 2.0 * w * (k_r0 + y) / sqrt((y + w_branch_sq) * (y + k_far_radius));
 }
 
 // Twin of extinction::curved_column_km (twin::curved_column_km): the column integrated over
@@ -45,7 +44,8 @@ fn curved_column_km(k: f32, sphere_radius_km: f32, start_height_km: f32, length_
     let rise = (l * l + 2.0 * l * r0 * mu) / (sqrt(q2) + r0);
     let w_end = sqrt(min(k * rise, max_efolds));
     let w_branch_sq = k * r0 * mu * mu / (1.0 + sin_zeta);
-    let far_radius = r0 * (1.0 + sin_zeta);
+    let k_r0 = k * r0;
+    let k_far_radius = k * r0 * (1.0 + sin_zeta);
     let w_branch = sqrt(w_branch_sq);
     let single = w_branch >= 0.5 * w_end || w_branch < 1.0e-10 * w_end;
     let first_end = select(2.0 * w_branch, w_end, single);
@@ -53,7 +53,7 @@ fn curved_column_km(k: f32, sphere_radius_km: f32, start_height_km: f32, length_
     var panel = 0.0;
     for (var i = 0u; i < COLUMN_NODES; i++) {
         let g = gauss_legendre_node(COLUMN_NODES, i);
-        panel += g.y * curved_column_factor(k, r0, w_branch_sq, far_radius,
+        panel += g.y * curved_column_factor(k_r0, w_branch_sq, k_far_radius,
                                             half_width + half_width * g.x);
     }
     var integral = panel * half_width;
@@ -66,7 +66,7 @@ fn curved_column_km(k: f32, sphere_radius_km: f32, start_height_km: f32, length_
         var graded_panel = 0.0;
         for (var i = 0u; i < graded; i++) {
             let g = gauss_legendre_node(graded, i);
-            graded_panel += g.y * curved_column_factor(k, r0, w_branch_sq, far_radius,
+            graded_panel += g.y * curved_column_factor(k_r0, w_branch_sq, k_far_radius,
                                                        mid + half * g.x);
         }
         integral += graded_panel * half;

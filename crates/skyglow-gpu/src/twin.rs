@@ -323,13 +323,13 @@ pub fn flat_column_km(k: f32, start_height_km: f32, length_km: f32, cos_zenith: 
     (-k * start_height_km).exp() * length_km * one_minus_exp_ratio(k * length_km * cos_zenith)
 }
 
-/// The integrand of [`curved_column_km`] in w (core: its `factor` closure): e^{−w²} · 2w (r0 +
-/// Δr) / √((w² + w_c²)/k · (Δr + r0 (1 + sin ζ))), with Δr = w²/k, given w_c² and r0 (1 + sin ζ).
+/// The integrand of [`curved_column_km`] in w (core: its `factor` closure, with k multiplied
+/// through): e^{−w²} · 2w (k r0 + w²) / √((w² + w_c²) (w² + k r0 (1 + sin ζ))), given k r0, w_c²
+/// and k r0 (1 + sin ζ).
 #[inline]
-pub fn curved_column_factor(k: f32, r0: f32, w_branch_sq: f32, far_radius: f32, w: f32) -> f32 {
+pub fn curved_column_factor(k_r0: f32, w_branch_sq: f32, k_far_radius: f32, w: f32) -> f32 {
     let y = w * w;
-    let dr = y / k;
-    (-y).exp() * 2.0 * w * (r0 + dr) / ((y + w_branch_sq) / k * (dr + far_radius)).sqrt()
+    (-y).exp() * 2.0 * w * (k_r0 + y) / ((y + w_branch_sq) * (y + k_far_radius)).sqrt()
 }
 
 /// Twin of `extinction::curved_column_km`: the column integrated over height, by the substitution
@@ -359,7 +359,7 @@ pub fn curved_column_km(
     let w_end = (k * rise).min(max_efolds).sqrt();
     // w_c² = k r0 (1 − sin ζ), without cancellation.
     let w_branch_sq = k * r0 * mu * mu / (1.0 + sin_zeta);
-    let far_radius = r0 * (1.0 + sin_zeta);
+    let (k_r0, k_far_radius) = (k * r0, k * r0 * (1.0 + sin_zeta));
     let w_branch = w_branch_sq.sqrt();
     let single = w_branch >= 0.5 * w_end || w_branch < 1.0e-10 * w_end;
     // The first panel: the whole range, or [0, 2 w_c].
@@ -368,7 +368,7 @@ pub fn curved_column_km(
     let mut panel = 0.0f32;
     for i in 0..nodes {
         let [x, wt] = gauss_legendre_node(nodes, i);
-        panel += wt * curved_column_factor(k, r0, w_branch_sq, far_radius, half + half * x);
+        panel += wt * curved_column_factor(k_r0, w_branch_sq, k_far_radius, half + half * x);
     }
     let mut integral = panel * half;
     // The graded panels (none when `single`: then first_end = w_end).
@@ -381,7 +381,7 @@ pub fn curved_column_km(
         let mut panel = 0.0f32;
         for i in 0..graded {
             let [x, wt] = gauss_legendre_node(graded, i);
-            panel += wt * curved_column_factor(k, r0, w_branch_sq, far_radius, mid + half * x);
+            panel += wt * curved_column_factor(k_r0, w_branch_sq, k_far_radius, mid + half * x);
         }
         integral += panel * half;
         lower = upper;
