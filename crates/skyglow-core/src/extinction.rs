@@ -99,7 +99,9 @@ pub fn curved_column_km(
         return (-k * h0).exp() * gl.integrate(0.0, w_end, factor) / k;
     }
     let graded = GaussLegendre::of_order(rule.nodes.div_ceil(2));
-    let mut integral = gl.integrate(0.0, 2.0 * w_branch, factor);
+    // The first panel is a one-panel column of its own (its branch points W/2 away).
+    let first = GaussLegendre::of_order(one_panel_nodes(2.0 * w_branch, w_branch).min(rule.nodes));
+    let mut integral = first.integrate(0.0, 2.0 * w_branch, factor);
     let mut lower = 2.0 * w_branch;
     while lower < w_end {
         let upper = (4.0 * lower).min(w_end);
