@@ -139,8 +139,6 @@ impl Disk {
         let evaluations = Cell::new(0u64);
         let worst_inner = Cell::new(0.0f64);
         let inner_tol = 0.25 * rel_tol;
-        let line_tol_share = 0.25;
-        let _ = line_tol_share;
         let result = integrate_adaptive(&outer.breakpoints, 0.5 * rel_tol, 0.0, 2000, |t| {
             let (alpha, dalpha, rho1, rho2) = self.chord(outer.outside, t);
             if dalpha == 0.0 || rho2 <= rho1 {
