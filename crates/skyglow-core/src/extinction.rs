@@ -68,17 +68,11 @@ pub fn curved_column_km(
     if length_km <= 0.0 {
         return 0.0;
     }
-    let r = sphere_radius_km;
     let h0 = start_height_km;
-    let r0 = r + h0;
+    let r0 = sphere_radius_km + h0;
     let mu = cos_zenith.clamp(0.0, 1.0);
     let sin_zeta = (1.0 - mu * mu).sqrt();
-    // Height gained over the path, without cancellation.
-    let q2 = r0 * r0 + length_km * length_km + 2.0 * length_km * r0 * mu;
-    let rise = (length_km * length_km + 2.0 * length_km * r0 * mu) / (q2.sqrt() + r0);
-    let w_end = (k * rise).min(rule.max_efolds).sqrt();
-    // w_c² = k r0 (1 − sin ζ), written without cancellation.
-    let w_branch_sq = k * r0 * mu * mu / (1.0 + sin_zeta);
+    let (w_end, w_branch_sq) = column_range(k, r0, length_km, mu, rule.max_efolds);
     // The factor below with k multiplied through (k r0 + y over √((y + w_c²)(y + k r0 (1 + sin ζ))),
     // the same value): no division by k at each node.
     let (k_r0, k_far_radius) = (k * r0, k * r0 * (1.0 + sin_zeta));
@@ -86,15 +80,17 @@ pub fn curved_column_km(
         let y = w * w;
         (-y).exp() * 2.0 * w * (k_r0 + y) / ((y + w_branch_sq) * (y + k_far_radius)).sqrt()
     };
-    let gl = GaussLegendre::of_order(rule.nodes);
     let w_branch = w_branch_sq.sqrt();
-    // Far from the range (a path that climbs) or too close to 0 to matter (its share of the
-    // column is about w_c / W): one panel.
-    if w_branch < 1e-10 * w_end {
-        return (-k * h0).exp() * gl.integrate(0.0, w_end, factor) / k;
-    }
-    if w_branch >= 0.5 * w_end {
-        let nodes = one_panel_nodes(w_end, w_branch).min(rule.nodes);
+    // Too close to 0 to matter (its share of the column is about w_c / W): one panel of the
+    // rule; far from the range (a path that climbs): one panel of the points it needs.
+    let one_panel = if w_branch < 1e-10 * w_end {
+        Some(rule.nodes)
+    } else if w_branch >= 0.5 * w_end {
+        Some(one_panel_nodes(w_end, w_branch).min(rule.nodes))
+    } else {
+        None
+    };
+    if let Some(nodes) = one_panel {
         let gl = GaussLegendre::of_order(nodes);
         return (-k * h0).exp() * gl.integrate(0.0, w_end, factor) / k;
     }
@@ -109,6 +105,17 @@ pub fn curved_column_km(
         lower = upper;
     }
     (-k * h0).exp() * integral / k
+}
+
+/// The range W of a curved column in w (√ of the e-folds climbed, at most √`max_efolds`) and its
+/// branch point's w_c² = k r0 (1 − sin ζ), for a path of `length_km` from radius r0 at cos ζ = μ.
+fn column_range(k: f64, r0: f64, length_km: f64, mu: f64, max_efolds: f64) -> (f64, f64) {
+    let l = length_km;
+    // Height gained over the path, without cancellation.
+    let rise = (l * l + 2.0 * l * r0 * mu) / ((r0 * r0 + l * l + 2.0 * l * r0 * mu).sqrt() + r0);
+    // w_c² written without cancellation.
+    let w_branch_sq = k * r0 * mu * mu / (1.0 + (1.0 - mu * mu).sqrt());
+    ((k * rise).min(max_efolds).sqrt(), w_branch_sq)
 }
 
 /// Gauss–Legendre points that hold a one-panel curved column (branch points at ±i w_c with
@@ -230,11 +237,9 @@ mod tests {
                         let got = curved_column_km(k, 6371.0, h0, l, mu, ColumnRule::REFERENCE);
                         let rel = (got - want).abs() / want;
                         assert!(rel < 1e-11, "k={k} h0={h0} mu={mu} L={l}: {rel:.1e}");
-                        let r0 = 6371.0 + h0;
-                        let rise = (l * l + 2.0 * l * r0 * mu)
-                            / ((r0 * r0 + l * l + 2.0 * l * r0 * mu).sqrt() + r0);
-                        let w_end = (k * rise).min(36.0).sqrt();
-                        let w_branch = (k * r0 * mu * mu / (1.0 + (1.0 - mu * mu).sqrt())).sqrt();
+                        let (w_end, w_branch_sq) =
+                            column_range(k, 6371.0 + h0, l, mu, ColumnRule::REFERENCE.max_efolds);
+                        let w_branch = w_branch_sq.sqrt();
                         if w_branch >= 0.5 * w_end {
                             classes.insert(one_panel_nodes(w_end, w_branch), ());
                         }
