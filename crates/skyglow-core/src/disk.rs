@@ -139,23 +139,34 @@ impl Disk {
         let evaluations = Cell::new(0u64);
         let worst_inner = Cell::new(0.0f64);
         let inner_tol = 0.25 * rel_tol;
-        let result = integrate_adaptive(&outer.breakpoints, 0.5 * rel_tol, 0.0, 2000, |t| {
+        // Piece k of the outer variable is [k, k + 1] of s, through the clustering map of the
+        // fixed rule (`clustered_point`): the peaks at the pieces' ends (log |α − β| at the
+        // ground track, ρ log ρ at the observer) become smooth in s, which the panels need
+        // far fewer bisections to resolve (at the horizon inside a disk, where the elements under
+        // the ground track have no floor to stop at, they would need tens of millions of
+        // evaluations otherwise).
+        let pieces = &outer.breakpoints;
+        let unit_points: Vec<f64> = (0..pieces.len()).map(|k| k as f64).collect();
+        let result = integrate_adaptive(&unit_points, 0.5 * rel_tol, 0.0, 2000, |s| {
+            let k = (s.floor() as usize).min(pieces.len() - 2);
+            let (t, dt_ds) = clustered_point(pieces[k], pieces[k + 1], s - k as f64);
             let (alpha, dalpha, rho1, rho2) = self.chord(outer.outside, t);
-            if dalpha == 0.0 || rho2 <= rho1 {
+            if dalpha == 0.0 || rho2 <= rho1 || dt_ds == 0.0 {
                 return 0.0;
             }
-            let inner = integrate_adaptive(&[rho1, rho2], inner_tol, 0.0, 2000, |rho| {
+            let inner = integrate_adaptive(&[0.0, 1.0], inner_tol, 0.0, 2000, |v| {
+                let (rho, drho_dv) = clustered_point(rho1, rho2, v);
                 let p = point(rho, alpha);
                 evaluations.set(evaluations.get() + p.evaluations);
                 if p.value != 0.0 && p.error.is_finite() {
                     worst_inner.set(worst_inner.get().max(p.error / p.value.abs()));
                 }
-                p.value * rho
+                p.value * rho * drho_dv
             });
             if inner.value != 0.0 {
                 worst_inner.set(worst_inner.get().max(inner.error / inner.value.abs()));
             }
-            inner.value * dalpha
+            inner.value * dalpha * dt_ds
         });
         let norm = 1.0 / (PI * self.radius_km * self.radius_km);
         let value = result.value * norm;
@@ -205,12 +216,21 @@ impl Disk {
     }
 }
 
-/// ∫_a^b f with `rule` after the map x = a + (b − a)(3t² − 2t³), t ∈ [0, 1].
-fn clustered(rule: &GaussLegendre, a: f64, b: f64, f: &mut dyn FnMut(f64) -> f64) -> f64 {
+/// The map x = a + (b − a)(3t² − 2t³) of t ∈ [0, 1] onto [a, b], which clusters points at both
+/// ends: x and dx/dt.
+fn clustered_point(a: f64, b: f64, t: f64) -> (f64, f64) {
     let span = b - a;
+    (
+        a + span * t * t * (3.0 - 2.0 * t),
+        span * 6.0 * t * (1.0 - t),
+    )
+}
+
+/// ∫_a^b f with `rule` after the map of [`clustered_point`].
+fn clustered(rule: &GaussLegendre, a: f64, b: f64, f: &mut dyn FnMut(f64) -> f64) -> f64 {
     rule.integrate(0.0, 1.0, |t| {
-        let x = a + span * t * t * (3.0 - 2.0 * t);
-        f(x) * span * 6.0 * t * (1.0 - t)
+        let (x, dx_dt) = clustered_point(a, b, t);
+        f(x) * dx_dt
     })
 }
 

@@ -14,6 +14,16 @@ use crate::geometry::{Earth, ElementPosition, SightLine};
 /// never taken below 1 mm. Any real city is far larger; see docs/hard-cases.md.
 pub const MIN_MISS_DISTANCE_KM: f64 = 1.0e-6;
 
+/// The same floor for the elements of a disk city, 1 nm. A disk's integral over its elements is
+/// finite without any floor (model.md 12.7), but a floor changes it: at the horizon from the
+/// ground inside a disk the line of sight runs through the elements along its ground track, and
+/// the elements it passes within the floor (out to ρ ≈ √(4 R floor) on a curved Earth) lose
+/// about √floor of the sky: the 1 mm floor took 0.87 % off the hard scene's home town at the
+/// horizon (0.6 % at 1e-4° above it); 1 nm takes 9e-6 (that change shrinks like √floor: 2.8e-4
+/// at 1 μm). It stays far above the rounding of the miss distance (1e-16 of the element's
+/// distance).
+pub const DISK_ELEMENT_MIN_MISS_DISTANCE_KM: f64 = 1.0e-12;
+
 /// Which terms of the model are computed: effects as data. A term that is off costs nothing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Optics {
@@ -31,6 +41,10 @@ pub struct Optics {
     pub column_rule: ColumnRule,
     /// On a flat Earth, the height (km above the city's ground) where the atmosphere ends.
     pub flat_top_km: f64,
+    /// The floor under the line of sight's miss distance from the element, km:
+    /// [`MIN_MISS_DISTANCE_KM`] for a point city, [`DISK_ELEMENT_MIN_MISS_DISTANCE_KM`] for a
+    /// disk's elements.
+    pub min_miss_distance_km: f64,
 }
 
 impl Optics {
@@ -196,7 +210,7 @@ impl<'a> LineIntegrand<'a> {
     /// an element at `position`.
     pub fn new(optics: &'a Optics, zenith: f64, beta: f64, position: ElementPosition) -> Self {
         let mut line = SightLine::new(zenith, beta, position, optics.earth);
-        line.miss_distance_km = line.miss_distance_km.max(MIN_MISS_DISTANCE_KM);
+        line.miss_distance_km = line.miss_distance_km.max(optics.min_miss_distance_km);
         let end_km = match optics.earth {
             Earth::Flat if line.cos_zenith > 0.0 => {
                 ((optics.flat_top_km - line.observer_height_km) / line.cos_zenith)

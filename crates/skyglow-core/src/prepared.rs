@@ -7,7 +7,9 @@ use crate::disk::Disk;
 use crate::emission::Emission;
 use crate::extinction::ColumnRule;
 use crate::geometry::{Earth, ElementPosition};
-use crate::integrand::{LineIntegrand, Optics};
+use crate::integrand::{
+    DISK_ELEMENT_MIN_MISS_DISTANCE_KM, LineIntegrand, MIN_MISS_DISTANCE_KM, Optics,
+};
 use crate::methods::{LineContext, Method, line_integral};
 use crate::quadrature::Integral;
 use crate::scene::{City, CityOutput, Scene};
@@ -108,6 +110,11 @@ impl PreparedCity {
             earth,
             column_rule: ColumnRule::REFERENCE,
             flat_top_km: atmosphere.flat_earth_top_km,
+            min_miss_distance_km: if as_disk {
+                DISK_ELEMENT_MIN_MISS_DISTANCE_KM
+            } else {
+                MIN_MISS_DISTANCE_KM
+            },
         };
         PreparedCity {
             name: city.name.clone(),

@@ -3,8 +3,9 @@
 //! built from keeps its tolerance at the horizon itself.
 
 use rayon::prelude::*;
-use skyglow_core::methods::{FastParams, ReferenceParams};
+use skyglow_core::methods::FastParams;
 use skyglow_core::plan::Views;
+use skyglow_core::prepared::wrap_angle;
 use skyglow_core::scene::{City, Scene};
 use skyglow_core::tables::FastSky;
 use skyglow_core::{Direction, Method, RenderPlan, Sky};
@@ -58,8 +59,11 @@ fn a_disks_table_seen_from_inside_reaches_the_horizon_and_keeps_the_tolerance_th
 
 /// The direct disk rule (what a table is built from, and what the band below it evaluates) at the
 /// horizon and just above it, from inside a town and from beside one, against the nested adaptive
-/// reference: the elements under the ground track peak sharply there, and the rule must still keep
-/// every tolerance it is chosen for.
+/// disk integral: the elements under the ground track peak sharply there, and the rule must still
+/// keep every tolerance it is chosen for. The truth's elements come from the fast rule at 1e-4
+/// (which `hard_cases` holds to the reference's elements; at 1e-3 they change this truth by
+/// 5e-6): at the horizon from the ground inside a disk the reference's own elements, with no
+/// floor to stop at, cost it many minutes a direction.
 #[test]
 fn the_direct_disk_rule_keeps_its_tolerance_at_the_horizon_inside_and_beside_a_disk() {
     let towns = [
@@ -85,12 +89,24 @@ fn the_direct_disk_rule_keeps_its_tolerance_at_the_horizon_inside_and_beside_a_d
             cases.push((sky.clone(), dir));
         }
     }
-    let reference = Method::Reference(ReferenceParams { rel_tol: 1e-4 });
+    let exact_elements = Method::Fast(FastParams { tolerance: 1e-4 });
     let failures: Vec<String> = cases
         .par_iter()
         .flat_map(|(sky, dir)| {
             let city = &sky.cities[0];
-            let truth = city.integral(*dir, &reference).value;
+            let beta = wrap_angle(dir.azimuth_rad - city.azimuth_rad);
+            let element = |rho: f64, alpha: f64| {
+                city.element_integral(
+                    dir.zenith_rad,
+                    wrap_angle(beta - alpha),
+                    rho,
+                    &exact_elements,
+                )
+            };
+            let disk = city.disk().expect("a disk");
+            let truth = disk
+                .integrate_adaptive(beta, dir.zenith_rad, 1e-4, &element)
+                .value;
             [0.01, 1e-3]
                 .into_iter()
                 .filter_map(|tolerance| {
@@ -107,4 +123,37 @@ fn the_direct_disk_rule_keeps_its_tolerance_at_the_horizon_inside_and_beside_a_d
         })
         .collect();
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A disk's sky has a limit without any floor under the miss distance (model.md 12.7), and its
+/// elements' floor is far enough below it: at the horizon from the ground inside a town, where the
+/// line of sight runs through the elements along its ground track, the disk rule gives the same
+/// sky with the floor 1000x lower, while the point sources' 1 mm floor would take most of a
+/// percent off.
+#[test]
+fn a_disks_horizon_sky_from_inside_does_not_depend_on_its_elements_miss_distance_floor() {
+    let sky = inside_a_town();
+    let town = &sky.cities[0];
+    assert_eq!(
+        town.optics.min_miss_distance_km,
+        skyglow_core::integrand::DISK_ELEMENT_MIN_MISS_DISTANCE_KM
+    );
+    let method = Method::Fast(FastParams { tolerance: 1e-4 });
+    let horizon = Direction::from_degrees(90.0, town.azimuth_rad.to_degrees() + 20.0);
+    let with_floor = |floor_km: f64| {
+        let mut city = town.clone();
+        city.optics.min_miss_distance_km = floor_km;
+        city.integral(horizon, &method).value
+    };
+    let ours = with_floor(skyglow_core::integrand::DISK_ELEMENT_MIN_MISS_DISTANCE_KM);
+    let lower = with_floor(1e-3 * skyglow_core::integrand::DISK_ELEMENT_MIN_MISS_DISTANCE_KM);
+    let point_floor = with_floor(skyglow_core::integrand::MIN_MISS_DISTANCE_KM);
+    assert!(
+        (ours - lower).abs() < 3e-5 * lower,
+        "{ours} against {lower}"
+    );
+    assert!(
+        point_floor < (1.0 - 3e-3) * lower,
+        "{point_floor} against {lower}"
+    );
 }

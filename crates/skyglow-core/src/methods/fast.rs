@@ -67,10 +67,10 @@ impl FastParams {
     /// The rule over extended cities for this tolerance.
     pub fn disk_rule(&self) -> DiskRule {
         let t = self.tolerance.clamp(1e-9, 0.5);
-        // Measured from inside the hard scene's home town, at the horizon and 1e-4° above it,
-        // against the reference (with the ladder of pieces beside the ridge, disk::ridge_offsets):
-        // 16 × 6 −0.33 %, 16 × 10 −0.11 %, 16 × 12 −0.05 %, 24 × 16 −0.05 %. The radial rule
-        // limits it there (the elements next to the observer, under the ground track).
+        // Measured from inside the hard scene's home town at the horizon (β 0° and 170°), with
+        // the ladder of pieces beside the ridge (disk::ridge_offsets) and a disk's 1 nm
+        // miss-distance floor (DISK_ELEMENT_MIN_MISS_DISTANCE_KM), against the nested adaptive
+        // disk integral: 16 × 6 +2e-4, 16 × 12 −1.2e-4, 24 × 16 −1e-5.
         let (azimuth_nodes, radial_nodes) = if t >= 3e-3 {
             // Looser tolerances get no coarser rule: at 6x4 the hard scene's bench found 8 % at
             // tolerance 0.05 and 9 % at 0.1 low over the horizon inside a disk.
