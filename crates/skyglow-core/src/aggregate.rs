@@ -1325,6 +1325,24 @@ pub fn probe_sums(cities: &[PreparedCity], probes: &[Direction], method: &Method
     }
 }
 
+/// [`probe_values`] and [`probe_sums`] together: where the sums would look each town up anyway,
+/// they are the values' sums (each city's integral at each probe computed once, not twice; the
+/// plan's full probe of a scene with a disk around the observer is the most of its cost).
+pub fn probe_values_and_sums(
+    cities: &[PreparedCity],
+    probes: &[Direction],
+    method: &Method,
+) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let values = probe_values(cities, probes, method);
+    let groups = kernel_groups(cities, |_| true);
+    let sums = if groups.iter().all(|g| g.len() < PROBE_CONVOLUTION_MIN_TOWNS) {
+        values.iter().map(|v| v.iter().sum()).collect()
+    } else {
+        convolved_probe_sums(cities, &groups, probes, method)
+    };
+    (values, sums)
+}
+
 /// [`probe_sums`] with the towns of `groups` (see [`kernel_groups`]) convolved, whatever their
 /// number.
 pub fn convolved_probe_sums(

@@ -376,10 +376,10 @@ impl RenderPlan {
                 .collect()
         };
         let full_cities = variant(true, true, true);
-        let full = probe(&full_cities, &probes, &method);
         // Summed as the variants are (a group's towns by convolution), so that the change of a
         // variant is not that of the summation.
-        let full_sums = probe_sums(&full_cities, &probes, &method);
+        let (full, full_sums) =
+            crate::aggregate::probe_values_and_sums(&full_cities, &probes, &method);
         // A simplification the scene forces on is not probed (its estimate would go unused).
         let change = |ds: bool, curved: bool, disks: bool| {
             relative_change_of_sums(
