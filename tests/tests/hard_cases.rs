@@ -5,11 +5,12 @@
 use proptest::prelude::*;
 use rayon::prelude::*;
 use skyglow_core::methods::{FastParams, ReferenceParams};
+use skyglow_core::plan::Views;
 use skyglow_core::render::{
     CpuRenderer, Evaluator, PreparedRenderer, never_cancelled, no_progress,
 };
 use skyglow_core::scene::{City, EffectSetting, Scene};
-use skyglow_core::{Camera, Direction, Frame, Method};
+use skyglow_core::{Camera, Direction, Frame, Method, RenderPlan, Sky};
 use skyglow_tests::{literal_sky, luminance, replay};
 use std::sync::Arc;
 
@@ -433,10 +434,12 @@ fn assert_all_good(values: &[f64], what: &str) {
 
 #[test]
 fn whole_1024_images_of_hard_scenes_have_no_nan_inf_or_negative_pixel() {
-    // The fast tables render every pixel of the 1024×1024 image, as `skyglow render` does. The
-    // per-direction methods cost seconds (reference) to milliseconds (uniform) per pixel of the
-    // hard scene, whose observer stands inside a disk city, so they run on a sample of the same
-    // image: the horizon band densely, a grid elsewhere.
+    // The fast tables render every pixel of the 1024×1024 image under the scene's plan, as
+    // `skyglow render` does (the hard scene's 12 km metropolis 150 km away is then a point; as a
+    // disk its outline's direct zone was half this test's time). The per-direction methods cost
+    // seconds (reference) to milliseconds (uniform) per pixel of the hard scene, whose observer
+    // stands inside a disk city, so they run on a sample of the same image, of the literal sky
+    // (every disk a disk): the horizon band densely, a grid elsewhere.
     let mut scenes = vec![Scene::hard()];
     let mut murky = Scene::hard();
     murky.atmosphere.k = 5.0;
@@ -446,11 +449,9 @@ fn whole_1024_images_of_hard_scenes_have_no_nan_inf_or_negative_pixel() {
     let (w, h) = (1024usize, 1024usize);
     let camera = Camera::AllSky;
     for scene in &scenes {
-        let sky = Arc::new(literal_sky(scene));
-        let tables = CpuRenderer::new(Evaluator::new(
-            sky.clone(),
-            &Method::Fast(FastParams { tolerance: 0.01 }),
-        ));
+        let fast = Method::Fast(FastParams { tolerance: 0.01 });
+        let plan = RenderPlan::for_method(scene, &Views::of_camera(&camera, w, h), &fast);
+        let tables = CpuRenderer::new(Evaluator::new(Arc::new(Sky::prepare(scene, &plan)), &fast));
         let image = tables
             .render(&Frame::whole(camera, w, h), &no_progress, &never_cancelled)
             .expect("never cancelled")
@@ -461,6 +462,7 @@ fn whole_1024_images_of_hard_scenes_have_no_nan_inf_or_negative_pixel() {
             .map(|&v| f64::from(v))
             .collect();
         assert_all_good(&pixels, "fast tables");
+        let sky = literal_sky(scene);
         for (method, band_stride, grid) in [
             (Method::from_name("uniform").expect("uniform"), 64, 64),
             // The paper's sampler spends seconds a pixel inside the disk: a sparser sample
