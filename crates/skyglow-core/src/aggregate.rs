@@ -25,6 +25,7 @@
 //! interpolation); both are refined until each is within half the tolerance. The towns-scale
 //! benchmark (`skyglow bench --scale`) measures the whole against the reference.
 
+use crate::integrand::ObserverLeg;
 use crate::kernel_cache::{self, CacheUse, RingValues};
 use crate::methods::Method;
 use crate::sky::{Direction, PreparedCity, wrap_angle};
@@ -347,8 +348,11 @@ impl Kernel {
             resolution.grid_step.to_bits(),
             (elevation_warp, azimuth_warp),
         );
+        // Each row's observer leg serves every ring built (made only if a ring is to be built).
+        let legs = std::sync::OnceLock::new();
         let (rings, usage) = kernel_cache::rings(&description, first..=last, |j| {
-            kernel.build_ring(template, (j as f64 * step).exp(), method, evaluations)
+            let legs = legs.get_or_init(|| kernel.row_legs(template));
+            kernel.build_ring(template, (j as f64 * step).exp(), method, legs, evaluations)
         });
         kernel.rings = rings
             .into_iter()
@@ -371,28 +375,51 @@ impl Kernel {
         method: &Method,
         evaluations: &AtomicU64,
     ) -> f64 {
-        // Past the zenith (the ghost row above it) is the other side of the sky.
-        let dir = if elevation > FRAC_PI_2 {
-            Direction {
-                zenith_rad: (elevation - FRAC_PI_2).min(FRAC_PI_2),
-                azimuth_rad: beta + PI,
-            }
-        } else {
-            Direction {
-                zenith_rad: (FRAC_PI_2 - elevation).max(0.0),
-                azimuth_rad: beta,
-            }
-        };
+        Self::direct_along(
+            unit,
+            distance_km,
+            elevation,
+            beta,
+            method,
+            None,
+            evaluations,
+        )
+    }
+
+    /// [`Kernel::direct`] with the observer's columns from `leg` (the unit city's at this
+    /// elevation's zenith angle, see [`kernel_direction`]).
+    fn direct_along(
+        unit: &PreparedCity,
+        distance_km: f64,
+        elevation: f64,
+        beta: f64,
+        method: &Method,
+        leg: Option<&ObserverLeg>,
+        evaluations: &AtomicU64,
+    ) -> f64 {
+        let dir = kernel_direction(elevation, beta);
         // A point city's integral is its centre element's (PreparedCity::integral), here at the
         // ring's distance rather than the unit city's own.
-        let r = unit.element_integral(
+        let r = unit.element_integral_along(
             dir.zenith_rad,
             wrap_angle(dir.azimuth_rad),
             distance_km,
             method,
+            leg,
         );
         evaluations.fetch_add(r.evaluations, Ordering::Relaxed);
         r.value.max(0.0)
+    }
+
+    /// The unit city's observer leg at each row's zenith angle (`None` on a flat Earth).
+    fn row_legs(&self, template: &PreparedCity) -> Vec<Option<ObserverLeg>> {
+        (0..self.rows)
+            .into_par_iter()
+            .map(|row| {
+                let zenith = kernel_direction(self.row_elevation(row), 0.0).zenith_rad;
+                template.observer_leg(zenith)
+            })
+            .collect()
     }
 
     fn build_ring(
@@ -400,6 +427,7 @@ impl Kernel {
         template: &PreparedCity,
         distance_km: f64,
         method: &Method,
+        legs: &[Option<ObserverLeg>],
         evaluations: &AtomicU64,
     ) -> RingValues {
         let (rows, columns) = (self.rows, self.columns);
@@ -409,7 +437,16 @@ impl Kernel {
                 let (row, column) = (k / columns, k % columns);
                 let elevation = self.row_elevation(row);
                 let beta = self.azimuth_warp.inverse(column as f64 * self.step_azimuth);
-                Self::direct(template, distance_km, elevation, beta, method, evaluations)
+                let leg = legs[row].as_ref();
+                Self::direct_along(
+                    template,
+                    distance_km,
+                    elevation,
+                    beta,
+                    method,
+                    leg,
+                    evaluations,
+                )
             })
             .collect();
         let open_row = (1..rows)
@@ -1631,5 +1668,21 @@ impl BandWindow {
     /// The towns' light beyond the window at an elevation's row stencil and `azimuth`, cd km⁻².
     fn value(&self, rows: &([usize; 4], [f64; 4]), azimuth: f64, floor: f64) -> f64 {
         rows_value(&self.rows, rows, azimuth, floor)
+    }
+}
+
+/// The direction of a kernel node at elevation `elevation` (past π/2 for the ghost row above the
+/// zenith, which is the other side of the sky) and relative azimuth `beta`.
+fn kernel_direction(elevation: f64, beta: f64) -> Direction {
+    if elevation > FRAC_PI_2 {
+        Direction {
+            zenith_rad: (elevation - FRAC_PI_2).min(FRAC_PI_2),
+            azimuth_rad: beta + PI,
+        }
+    } else {
+        Direction {
+            zenith_rad: (FRAC_PI_2 - elevation).max(0.0),
+            azimuth_rad: beta,
+        }
     }
 }

@@ -107,7 +107,13 @@ impl Optics {
     /// The point at distance u along `line` as every wavelength sees it (see [`PathPoint`]), or
     /// `None` where F(u) = 0 at every wavelength (before the start, past the end, no emission).
     #[inline]
-    fn path_point(&self, line: &SightLine, end_km: f64, u: f64) -> Option<PathPoint> {
+    fn path_point(
+        &self,
+        line: &SightLine,
+        end_km: f64,
+        leg: Option<&ObserverLeg>,
+        u: f64,
+    ) -> Option<PathPoint> {
         if !line.visible || u < line.start_km || u > end_km {
             return None;
         }
@@ -117,7 +123,7 @@ impl Optics {
             return None;
         }
         let (m_xq, a_xq) = self.columns(0.0, p.s_km, p.cos_psi);
-        let (m_qo, a_qo) = self.columns(line.observer_height_km, u, line.cos_zenith);
+        let (m_qo, a_qo) = self.observer_columns(line, leg, u);
         let c = &self.coefficients;
         let aerosols = c.aerosol_scattering_per_km > 0.0;
         Some(PathPoint {
@@ -137,6 +143,16 @@ impl Optics {
                 None
             },
         })
+    }
+
+    /// The columns of the leg from the point at `u` along `line` back to the observer: from
+    /// `leg` where one was made for this line's zenith angle and observer, else computed.
+    #[inline]
+    fn observer_columns(&self, line: &SightLine, leg: Option<&ObserverLeg>, u: f64) -> (f64, f64) {
+        match leg {
+            Some(leg) => leg.columns(u),
+            None => self.columns(line.observer_height_km, u, line.cos_zenith),
+        }
     }
 
     /// F at `point` with the coefficients `c` (this city's at one wavelength).
@@ -203,6 +219,9 @@ pub struct LineIntegrand<'a> {
     pub line: SightLine,
     /// Where the line of sight leaves the atmosphere, km (infinite on a curved Earth).
     pub end_km: f64,
+    /// The observer's leg of this line of sight, shared with the other elements seen along it
+    /// (`None`: computed at each point).
+    pub observer_leg: Option<&'a ObserverLeg>,
 }
 
 impl<'a> LineIntegrand<'a> {
@@ -222,7 +241,16 @@ impl<'a> LineIntegrand<'a> {
             optics,
             line,
             end_km,
+            observer_leg: None,
         }
+    }
+
+    /// This integrand with the observer's columns taken from `leg` (made by [`ObserverLeg::new`]
+    /// for the same optics, zenith angle and observer height; `None` computes them).
+    pub fn with_observer_leg(mut self, leg: Option<&'a ObserverLeg>) -> Self {
+        debug_assert!(leg.is_none_or(|l| l.is_for(&self.line)));
+        self.observer_leg = leg;
+        self
     }
 
     /// F(u) = I(ψ)/s² · EF_XQ · EF_QO · DS · [β_m(h) P_R(ω) + β_a(h) f(ω)], in cd km⁻³, so that
@@ -230,7 +258,7 @@ impl<'a> LineIntegrand<'a> {
     #[inline]
     pub fn value(&self, u: f64) -> f64 {
         self.optics
-            .path_point(&self.line, self.end_km, u)
+            .path_point(&self.line, self.end_km, self.observer_leg, u)
             .map_or(0.0, |p| self.optics.value_at(&p, &self.optics.coefficients))
     }
 
@@ -239,7 +267,7 @@ impl<'a> LineIntegrand<'a> {
     /// geometry and the columns are computed once for all of them.
     #[inline]
     pub fn values(&self, u: f64, lanes: &[Coefficients], out: &mut [f64]) {
-        match self.optics.path_point(&self.line, self.end_km, u) {
+        match (self.optics).path_point(&self.line, self.end_km, self.observer_leg, u) {
             Some(p) => {
                 for (o, c) in out.iter_mut().zip(lanes) {
                     *o = self.optics.value_at(&p, c);
@@ -277,7 +305,7 @@ impl<'a> LineIntegrand<'a> {
         let o = self.optics;
         let s = &o.coefficients;
         let h = line.height_km(upper_km);
-        let (m_qo, a_qo) = o.columns(line.observer_height_km, upper_km, line.cos_zenith);
+        let (m_qo, a_qo) = o.observer_columns(line, self.observer_leg, upper_km);
         let omega = line
             .miss_distance_km
             .atan2(line.closest_approach_km - upper_km);
@@ -353,6 +381,175 @@ impl<'a> LineIntegrand<'a> {
     }
 }
 
+/// The molecular and aerosol columns of the observer's leg Q→O of one line of sight, as functions
+/// of the distance u along it, on a curved Earth: one Chebyshev series a panel of u.
+///
+/// Why: that leg depends on the observer's height above the elements' ground and the zenith angle
+/// only, not on the element, so every element of a disk seen along one line of sight, and every
+/// element of a kernel row, has the same one. Computed at each point it was half of every
+/// evaluation's columns (two curved columns of the four, the most of an evaluation's time); a
+/// panel's series is a few dozen multiplications. The columns are analytic in u (their
+/// derivative is the density at height h(u), with branch points a sphere's radius away), so a
+/// series of degree [`ObserverLeg::DEGREE`] holds them to [`ObserverLeg::TOLERANCE`] relative on
+/// panels that are halved until it does; beyond the height where the curved column stops
+/// (`ColumnRule::max_efolds`) they are constant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObserverLeg {
+    /// cos z and the observer's height A (km) it was made for.
+    cos_zenith: f64,
+    observer_height_km: f64,
+    /// The panels' lower ends in u, km, increasing (the first is 0).
+    panel_starts_km: Vec<f64>,
+    /// Each panel's upper end, km.
+    panel_ends_km: Vec<f64>,
+    /// Each panel's Chebyshev coefficients, molecular then aerosol.
+    coefficients: Vec<[[f64; ObserverLeg::DEGREE + 1]; 2]>,
+    /// Where the columns stop changing, km, and their values from there on.
+    saturated_from_km: f64,
+    saturated: (f64, f64),
+}
+
+impl ObserverLeg {
+    /// The degree of each panel's series.
+    pub const DEGREE: usize = 16;
+    /// A panel is accepted when its last two coefficients are below this fraction of its
+    /// largest column (the curved column itself is accurate to about 1e-12, which is the floor
+    /// of what a series of its values can show).
+    pub const TOLERANCE: f64 = 1e-11;
+    /// Panels are not halved below this length, km.
+    const MIN_PANEL_KM: f64 = 1e-6;
+
+    /// The leg of lines of sight at `zenith` (radians) from an observer `observer_height_km`
+    /// above the elements' ground of `optics`; `None` on a flat Earth (there the columns are one
+    /// closed form each, cheaper than a series).
+    pub fn new(optics: &Optics, observer_height_km: f64, zenith: f64) -> Option<ObserverLeg> {
+        let Earth::Curved { sphere_radius_km } = optics.earth else {
+            return None;
+        };
+        let cos_zenith = zenith.cos();
+        let columns = |u: f64| optics.columns(observer_height_km, u, cos_zenith);
+        let saturated_from_km = Self::saturation_km(
+            optics,
+            sphere_radius_km + observer_height_km,
+            cos_zenith.clamp(0.0, 1.0),
+        );
+        let mut leg = ObserverLeg {
+            cos_zenith,
+            observer_height_km,
+            panel_starts_km: Vec::new(),
+            panel_ends_km: Vec::new(),
+            coefficients: Vec::new(),
+            saturated_from_km,
+            saturated: columns(saturated_from_km),
+        };
+        // First panels growing geometrically from 1 km (or the whole range, if shorter); each is
+        // halved until its series converges.
+        let mut lower = 0.0;
+        let mut upper = saturated_from_km.min(1.0);
+        while lower < saturated_from_km {
+            leg.fit(&columns, lower, upper);
+            lower = upper;
+            upper = (2.0 * upper).min(saturated_from_km);
+        }
+        Some(leg)
+    }
+
+    /// Where the curved columns from radius `r0` at cos ζ = `mu` stop changing: the molecules'
+    /// (the gentler scale) `max_efolds` e-folds up, km along the line.
+    fn saturation_km(optics: &Optics, r0: f64, mu: f64) -> f64 {
+        let c = &optics.coefficients;
+        let scale = c.molecular_scale_per_km.min(if optics.has_aerosols() {
+            c.aerosol_scale_per_km
+        } else {
+            f64::INFINITY
+        });
+        let rise = optics.column_rule.max_efolds / scale;
+        // u with |O + u v| − r0 = rise: u² + 2 u r0 μ − (rise² + 2 rise r0) = 0, its positive root
+        // written without cancellation.
+        let q = rise * rise + 2.0 * rise * r0;
+        q / (r0 * mu + (r0 * r0 * mu * mu + q).sqrt())
+    }
+
+    /// Fits [lower, upper], halving it until its series converges.
+    fn fit(&mut self, columns: &impl Fn(f64) -> (f64, f64), lower: f64, upper: f64) {
+        const N: usize = ObserverLeg::DEGREE + 1;
+        let (mid, half) = (0.5 * (upper + lower), 0.5 * (upper - lower));
+        // The columns at the Chebyshev points of the first kind, molecular then aerosol.
+        let mut values = [[0.0; N]; 2];
+        let [molecular, aerosol] = &mut values;
+        for (j, (m, a)) in molecular.iter_mut().zip(aerosol.iter_mut()).enumerate() {
+            let x = (std::f64::consts::PI * (j as f64 + 0.5) / N as f64).cos();
+            (*m, *a) = columns(mid + half * x);
+        }
+        let mut coefficients = [[0.0; N]; 2];
+        for (c, v) in coefficients.iter_mut().zip(&values) {
+            for (k, ck) in c.iter_mut().enumerate() {
+                let sum: f64 = (0..N)
+                    .map(|j| {
+                        v[j] * (std::f64::consts::PI * k as f64 * (j as f64 + 0.5) / N as f64).cos()
+                    })
+                    .sum();
+                *ck = 2.0 * sum / N as f64;
+            }
+            c[0] *= 0.5;
+        }
+        let converged = coefficients.iter().zip(&values).all(|(c, v)| {
+            let largest = v.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+            c[N - 1].abs() + c[N - 2].abs() <= Self::TOLERANCE * largest
+        });
+        if converged || upper - lower <= Self::MIN_PANEL_KM {
+            self.panel_starts_km.push(lower);
+            self.panel_ends_km.push(upper);
+            self.coefficients.push(coefficients);
+        } else {
+            self.fit(columns, lower, mid);
+            self.fit(columns, mid, upper);
+        }
+    }
+
+    /// Whether this leg was made for `line`'s zenith angle and observer.
+    pub fn is_for(&self, line: &SightLine) -> bool {
+        self.cos_zenith == line.cos_zenith && self.observer_height_km == line.observer_height_km
+    }
+
+    /// The panels of the series (their number: what a leg costs to make and to search).
+    pub fn panels(&self) -> usize {
+        self.panel_starts_km.len()
+    }
+
+    /// The molecular and aerosol columns (km) from distance `u` (km) along the line back to the
+    /// observer.
+    #[inline]
+    pub fn columns(&self, u: f64) -> (f64, f64) {
+        if u >= self.saturated_from_km {
+            return self.saturated;
+        }
+        if u <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let i = self
+            .panel_starts_km
+            .partition_point(|&start| start <= u)
+            .saturating_sub(1);
+        let (lower, upper) = (self.panel_starts_km[i], self.panel_ends_km[i]);
+        let x = (2.0 * u - lower - upper) / (upper - lower);
+        let [m, a] = &self.coefficients[i];
+        (clenshaw(m, x), clenshaw(a, x))
+    }
+}
+
+/// Σ c_k T_k(x) by Clenshaw's recurrence.
+#[inline]
+fn clenshaw(c: &[f64], x: f64) -> f64 {
+    let (mut b1, mut b2) = (0.0, 0.0);
+    for &ck in c.iter().skip(1).rev() {
+        let b0 = 2.0 * x * b1 - b2 + ck;
+        b2 = b1;
+        b1 = b0;
+    }
+    x * b1 - b2 + c[0]
+}
+
 /// What the line integrators need of an integrand along a line of sight. The model's integrand is
 /// [`LineIntegrand`]; tests implement it for closed-form integrands to check the integrators.
 pub trait LineFunction {
@@ -396,5 +593,60 @@ impl LineFunction for LineIntegrand<'_> {
     }
     fn tail_bound(&self, upper_km: f64) -> f64 {
         LineIntegrand::tail_bound(self, upper_km)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::prepared::{Effects, PreparedCity};
+    use crate::scene::Scene;
+
+    #[test]
+    fn the_observer_leg_series_reproduces_the_observer_columns() {
+        let effects = Effects {
+            aerosol_scattering: true,
+            double_scattering: true,
+            earth_curvature: true,
+        };
+        let mut scene = Scene::hard();
+        for k in [0.0, 1.0, 5.0] {
+            scene.atmosphere.k = k;
+            // The ridge town stands 0.4 km above the observer: the leg starts below its ground.
+            for city in [&scene.cities[0], &scene.cities[3]] {
+                let c = PreparedCity::new(&scene, city, effects, true);
+                for zenith_deg in [0.0, 30.0, 70.0, 85.0, 89.0, 89.9, 89.999, 90.0, 95.0] {
+                    let zenith = f64::to_radians(zenith_deg);
+                    let leg = c.observer_leg(zenith).expect("a curved Earth");
+                    let exact = |u: f64| c.optics.columns(c.observer_height_km, u, zenith.cos());
+                    let whole = exact(1e5);
+                    for i in 0..=90 {
+                        let u = 1e-5 * 10f64.powf(i as f64 / 10.0);
+                        let (m, a) = leg.columns(u);
+                        let (m0, a0) = exact(u);
+                        // Optical depths are coefficient × column: what counts is the error
+                        // against the whole leg's column (and at short range against the column).
+                        let ok = |got: f64, want: f64, whole: f64| {
+                            (got - want).abs() <= 1e-10 * whole.min(1e3 * want) + 1e-300
+                        };
+                        assert!(
+                            ok(m, m0, whole.0) && ok(a, a0, whole.1),
+                            "K {k}, z {zenith_deg}, u {u}: ({m}, {a}) against ({m0}, {a0})"
+                        );
+                    }
+                }
+            }
+        }
+        // A flat Earth has closed-form columns and no leg.
+        let flat = Scene::default();
+        let c = PreparedCity::new(
+            &flat,
+            &flat.cities[0],
+            Effects {
+                earth_curvature: false,
+                ..effects
+            },
+            false,
+        );
+        assert!(c.observer_leg(1.0).is_none());
     }
 }

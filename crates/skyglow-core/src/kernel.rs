@@ -12,6 +12,7 @@
 //! The table's self-check compares the result with the direct disk rule.
 
 use crate::disk::Disk;
+use crate::integrand::ObserverLeg;
 use crate::methods::Method;
 use crate::quadrature::Integral;
 use crate::sky::{PreparedCity, wrap_angle};
@@ -35,6 +36,8 @@ pub struct ElementKernel<'a> {
     city: &'a PreparedCity,
     method: &'a Method,
     zenith: f64,
+    /// The observer's leg at `zenith`, shared by every element integrated here.
+    observer_leg: Option<ObserverLeg>,
     rho_lo_km: f64,
     rho_hi_km: f64,
     step_ln_rho: f64,
@@ -83,6 +86,7 @@ impl<'a> ElementKernel<'a> {
             city,
             method,
             zenith,
+            observer_leg: city.observer_leg(zenith),
             rho_lo_km,
             rho_hi_km,
             step_ln_rho,
@@ -118,8 +122,13 @@ impl<'a> ElementKernel<'a> {
 
     /// The element's line integral, integrated directly.
     fn direct(&self, rho_km: f64, b: f64) -> Integral {
-        self.city
-            .element_integral(self.zenith, b, rho_km, self.method)
+        (self.city).element_integral_along(
+            self.zenith,
+            b,
+            rho_km,
+            self.method,
+            self.observer_leg.as_ref(),
+        )
     }
 
     /// The line integral of the element at `rho_km` and relative azimuth `b` (radians), and the

@@ -8,7 +8,7 @@ use crate::emission::Emission;
 use crate::extinction::ColumnRule;
 use crate::geometry::{Earth, ElementPosition};
 use crate::integrand::{
-    DISK_ELEMENT_MIN_MISS_DISTANCE_KM, LineIntegrand, MIN_MISS_DISTANCE_KM, Optics,
+    DISK_ELEMENT_MIN_MISS_DISTANCE_KM, LineIntegrand, MIN_MISS_DISTANCE_KM, ObserverLeg, Optics,
 };
 use crate::methods::{LineContext, Method, line_integral};
 use crate::quadrature::Integral;
@@ -141,16 +141,29 @@ impl PreparedCity {
         }
         let zenith = dir.zenith_rad;
         let beta = wrap_angle(dir.azimuth_rad - self.azimuth_rad);
-        let element = |rho: f64, alpha: f64| {
-            self.element_integral(zenith, wrap_angle(beta - alpha), rho, method)
-        };
         match self.disk() {
-            None => element(self.distance_km, 0.0),
-            Some(disk) => match method {
-                Method::Reference(p) => disk.integrate_adaptive(beta, zenith, p.rel_tol, &element),
-                other => disk.integrate_fixed(beta, zenith, other.disk_rule(), &element),
-            },
+            None => self.element_integral(zenith, beta, self.distance_km, method),
+            Some(disk) => {
+                // Every element is seen along the same line of sight: one observer's leg.
+                let leg = self.observer_leg(zenith);
+                let element = |rho: f64, alpha: f64| {
+                    let beta_element = wrap_angle(beta - alpha);
+                    self.element_integral_along(zenith, beta_element, rho, method, leg.as_ref())
+                };
+                match method {
+                    Method::Reference(p) => {
+                        disk.integrate_adaptive(beta, zenith, p.rel_tol, &element)
+                    }
+                    other => disk.integrate_fixed(beta, zenith, other.disk_rule(), &element),
+                }
+            }
         }
+    }
+
+    /// The observer's leg of this city's lines of sight at `zenith` (radians), for the many
+    /// elements seen along one ([`ObserverLeg`]); `None` on a flat Earth.
+    pub fn observer_leg(&self, zenith: f64) -> Option<ObserverLeg> {
+        ObserverLeg::new(&self.optics, self.observer_height_km, zenith)
     }
 
     /// [`PreparedCity::integral`] at several wavelengths at once, into `out`: `lanes[n]` are
@@ -218,11 +231,25 @@ impl PreparedCity {
         rho_km: f64,
         method: &Method,
     ) -> Integral {
+        self.element_integral_along(zenith, beta_element, rho_km, method, None)
+    }
+
+    /// [`PreparedCity::element_integral`] with the observer's columns from `leg` (this city's
+    /// [`PreparedCity::observer_leg`] at `zenith`).
+    pub fn element_integral_along(
+        &self,
+        zenith: f64,
+        beta_element: f64,
+        rho_km: f64,
+        method: &Method,
+        leg: Option<&ObserverLeg>,
+    ) -> Integral {
         let position = ElementPosition {
             distance_km: rho_km,
             observer_height_km: self.observer_height_km,
         };
-        let integrand = LineIntegrand::new(&self.optics, zenith, beta_element, position);
+        let integrand =
+            LineIntegrand::new(&self.optics, zenith, beta_element, position).with_observer_leg(leg);
         let context = LineContext {
             zenith,
             beta: beta_element,
