@@ -142,7 +142,9 @@ impl PreparedCity {
         let zenith = dir.zenith_rad;
         let beta = wrap_angle(dir.azimuth_rad - self.azimuth_rad);
         match self.disk() {
-            None => self.element_integral(zenith, beta, self.distance_km, method),
+            // The centre element at relative azimuth 0, wrapped again as a disk's elements are
+            // (wrap_angle moves an angle by an ulp; `integral_lanes` relies on these bits).
+            None => self.element_integral(zenith, wrap_angle(beta - 0.0), self.distance_km, method),
             Some(disk) => {
                 // Every element is seen along the same line of sight: one observer's leg.
                 let leg = self.observer_leg(zenith);
