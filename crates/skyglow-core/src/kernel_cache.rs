@@ -127,6 +127,8 @@ fn model_fingerprint() -> u64 {
             include_str!("extinction.rs"),
             include_str!("geometry.rs"),
             include_str!("integrand.rs"),
+            // A city's optics and its element integral (the floor, the observer's leg).
+            include_str!("prepared.rs"),
             include_str!("quadrature.rs"),
             include_str!("sky.rs"),
             include_str!("methods/mod.rs"),
