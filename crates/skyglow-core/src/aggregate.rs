@@ -1355,11 +1355,17 @@ const PROBE_CONVOLUTION_MIN_TOWNS: usize = 20_000;
 /// directly.
 pub fn probe_sums(cities: &[PreparedCity], probes: &[Direction], method: &Method) -> Vec<f64> {
     let groups = kernel_groups(cities, |_| true);
-    if groups.iter().all(|g| g.len() < PROBE_CONVOLUTION_MIN_TOWNS) {
+    if sums_are_lookups(&groups) {
         map_probes(cities, probes, method, |values| values.iter().sum())
     } else {
         convolved_probe_sums(cities, &groups, probes, method)
     }
+}
+
+/// Whether [`probe_sums`] looks each town of `groups` up (no group has
+/// [`PROBE_CONVOLUTION_MIN_TOWNS`]) rather than convolving them.
+fn sums_are_lookups(groups: &[Vec<usize>]) -> bool {
+    groups.iter().all(|g| g.len() < PROBE_CONVOLUTION_MIN_TOWNS)
 }
 
 /// [`probe_values`] and [`probe_sums`] together: where the sums would look each town up anyway,
@@ -1372,7 +1378,7 @@ pub fn probe_values_and_sums(
 ) -> (Vec<Vec<f64>>, Vec<f64>) {
     let values = probe_values(cities, probes, method);
     let groups = kernel_groups(cities, |_| true);
-    let sums = if groups.iter().all(|g| g.len() < PROBE_CONVOLUTION_MIN_TOWNS) {
+    let sums = if sums_are_lookups(&groups) {
         values.iter().map(|v| v.iter().sum()).collect()
     } else {
         convolved_probe_sums(cities, &groups, probes, method)

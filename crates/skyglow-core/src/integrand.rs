@@ -398,10 +398,9 @@ pub struct ObserverLeg {
     /// cos z and the observer's height A (km) it was made for.
     cos_zenith: f64,
     observer_height_km: f64,
-    /// The panels' lower ends in u, km, increasing (the first is 0).
+    /// The panels' lower ends in u, km, increasing (the first is 0); each ends where the next
+    /// starts, the last at `saturated_from_km`.
     panel_starts_km: Vec<f64>,
-    /// Each panel's upper end, km.
-    panel_ends_km: Vec<f64>,
     /// Each panel's Chebyshev coefficients, molecular then aerosol.
     coefficients: Vec<[[f64; ObserverLeg::DEGREE + 1]; 2]>,
     /// Where the columns stop changing, km, and their values from there on.
@@ -437,7 +436,6 @@ impl ObserverLeg {
             cos_zenith,
             observer_height_km,
             panel_starts_km: Vec::new(),
-            panel_ends_km: Vec::new(),
             coefficients: Vec::new(),
             saturated_from_km,
             saturated: columns(saturated_from_km),
@@ -499,7 +497,6 @@ impl ObserverLeg {
         });
         if converged || upper - lower <= Self::MIN_PANEL_KM {
             self.panel_starts_km.push(lower);
-            self.panel_ends_km.push(upper);
             self.coefficients.push(coefficients);
         } else {
             self.fit(columns, lower, mid);
@@ -531,7 +528,8 @@ impl ObserverLeg {
             .panel_starts_km
             .partition_point(|&start| start <= u)
             .saturating_sub(1);
-        let (lower, upper) = (self.panel_starts_km[i], self.panel_ends_km[i]);
+        let lower = self.panel_starts_km[i];
+        let upper = (self.panel_starts_km.get(i + 1)).map_or(self.saturated_from_km, |&next| next);
         let x = (2.0 * u - lower - upper) / (upper - lower);
         let [m, a] = &self.coefficients[i];
         (clenshaw(m, x), clenshaw(a, x))
