@@ -1,0 +1,40 @@
+//! Time one 512x512 all-sky frame of `fast` at 1 % for n of the benchmark's random towns
+//! (`Scene::random_towns(n, 1)`, default a million): the plan, then the fields and the frame.
+//! `skyglow bench --scale` stops at 100,000 towns, where its reference comparison still fits in
+//! minutes; this is the #13 target's million, without the comparison.
+//!
+//!     cargo run --release -p skyglow-core --example million_towns -- [N]
+//!
+//! `SKYGLOW_CACHE_DIR=off` builds every kernel afresh (a first run); run it under
+//! `/usr/bin/time -v` for the peak memory.
+
+use skyglow_core::plan::Views;
+use skyglow_core::render::no_progress;
+use skyglow_core::{Camera, Method, RenderPlan, Scene, Sky, render};
+use std::time::Instant;
+
+fn main() {
+    let towns: usize = match std::env::args().nth(1) {
+        Some(n) => n.parse().expect("N: a number of towns"),
+        None => 1_000_000,
+    };
+    let (width, height) = (512, 512);
+    let start = Instant::now();
+    let scene = Scene::random_towns(towns, 1);
+    let method = Method::from_name("fast").expect("the fast method");
+    let views = Views::of_camera(&Camera::AllSky, width, height);
+    let plan = RenderPlan::for_method(&scene, &views, &method);
+    let planned_s = start.elapsed().as_secs_f64();
+    let sky = Sky::prepare(&scene, &plan);
+    let simulated = sky.simulated.iter().filter(|&&s| s).count();
+    let frame_start = Instant::now();
+    let rendered = render(&sky, &Camera::AllSky, width, height, &method, &no_progress);
+    let frame_s = frame_start.elapsed().as_secs_f64();
+    println!(
+        "{towns} towns ({simulated} simulated), {}x{} all-sky: scene and plan {planned_s:.1} s, \
+         fields and frame {frame_s:.1} s, {:.1} s in all",
+        rendered.image.width,
+        rendered.image.height,
+        start.elapsed().as_secs_f64()
+    );
+}
