@@ -119,6 +119,16 @@ const BAND_ROWS_FROM_KM: f64 = 10.0;
 /// 512x512) and costs a second field's checks (about 0.5 s at 1 %). Measured with the split from
 /// 20 towns on: 100 random towns took 1.40 s a frame against 0.74 s as one field.
 const BAND_ROWS_MIN_TOWNS: usize = 2_000;
+/// A per-town field that misses its tolerance is built again without its towns nearer than
+/// this (km), then twice this, up to [`NEAREST_LEFT_OUT_UP_TO_KM`]; those towns get tables. Why:
+/// the kernel's nearest rings are the hardest (a town a few tens of metres away lights the whole
+/// sky), and one such town fails the field of all the others. Measured on 10,000 towns
+/// area-uniform within 30 km of the observer at 1 %: the 1,190 towns within 10 km missed as a
+/// field (1.7e-2) and all got tables (95 s to plan and tabulate); without the 4 nearer than
+/// 0.3 km the field kept it (7.6e-3).
+const NEAREST_LEFT_OUT_FROM_KM: f64 = 0.25;
+/// The farthest cut of [`NEAREST_LEFT_OUT_FROM_KM`], km.
+const NEAREST_LEFT_OUT_UP_TO_KM: f64 = 2.0;
 /// Members drawn at each check point to estimate the kernel's error there.
 const KERNEL_SAMPLES: usize = 16;
 /// Each refinement divides the kernel's steps by this.
@@ -618,7 +628,8 @@ pub enum BandRule {
 /// [`BAND_ROWS_FROM_KM`] on as a [`BandRule::Rows`] field, the nearer ones as a
 /// [`BandRule::PerTown`] field. Where the far field misses its tolerance the split moves out;
 /// where fewer towns than the near ones, or fewer than [`BAND_ROWS_MIN_TOWNS`], are left beyond
-/// it, the whole group is one per-town field.
+/// it, the whole group is one per-town field. Where a per-town field misses its tolerance its
+/// nearest towns are left to tables of their own ([`per_town_field`]).
 pub fn town_fields(
     cities: &[PreparedCity],
     mut members: Vec<usize>,
@@ -632,7 +643,7 @@ pub fn town_fields(
         let near = members.partition_point(|&i| distance(i) < split_km);
         let far = members.len() - near;
         if far < BAND_ROWS_MIN_TOWNS || far < near {
-            return vec![TownField::build(cities, members, tolerance, method)];
+            return vec![per_town_field(cities, members, tolerance, method)];
         }
         let beyond = members[near..].to_vec();
         let rows = TownField::build_with_band(cities, beyond, tolerance, method, BandRule::Rows);
@@ -640,12 +651,39 @@ pub fn town_fields(
             let mut fields = vec![rows];
             if near > 0 {
                 members.truncate(near);
-                fields.push(TownField::build(cities, members, tolerance, method));
+                fields.push(per_town_field(cities, members, tolerance, method));
             }
             return fields;
         }
         split_km *= 2.0;
     }
+}
+
+/// A [`BandRule::PerTown`] field of `members` (sorted by distance); where it misses its tolerance,
+/// again without the towns nearer than [`NEAREST_LEFT_OUT_FROM_KM`], then twice that, up to
+/// [`NEAREST_LEFT_OUT_UP_TO_KM`], until it keeps it (the towns left out are not members: they get
+/// tables). The last field is returned if none keeps it (then every member gets a table).
+fn per_town_field(
+    cities: &[PreparedCity],
+    members: Vec<usize>,
+    tolerance: f64,
+    method: &Method,
+) -> TownField {
+    let mut field = TownField::build(cities, members.clone(), tolerance, method);
+    let mut cut_km = NEAREST_LEFT_OUT_FROM_KM;
+    let mut left_out = 0;
+    while field.estimated_error > tolerance && cut_km <= NEAREST_LEFT_OUT_UP_TO_KM {
+        let first = members.partition_point(|&i| cities[i].distance_km < cut_km);
+        if members.len() - first < AGGREGATE_MIN_CITIES {
+            break;
+        }
+        if first > left_out {
+            field = TownField::build(cities, members[first..].to_vec(), tolerance, method);
+            left_out = first;
+        }
+        cut_km *= 2.0;
+    }
+    field
 }
 
 /// One row of the field: ln(S + floor) on a periodic grid of azimuths from north.

@@ -452,3 +452,78 @@ fn the_plans_estimate_is_the_joint_change_of_its_culled_towns() {
     assert!(plan.estimated_error() < plan.tolerance);
     assert!(plan.method_tolerance() > (1.0 - PLAN_SHARE) * tolerance);
 }
+
+#[test]
+fn a_field_leaves_its_nearest_towns_to_tables_where_they_would_fail_it() {
+    // The observer among towns (1,200 within 10 km, at its own ground level), three of them
+    // within 200 m: with those the field misses the tolerance (its nearest rings light the whole
+    // sky); the field is built again without them, and they get tables.
+    let tolerance = 0.01;
+    let golden = 0.618_033_988_749_894_9_f64;
+    let spread = (0..1_200).map(|i| {
+        let k = i as f64 + 0.5;
+        let distance_km = 10.0 * (k / 1_200.0).sqrt();
+        (
+            distance_km.max(0.5),
+            std::f64::consts::TAU * (k * golden).fract(),
+            200.0 * 100f64.powf((k * 0.7549).fract()),
+        )
+    });
+    let nearest = [
+        (0.039, 1.6015, 20_000.0),
+        (0.108, 4.5306, 5_456.0),
+        (0.158, 2.0224, 15_183.0),
+    ];
+    let scene = Scene::of_towns(nearest.into_iter().chain(spread));
+    let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
+    let direct = Method::Fast(FastParams { tolerance });
+    let all: Vec<usize> = (0..scene.cities.len()).collect();
+    let whole = TownField::build(&sky.cities, all.clone(), tolerance, &direct);
+    assert!(
+        whole.estimated_error > tolerance,
+        "the case needs a field that misses with its nearest towns: {:.2e}",
+        whole.estimated_error
+    );
+    let fields = town_fields(&sky.cities, all, tolerance, &direct);
+    assert_eq!(fields.len(), 1);
+    let field = &fields[0];
+    assert!(
+        field.estimated_error <= tolerance,
+        "{:.2e}",
+        field.estimated_error
+    );
+    assert_eq!(
+        field.members.len(),
+        1_200,
+        "every town but the three nearest"
+    );
+    assert!(field.members.iter().all(|&i| i >= 3));
+    // The render's sky: the field and the three towns' tables, against every town's direct rule.
+    let tables = skyglow_core::tables::FastSky::build(&sky, &FastParams { tolerance });
+    assert_eq!(tables.tables().iter().flatten().count(), 3);
+    let mut directions = hard_directions(&scene, 40);
+    for &(_, azimuth, _) in &nearest {
+        let a = azimuth.to_degrees();
+        directions.extend(
+            [(90.0, a), (89.99, a + 0.1), (89.8, a), (80.0, a + 1.0)]
+                .map(|(z, a)| Direction::from_degrees(z, a)),
+        );
+    }
+    let floor = ERROR_FLOOR_CD_M2 / CD_M2_PER_CD_KM2;
+    for dir in directions {
+        let exact: f64 = sky
+            .cities
+            .iter()
+            .map(|c| c.integral(dir, &direct).value)
+            .sum();
+        let (got, _) = tables.luminance(dir);
+        let got = got / CD_M2_PER_CD_KM2;
+        assert!(got.is_finite() && got >= 0.0);
+        let error = (got - exact).abs() / exact.max(floor);
+        assert!(
+            error <= tolerance,
+            "{dir:?}: {got:.4e} against {exact:.4e} ({:.2} %)",
+            100.0 * error
+        );
+    }
+}
