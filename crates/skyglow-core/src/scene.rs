@@ -548,6 +548,9 @@ type Span = std::ops::Range<usize>;
 /// Walks the spanned TOML tree, converting and checking every value, and collecting problems.
 struct Reader<'s> {
     text: &'s str,
+    /// The byte offset of each newline in `text`, for [`Reader::line_of`] (counting them from the
+    /// start for each city's line made reading 20,000 cities take 14 s).
+    newlines: Vec<usize>,
     file: String,
     problems: Vec<Problem>,
     /// Where each [[city]] table is, for the problems found after reading.
@@ -599,6 +602,10 @@ impl<'s> Reader<'s> {
     fn new(text: &'s str, file: &str) -> Self {
         Reader {
             text,
+            newlines: (text.bytes().enumerate())
+                .filter(|&(_, b)| b == b'\n')
+                .map(|(i, _)| i)
+                .collect(),
             file: file.to_string(),
             problems: Vec::new(),
             city_spans: Vec::new(),
@@ -607,13 +614,10 @@ impl<'s> Reader<'s> {
         }
     }
 
+    /// The line (from 1) where `span` starts.
     fn line_of(&self, span: &Span) -> usize {
         let end = span.start.min(self.text.len());
-        self.text.as_bytes()[..end]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1
+        self.newlines.partition_point(|&i| i < end) + 1
     }
 
     fn problem(&mut self, span: &Span, key: &str, message: &str) {

@@ -344,3 +344,18 @@ fn a_lamp_file_is_read_relative_to_the_scene_and_checked_by_line() {
         p.message
     );
 }
+
+#[test]
+fn a_problem_in_the_last_of_many_cities_names_its_line() {
+    // 20,000 cities (5 lines each) and a misspelt key in the last: its line, found quickly (the
+    // lines were once counted from the start for every city).
+    let mut text = String::new();
+    for i in 0..20_000 {
+        text.push_str(&format!(
+            "[[city]]\nname = \"t{i}\"\neast_km = {}\nnorth_km = 2\npopulation = 10\n",
+            1 + i % 50
+        ));
+    }
+    text.push_str("[[city]]\nname = \"last\"\neast_km = 1\nnorth_km = 2\npopulaton = 10\n");
+    one_problem(&text, "city[20000].populaton", 100_005, "unknown key");
+}
