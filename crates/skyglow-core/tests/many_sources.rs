@@ -57,11 +57,7 @@ fn a_field_of_towns_keeps_its_tolerance_against_the_towns_direct_sum() {
         );
         let mut worst: f64 = 0.0;
         for dir in hard_directions(&scene, 60) {
-            let exact: f64 = sky
-                .cities
-                .iter()
-                .map(|c| c.integral(dir, &direct).value)
-                .sum();
+            let exact = direct_sum(&sky, dir, &direct);
             let (got, _) = field.luminance_integral(dir, &direct);
             assert!(got.is_finite() && got >= 0.0);
             let error = (got - exact).abs() / exact;
@@ -77,6 +73,14 @@ fn a_field_of_towns_keeps_its_tolerance_against_the_towns_direct_sum() {
             field.estimated_error, field.build_evaluations
         );
     }
+}
+
+/// The sum of every city's integral by `method` in `dir` (cd km⁻²): what a field is held to.
+fn direct_sum(sky: &Sky, dir: Direction, method: &Method) -> f64 {
+    sky.cities
+        .iter()
+        .map(|c| c.integral(dir, method).value)
+        .sum()
 }
 
 /// Every pair of an elevation and an azimuth (degrees).
@@ -132,11 +136,7 @@ fn a_lone_cluster_of_towns_keeps_its_tolerance_all_round() {
         for azimuth_deg in [60.0, 63.0, 90.0, 150.0, 240.0] {
             for elevation_deg in [0.05, 0.15, 0.5, 2.0, 10.0, 45.0] {
                 let dir = Direction::from_degrees(90.0 - elevation_deg, azimuth_deg);
-                let exact: f64 = sky
-                    .cities
-                    .iter()
-                    .map(|c| c.integral(dir, &direct).value)
-                    .sum();
+                let exact = direct_sum(&sky, dir, &direct);
                 let (got, _) = field.luminance_integral(dir, &direct);
                 assert!(got.is_finite() && got >= 0.0);
                 let error = (got - exact).abs() / exact.max(floor);
@@ -337,9 +337,7 @@ fn a_large_fields_band_window_keeps_the_tolerance_where_towns_pass_from_it_to_it
     let worst = directions
         .par_iter()
         .map(|&dir| {
-            let exact: f64 = (sky.cities.iter())
-                .map(|c| c.integral(dir, &direct).value)
-                .sum();
+            let exact = direct_sum(&sky, dir, &direct);
             let (got, _) = field.luminance_integral(dir, &direct);
             assert!(got.is_finite() && got >= 0.0);
             let error = (got - exact).abs() / exact.max(floor);
@@ -396,11 +394,7 @@ fn far_towns_take_the_horizon_band_from_their_fields_rows_within_the_tolerance()
     let worst = directions
         .par_iter()
         .map(|&dir| {
-            let exact: f64 = sky
-                .cities
-                .iter()
-                .map(|c| c.integral(dir, &direct).value)
-                .sum();
+            let exact = direct_sum(&sky, dir, &direct);
             let (rows, rows_evaluations) = fields[0].luminance_integral(dir, &direct);
             assert_eq!(
                 rows_evaluations, 0,
@@ -511,11 +505,7 @@ fn a_field_leaves_its_nearest_towns_to_tables_where_they_would_fail_it() {
     }
     let floor = ERROR_FLOOR_CD_M2 / CD_M2_PER_CD_KM2;
     for dir in directions {
-        let exact: f64 = sky
-            .cities
-            .iter()
-            .map(|c| c.integral(dir, &direct).value)
-            .sum();
+        let exact = direct_sum(&sky, dir, &direct);
         let (got, _) = tables.luminance(dir);
         let got = got / CD_M2_PER_CD_KM2;
         assert!(got.is_finite() && got >= 0.0);
