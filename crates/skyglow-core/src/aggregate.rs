@@ -1434,12 +1434,12 @@ pub fn convolved_probe_sums(
 ) -> Vec<f64> {
     let mut in_kernel = vec![false; cities.len()];
     groups.iter().flatten().for_each(|&i| in_kernel[i] = true);
-    let mut sums: Vec<f64> = probes
-        .par_iter()
-        .map(|&dir| {
-            (cities.iter().zip(&in_kernel))
-                .filter(|(_, k)| !**k)
-                .map(|(c, _)| c.integral(dir, method).value.max(0.0))
+    let disks = disk_probe_values(cities, probes, method);
+    let mut sums: Vec<f64> = (probes.par_iter().enumerate())
+        .map(|(p, &dir)| {
+            (cities.iter().zip(&in_kernel).zip(&disks))
+                .filter(|((_, k), _)| !**k)
+                .map(|((c, _), disk)| direct_probe_value(c, disk, p, dir, method))
                 .sum()
         })
         .collect();
@@ -1536,6 +1536,7 @@ fn map_probes<T: Send>(
             .push(p);
     }
     let groups: Vec<Vec<usize>> = by_azimuth.into_values().collect();
+    let disks = &disk_probe_values(cities, probes, method);
     let (kernels, in_kernel, reduce) = (&kernels, &in_kernel, &reduce);
     let mut reduced: Vec<(usize, T)> = groups
         .par_iter()
@@ -1553,12 +1554,12 @@ fn map_probes<T: Send>(
                 .par_iter()
                 .map(move |&p| {
                     let dir = probes[p];
-                    let mut values: Vec<f64> = (cities.iter().zip(in_kernel))
-                        .map(|(c, &k)| {
+                    let mut values: Vec<f64> = (cities.iter().zip(in_kernel).zip(disks))
+                        .map(|((c, &k), disk)| {
                             if k {
                                 0.0
                             } else {
-                                c.integral(dir, method).value.max(0.0)
+                                direct_probe_value(c, disk, p, dir, method)
                             }
                         })
                         .collect();
@@ -1579,6 +1580,36 @@ fn map_probes<T: Send>(
         .collect();
     reduced.sort_by_key(|r| r.0);
     reduced.into_iter().map(|r| r.1).collect()
+}
+
+/// Each disk city's integral at every probe ([`crate::kernel::disk_probe_values`]: from one element
+/// kernel per zenith angle), `None` for a point city.
+fn disk_probe_values(
+    cities: &[PreparedCity],
+    probes: &[Direction],
+    method: &Method,
+) -> Vec<Option<Vec<f64>>> {
+    (cities.iter())
+        .map(|c| {
+            (c.disk_radius_km.is_some())
+                .then(|| crate::kernel::disk_probe_values(c, probes, method))
+        })
+        .collect()
+}
+
+/// A city's integral at probe `p` (direction `dir`) where no shared kernel holds it: a disk's from
+/// its [`disk_probe_values`], a point's directly.
+fn direct_probe_value(
+    city: &PreparedCity,
+    disk: &Option<Vec<f64>>,
+    p: usize,
+    dir: Direction,
+    method: &Method,
+) -> f64 {
+    match disk {
+        Some(values) => values[p],
+        None => city.integral(dir, method).value.max(0.0),
+    }
 }
 
 /// A periodic row of samples (over 2π) interpolated at `phi` by Catmull-Rom.

@@ -15,8 +15,9 @@ use crate::disk::Disk;
 use crate::integrand::ObserverLeg;
 use crate::methods::Method;
 use crate::quadrature::Integral;
-use crate::sky::{PreparedCity, wrap_angle};
+use crate::sky::{Direction, PreparedCity, wrap_angle};
 use crate::tables::{Warp, catmull_rom};
+use rayon::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// The nearest tabulated element, as a fraction of the disk radius: closer elements (only the
@@ -192,6 +193,69 @@ impl<'a> ElementKernel<'a> {
     }
 }
 
+/// The grid step of the plan's element kernels (see [`disk_probe_values`]) at a probe tolerance of
+/// 1 %, in ln ρ and in w(b); finer at smaller tolerances as the cube root (Catmull-Rom's order).
+/// Measured on the four disks of Kitt Peak's site (Tucson, Phoenix, Mesa, Nogales; 70 to 171 km,
+/// 15 to 40 radii) at the plan's 690 probes, against the direct disk rule (relative, floored at
+/// 1e-6 of the disk's brightest probe): at most 1.9e-4 at 0.1, 3.0e-3 at 0.2, 4.1e-2 at 0.4; at
+/// 0.1 the probes cost 7 to 11 times less than integrated directly (one thread).
+const PROBE_STEP_AT_ONE_PERCENT: f64 = 0.1;
+
+/// Probes at one zenith angle share an element kernel only where there are at least this many of
+/// them: a kernel costs about as many line integrals as two or three disk integrals.
+const PROBE_KERNEL_MIN_DIRECTIONS: usize = 4;
+
+/// A disk city's integral (cd km⁻²) at each of `probes`, with the `fast` method's disk rule: the
+/// probes of one zenith angle (the plan's hemisphere has a dozen or more each) from one element
+/// kernel, the others directly. A disk integral is hundreds of line integrals, and the plan probes
+/// each disk at about a hundred directions in three variants: integrated directly, the four disks
+/// of a real site (Kitt Peak) took most of its plan's 95 s.
+pub fn disk_probe_values(city: &PreparedCity, probes: &[Direction], method: &Method) -> Vec<f64> {
+    let mut values = vec![0.0; probes.len()];
+    let Some(disk) = city.disk() else {
+        for (v, &dir) in values.iter_mut().zip(probes) {
+            *v = city.integral(dir, method).value.max(0.0);
+        }
+        return values;
+    };
+    let mut by_zenith: std::collections::BTreeMap<u64, Vec<usize>> = Default::default();
+    for (p, dir) in probes.iter().enumerate() {
+        if dir.is_above_horizon() {
+            by_zenith
+                .entry(dir.zenith_rad.to_bits())
+                .or_default()
+                .push(p);
+        }
+    }
+    let tolerance = match method {
+        Method::Fast(p) => p.tolerance,
+        _ => 0.01,
+    };
+    let step = PROBE_STEP_AT_ONE_PERCENT * (tolerance / 0.01).min(1.0).cbrt();
+    let by_zenith: Vec<(u64, Vec<usize>)> = by_zenith.into_iter().collect();
+    let rows: Vec<Vec<(usize, f64)>> = (by_zenith.par_iter())
+        .map(|(bits, at)| {
+            if at.len() < PROBE_KERNEL_MIN_DIRECTIONS {
+                return (at.iter())
+                    .map(|&p| (p, city.integral(probes[p], method).value.max(0.0)))
+                    .collect();
+            }
+            let (kernel, _) =
+                ElementKernel::build(city, &disk, f64::from_bits(*bits), step, method);
+            (at.iter())
+                .map(|&p| {
+                    let beta = wrap_angle(probes[p].azimuth_rad - city.azimuth_rad);
+                    (p, kernel.disk_integral(&disk, beta).value.max(0.0))
+                })
+                .collect()
+        })
+        .collect();
+    for (p, v) in rows.into_iter().flatten() {
+        values[p] = v;
+    }
+    values
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,18 +265,25 @@ mod tests {
 
     /// The disk integral from the kernel agrees with the direct disk rule, for an observer inside a
     /// town and for a town above the observer seen from outside, from the zenith to the horizon.
-    #[test]
-    fn the_kernel_disk_integral_matches_the_direct_disk_rule() {
+    /// A town around the observer and one above it seen from outside, every effect on.
+    fn disk_towns(more: Vec<City>) -> Sky {
+        let mut cities = vec![
+            City::point("home", 0.8, -0.6, 40_000.0).with_radius(3.0),
+            City::point("ridge", 40.0, -10.0, 60_000.0)
+                .with_radius(2.5)
+                .with_altitude(0.4),
+        ];
+        cities.extend(more);
         let scene = Scene {
-            cities: vec![
-                City::point("home", 0.8, -0.6, 40_000.0).with_radius(3.0),
-                City::point("ridge", 40.0, -10.0, 60_000.0)
-                    .with_radius(2.5)
-                    .with_altitude(0.4),
-            ],
+            cities,
             ..Scene::default()
         };
-        let sky = Sky::prepare(&scene, &crate::plan::RenderPlan::everything(&scene));
+        Sky::prepare(&scene, &crate::plan::RenderPlan::everything(&scene))
+    }
+
+    #[test]
+    fn the_kernel_disk_integral_matches_the_direct_disk_rule() {
+        let sky = disk_towns(Vec::new());
         let method = Method::Fast(FastParams { tolerance: 0.01 });
         for city in &sky.cities {
             let disk = city.disk().expect("a disk");
@@ -248,6 +319,55 @@ mod tests {
                         city.name,
                         from_kernel.value,
                         direct.value
+                    );
+                }
+            }
+        }
+    }
+
+    /// The plan's disk probes from element kernels agree with the direct disk rule at the
+    /// hemisphere's probe zenith angles, for an observer inside a town and for towns seen from
+    /// outside (one above the observer), at 1 % (and those outside at 0.1 %; measured: at most
+    /// 5.0e-5 and 3.9e-6, against the 1e-3 and 1e-4 held here).
+    #[test]
+    fn the_plans_disk_probes_match_the_direct_disk_rule() {
+        let sky = disk_towns(vec![
+            City::point("far", -120.0, 150.0, 900_000.0).with_radius(9.0),
+        ]);
+        for tolerance in [0.01, 1e-3] {
+            let method = Method::Fast(FastParams { tolerance });
+            let mut probes = Vec::new();
+            for zenith_deg in [0.0, 85.0, 89.9] {
+                for k in 0..6 {
+                    probes.push(Direction::from_degrees(zenith_deg, 15.0 + 60.0 * k as f64));
+                }
+                // Towards each town and just beside it, where its light peaks.
+                for city in &sky.cities {
+                    for offset_deg in [0.0, 0.7] {
+                        let azimuth = city.azimuth_rad.to_degrees() + offset_deg;
+                        probes.push(Direction::from_degrees(zenith_deg, azimuth));
+                    }
+                }
+            }
+            // From inside a disk the direct rule at 0.1 % costs most of a minute here.
+            let inside_too = tolerance >= 0.01;
+            for city in sky
+                .cities
+                .iter()
+                .filter(|c| inside_too || !c.holds_observer())
+            {
+                let from_kernels = disk_probe_values(city, &probes, &method);
+                let direct: Vec<f64> = (probes.iter())
+                    .map(|&dir| city.integral(dir, &method).value)
+                    .collect();
+                let brightest = direct.iter().copied().fold(0.0, f64::max);
+                for ((dir, k), d) in probes.iter().zip(&from_kernels).zip(&direct) {
+                    // Relative, floored at a millionth of the town's brightest probe.
+                    let error = (k - d).abs() / d.max(1e-6 * brightest);
+                    assert!(
+                        k.is_finite() && error < 0.1 * tolerance,
+                        "{} at {dir:?}, tolerance {tolerance}: {k:e} against {d:e} ({error:.1e})",
+                        city.name
                     );
                 }
             }

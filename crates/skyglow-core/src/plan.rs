@@ -286,7 +286,21 @@ fn forced(setting: EffectSetting, estimated_error: f64) -> Option<EffectDecision
     }
 }
 
-fn decide(setting: EffectSetting, estimated_error: f64, share: f64, what: &str) -> EffectDecision {
+/// An effect's estimated change of the sky: the largest over the probes, or, where a sample of
+/// them already shows that the effect is needed, the largest over the sample (a lower bound).
+#[derive(Debug, Clone, Copy)]
+struct Change {
+    relative: f64,
+    /// Whether `relative` is over a sample of the probes only.
+    sampled: bool,
+}
+
+/// The probes an effect is first tried at: every this-many-th of a plan's probes beyond this
+/// count (a real site's hemisphere has 3 per city besides its 96 grid probes).
+const EFFECT_SAMPLE_PROBES: usize = 96;
+
+fn decide(setting: EffectSetting, change: Change, share: f64, what: &str) -> EffectDecision {
+    let estimated_error = change.relative;
     if let Some(d) = forced(setting, estimated_error) {
         return d;
     }
@@ -302,13 +316,15 @@ fn decide(setting: EffectSetting, estimated_error: f64, share: f64, what: &str) 
             estimated_error,
         }
     } else {
+        let by = if change.sampled {
+            format!("{:.2} % or more", 100.0 * estimated_error)
+        } else {
+            format!("up to {:.2} %", 100.0 * estimated_error)
+        };
         EffectDecision {
             enabled: true,
             forced: false,
-            reason: format!(
-                "auto: on, {what} changes the sky by up to {:.2} % here",
-                100.0 * estimated_error
-            ),
+            reason: format!("auto: on, {what} changes the sky by {by} here"),
             estimated_error: 0.0,
         }
     }
@@ -365,14 +381,16 @@ impl RenderPlan {
         // Probe: everything on (with the aerosol decision), then one simplification at a time.
         let probes = views.probes(scene);
         let method = probe_method(tolerance);
+        let effects = |ds: bool, curved: bool| Effects {
+            aerosol_scattering: aerosol_scattering.enabled,
+            double_scattering: ds,
+            earth_curvature: curved,
+        };
         let variant = |ds: bool, curved: bool, disks: bool| -> Vec<PreparedCity> {
-            let effects = Effects {
-                aerosol_scattering: aerosol_scattering.enabled,
-                double_scattering: ds,
-                earth_curvature: curved,
-            };
             (scene.cities.par_iter())
-                .map(|c| PreparedCity::new(scene, c, effects, disks && c.radius_km > 0.0))
+                .map(|c| {
+                    PreparedCity::new(scene, c, effects(ds, curved), disks && c.radius_km > 0.0)
+                })
                 .collect()
         };
         let full_cities = variant(true, true, true);
@@ -381,26 +399,46 @@ impl RenderPlan {
         let (full, full_sums) =
             crate::aggregate::probe_values_and_sums(&full_cities, &probes, &method);
         // A simplification the scene forces on is not probed (its estimate would go unused).
-        let change = |ds: bool, curved: bool, disks: bool| {
-            relative_change_of_sums(
-                &full_sums,
-                &probe_sums(&variant(ds, curved, disks), &probes, &method),
-            )
+        let change = |setting: EffectSetting, ds: bool, curved: bool| {
+            if setting == EffectSetting::On {
+                return Change {
+                    relative: 0.0,
+                    sampled: false,
+                };
+            }
+            let cities = variant(ds, curved, true);
+            // An effect left to the plan is tried at a sample of the probes first: the largest
+            // change there is at most the largest over them all, so where it exceeds the share
+            // the effect is on whatever the other probes say (each variant integrates every city
+            // again: with 3 probes a city, most of a real site's plan).
+            let stride = probes.len().div_ceil(EFFECT_SAMPLE_PROBES);
+            if setting == EffectSetting::Auto && stride > 1 {
+                let sample: Vec<usize> = (0..probes.len()).step_by(stride).collect();
+                let directions: Vec<Direction> = sample.iter().map(|&p| probes[p]).collect();
+                let full_at: Vec<f64> = sample.iter().map(|&p| full_sums[p]).collect();
+                let relative =
+                    relative_change_of_sums(&full_at, &probe_sums(&cities, &directions, &method));
+                if relative > share {
+                    return Change {
+                        relative,
+                        sampled: true,
+                    };
+                }
+            }
+            Change {
+                relative: relative_change_of_sums(
+                    &full_sums,
+                    &probe_sums(&cities, &probes, &method),
+                ),
+                sampled: false,
+            }
         };
-        let ds_error = if fx.double_scattering == EffectSetting::On {
-            0.0
-        } else {
-            change(false, true, true)
-        };
-        let double_scattering = decide(fx.double_scattering, ds_error, share, "double scattering");
-        let flat_error = if fx.earth_curvature == EffectSetting::On {
-            0.0
-        } else {
-            change(true, false, true)
-        };
+        let ds_change = change(fx.double_scattering, false, true);
+        let double_scattering = decide(fx.double_scattering, ds_change, share, "double scattering");
+        let flat_change = change(fx.earth_curvature, true, false);
         let earth_curvature = decide(
             fx.earth_curvature,
-            flat_error,
+            flat_change,
             share,
             "the curvature of the Earth",
         );
@@ -413,7 +451,17 @@ impl RenderPlan {
         let points = if disks.is_empty() || fx.extended_cities == EffectSetting::On {
             &full
         } else {
-            disks_as_points = probe(&variant(true, true, false), &probes, &method);
+            // Only the disks change: their points' integrals replace theirs in the full probe.
+            let as_points: Vec<PreparedCity> = (disks.iter())
+                .map(|&i| PreparedCity::new(scene, &scene.cities[i], effects(true, true), false))
+                .collect();
+            let mut spliced = full.clone();
+            for (row, values) in spliced.iter_mut().zip(probe(&as_points, &probes, &method)) {
+                for (&i, value) in disks.iter().zip(values) {
+                    row[i] = value;
+                }
+            }
+            disks_as_points = spliced;
             &disks_as_points
         };
         let mut models: Vec<CityModel> = (0..n)
