@@ -1376,7 +1376,8 @@ pub fn probe_values(
     probes: &[Direction],
     method: &Method,
 ) -> Vec<Vec<f64>> {
-    map_probes(cities, probes, method, |values| values)
+    let groups = kernel_groups(cities, |_| true);
+    map_probes(cities, &groups, probes, method, |values| values)
 }
 
 /// [`probe_sums`] convolves a group's towns where some group has this many; else it looks each
@@ -1394,7 +1395,9 @@ const PROBE_CONVOLUTION_MIN_TOWNS: usize = 20_000;
 pub fn probe_sums(cities: &[PreparedCity], probes: &[Direction], method: &Method) -> Vec<f64> {
     let groups = kernel_groups(cities, |_| true);
     if sums_are_lookups(&groups) {
-        map_probes(cities, probes, method, |values| values.iter().sum())
+        map_probes(cities, &groups, probes, method, |values| {
+            values.iter().sum()
+        })
     } else {
         convolved_probe_sums(cities, &groups, probes, method)
     }
@@ -1414,8 +1417,8 @@ pub fn probe_values_and_sums(
     probes: &[Direction],
     method: &Method,
 ) -> (Vec<Vec<f64>>, Vec<f64>) {
-    let values = probe_values(cities, probes, method);
     let groups = kernel_groups(cities, |_| true);
+    let values = map_probes(cities, &groups, probes, method, |values| values);
     let sums = if sums_are_lookups(&groups) {
         values.iter().map(|v| v.iter().sum()).collect()
     } else {
@@ -1501,9 +1504,10 @@ fn probe_kernel(
 }
 
 /// `reduce` of each probe's [`probe_values`] row, in the probes' order, each row made and reduced
-/// on its own.
+/// on its own; `groups` are the cities' [`kernel_groups`].
 fn map_probes<T: Send>(
     cities: &[PreparedCity],
+    groups: &[Vec<usize>],
     probes: &[Direction],
     method: &Method,
     reduce: impl Fn(Vec<f64>) -> T + Sync,
@@ -1512,11 +1516,10 @@ fn map_probes<T: Send>(
     let evaluations = AtomicU64::new(0);
     // Each group's kernel and its towns: (scene index, output scale, azimuth, rings).
     type Town = (usize, f64, f64, [(usize, f64); 4]);
-    let kernels: Vec<(Vec<Town>, Kernel)> = kernel_groups(cities, |_| true)
-        .into_iter()
+    let kernels: Vec<(Vec<Town>, Kernel)> = (groups.iter())
         .map(|g| {
             g.iter().for_each(|&i| in_kernel[i] = true);
-            let (kernel, sources) = probe_kernel(cities, &g, method, &evaluations);
+            let (kernel, sources) = probe_kernel(cities, g, method, &evaluations);
             // A town's rings depend on its distance only: found once, not once a probe.
             let towns = (g.iter().zip(&sources))
                 .map(|(&i, &(scale, azimuth, distance))| {
@@ -1535,10 +1538,10 @@ fn map_probes<T: Send>(
             .or_default()
             .push(p);
     }
-    let groups: Vec<Vec<usize>> = by_azimuth.into_values().collect();
+    let azimuths: Vec<Vec<usize>> = by_azimuth.into_values().collect();
     let disks = &disk_probe_values(cities, probes, method);
     let (kernels, in_kernel, reduce) = (&kernels, &in_kernel, &reduce);
-    let mut reduced: Vec<(usize, T)> = groups
+    let mut reduced: Vec<(usize, T)> = azimuths
         .par_iter()
         .flat_map(|group| {
             let azimuth = probes[group[0]].azimuth_rad;
