@@ -21,9 +21,10 @@ pub const DEFAULT_SITE_RADIUS_KM: f64 = 300.0;
 /// falling about as (R/D)^1.5, so by about 0.16 % at 40 radii. Low over the horizon toward the
 /// city a point is a narrower, brighter peak than the disk (the plan measures up to 24 % there for
 /// a town at 34 radii, within a few degrees of its azimuth). The plan would weigh every city as a
-/// disk first, and a disk costs its probes about 18 s of CPU today against 0.1 s for a point:
-/// an hour for a site's 200 cities. Until the many-sources work makes disks cheap, the dataset's
-/// far cities are points and the near ones (Tucson and Phoenix from Kitt Peak) are left to the plan.
+/// disk first: a disk costs its probes 1 to 1.6 s of CPU (an element kernel per zenith angle; 10 to
+/// 15 s integrated directly) against 0.1 s for a point, five minutes for a site's 200 cities, and
+/// a disk's table costs the render more than a point's. So the dataset's far cities are points and
+/// the near ones (Tucson and Phoenix from Kitt Peak) are left to the plan.
 pub const POINT_BEYOND_RADII: f64 = 40.0;
 
 /// The largest radius accepted, km: a quarter of the way round the Earth is the scene's limit.
