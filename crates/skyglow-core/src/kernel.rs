@@ -263,8 +263,6 @@ mod tests {
     use crate::scene::{City, Scene};
     use crate::sky::{Direction, Sky};
 
-    /// The disk integral from the kernel agrees with the direct disk rule, for an observer inside a
-    /// town and for a town above the observer seen from outside, from the zenith to the horizon.
     /// A town around the observer and one above it seen from outside, every effect on.
     fn disk_towns(more: Vec<City>) -> Sky {
         let mut cities = vec![
@@ -281,6 +279,8 @@ mod tests {
         Sky::prepare(&scene, &crate::plan::RenderPlan::everything(&scene))
     }
 
+    /// The disk integral from the kernel agrees with the direct disk rule, for an observer inside a
+    /// town and for a town above the observer seen from outside, from the zenith to the horizon.
     #[test]
     fn the_kernel_disk_integral_matches_the_direct_disk_rule() {
         let sky = disk_towns(Vec::new());
