@@ -1447,27 +1447,23 @@ pub fn convolved_probe_sums(
         })
         .collect();
     // The probes above the horizon by elevation: one row a group's ring and elevation.
-    let mut by_elevation: std::collections::BTreeMap<u64, Vec<usize>> = Default::default();
-    for (p, dir) in probes.iter().enumerate() {
-        if dir.is_above_horizon() {
-            let elevation = FRAC_PI_2 - dir.zenith_rad;
-            by_elevation.entry(elevation.to_bits()).or_default().push(p);
-        }
-    }
+    let by_elevation = probes_by_angle(probes, |dir| {
+        dir.is_above_horizon().then_some(FRAC_PI_2 - dir.zenith_rad)
+    });
     let evaluations = AtomicU64::new(0);
     for group in groups {
         let (kernel, sources) = probe_kernel(cities, group, method, &evaluations);
         let per_ring = ring_sources(&kernel, &sources);
         let rows: Vec<(Vec<f64>, &Vec<usize>)> = (by_elevation.par_iter())
-            .map(|(bits, at)| {
-                let rows = kernel.row_stencil(f64::from_bits(*bits));
+            .map(|&(elevation, ref at)| {
+                let rows = kernel.row_stencil(elevation);
                 let columns = kernel.columns;
                 let row_ln = |ring: &RingValues, column: usize| {
                     (0..4)
                         .map(|r| rows.1[r] * ring.values[rows.0[r] * columns + column])
                         .sum()
                 };
-                let n = TownField::azimuth_samples(f64::from_bits(*bits), 1);
+                let n = TownField::azimuth_samples(elevation, 1);
                 (convolve_rings(&kernel, &per_ring, row_ln, n, None), at)
             })
             .collect();
@@ -1531,14 +1527,10 @@ fn map_probes<T: Send>(
         .collect();
     // Probes of one azimuth share each town's column stencil (the hemisphere's 96 probes have 12
     // azimuths): made once an azimuth, not once a probe.
-    let mut by_azimuth: std::collections::BTreeMap<u64, Vec<usize>> = Default::default();
-    for (p, dir) in probes.iter().enumerate() {
-        by_azimuth
-            .entry(dir.azimuth_rad.to_bits())
-            .or_default()
-            .push(p);
-    }
-    let azimuths: Vec<Vec<usize>> = by_azimuth.into_values().collect();
+    let azimuths: Vec<Vec<usize>> = (probes_by_angle(probes, |dir| Some(dir.azimuth_rad)))
+        .into_iter()
+        .map(|(_, at)| at)
+        .collect();
     let disks = &disk_probe_values(cities, probes, method);
     let (kernels, in_kernel, reduce) = (&kernels, &in_kernel, &reduce);
     let mut reduced: Vec<(usize, T)> = azimuths
@@ -1583,6 +1575,23 @@ fn map_probes<T: Send>(
         .collect();
     reduced.sort_by_key(|r| r.0);
     reduced.into_iter().map(|r| r.1).collect()
+}
+
+/// The indices of `probes` grouped by the exact value of `angle` (`None` leaves a probe out), in
+/// no particular order of the angle: the probes that share a row, a column or a kernel.
+pub(crate) fn probes_by_angle(
+    probes: &[Direction],
+    angle: impl Fn(&Direction) -> Option<f64>,
+) -> Vec<(f64, Vec<usize>)> {
+    let mut by_bits: std::collections::BTreeMap<u64, Vec<usize>> = Default::default();
+    for (p, dir) in probes.iter().enumerate() {
+        if let Some(a) = angle(dir) {
+            by_bits.entry(a.to_bits()).or_default().push(p);
+        }
+    }
+    (by_bits.into_iter())
+        .map(|(bits, at)| (f64::from_bits(bits), at))
+        .collect()
 }
 
 /// Each disk city's integral at every probe ([`crate::kernel::disk_probe_values`]: from one element

@@ -218,30 +218,22 @@ pub fn disk_probe_values(city: &PreparedCity, probes: &[Direction], method: &Met
         }
         return values;
     };
-    let mut by_zenith: std::collections::BTreeMap<u64, Vec<usize>> = Default::default();
-    for (p, dir) in probes.iter().enumerate() {
-        if dir.is_above_horizon() {
-            by_zenith
-                .entry(dir.zenith_rad.to_bits())
-                .or_default()
-                .push(p);
-        }
-    }
+    let by_zenith = crate::aggregate::probes_by_angle(probes, |dir| {
+        dir.is_above_horizon().then_some(dir.zenith_rad)
+    });
     let tolerance = match method {
         Method::Fast(p) => p.tolerance,
         _ => 0.01,
     };
     let step = PROBE_STEP_AT_ONE_PERCENT * (tolerance / 0.01).min(1.0).cbrt();
-    let by_zenith: Vec<(u64, Vec<usize>)> = by_zenith.into_iter().collect();
     let rows: Vec<Vec<(usize, f64)>> = (by_zenith.par_iter())
-        .map(|(bits, at)| {
+        .map(|&(zenith, ref at)| {
             if at.len() < PROBE_KERNEL_MIN_DIRECTIONS {
                 return (at.iter())
                     .map(|&p| (p, city.integral(probes[p], method).value.max(0.0)))
                     .collect();
             }
-            let (kernel, _) =
-                ElementKernel::build(city, &disk, f64::from_bits(*bits), step, method);
+            let (kernel, _) = ElementKernel::build(city, &disk, zenith, step, method);
             (at.iter())
                 .map(|&p| {
                     let beta = wrap_angle(probes[p].azimuth_rad - city.azimuth_rad);

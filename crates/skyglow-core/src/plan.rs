@@ -110,8 +110,9 @@ impl Views {
         }
     }
 
-    /// The directions of a camera image, sampled on a grid of at most 48 × 48, with the largest
-    /// zenith angle among all its pixel centres.
+    /// The directions of a camera image, sampled on a grid of at most 48 × 48 with the image's
+    /// rim and each column's lowest pixel, with the largest zenith angle among all its pixel
+    /// centres.
     pub fn of_camera(camera: &crate::camera::Camera, width: usize, height: usize) -> Self {
         let step_x = width.div_ceil(48).max(1);
         let step_y = height.div_ceil(48).max(1);
@@ -131,18 +132,25 @@ impl Views {
                 }
             }
         }
-        let max_zenith = (0..height)
-            .flat_map(|y| (0..width).map(move |x| (x, y)))
-            .filter_map(|(x, y)| camera.direction(x, y, width, height))
-            .map(|d| d.zenith_rad)
-            .fold(0.0, f64::max);
+        // Each column's lowest pixel: where the horizon crosses the image (a perspective camera
+        // pitched up by less than half its field of view), that edge is the view's nearest to the
+        // horizon, not the rim.
+        let lowest: Vec<Direction> = (0..width)
+            .filter_map(|x| {
+                (0..height)
+                    .filter_map(|y| camera.direction(x, y, width, height))
+                    .max_by(|a, b| a.zenith_rad.total_cmp(&b.zenith_rad))
+            })
+            .collect();
+        let max_zenith = lowest.iter().map(|d| d.zenith_rad).fold(0.0, f64::max);
+        directions.extend(lowest);
         match camera {
             crate::camera::Camera::AllSky | crate::camera::Camera::Panorama { .. } => {
                 Views::Hemisphere {
                     max_zenith_rad: max_zenith.min(FRAC_PI_2),
                 }
             }
-            _ => Views::Directions(directions),
+            _ => Views::Directions(on_zenith_rows(directions)),
         }
     }
 
@@ -176,6 +184,47 @@ impl Views {
             }
         }
     }
+}
+
+/// How many zenith angles a camera view's probes are moved onto (see [`on_zenith_rows`]).
+const CAMERA_PROBE_ROWS: usize = 24;
+
+/// The elevation scale of [`on_zenith_rows`]' warp: rows are even in asinh(e / this), about
+/// logarithmic below it, so that they crowd towards the horizon, where the sky changes fastest.
+const CAMERA_PROBE_ROW_SCALE_RAD: f64 = 0.017_453_292_5; // 1°
+
+/// `directions` (above the horizon) with each zenith angle moved to the nearest of
+/// [`CAMERA_PROBE_ROWS`] rows between their smallest and largest zenith angles, both kept exactly
+/// (the largest is the view's lowest pixel), each azimuth kept. A perspective camera's pixels
+/// have nearly all distinct zenith angles, and the plan's disks are probed from one element kernel
+/// per zenith angle ([`crate::kernel::disk_probe_values`]): on rows, the probes of `hard`'s
+/// 192x128 perspective view share 24 kernels a disk instead of a disk integral each. The probes
+/// still sample the view (moved by at most half a row), and its horizon edge exactly.
+fn on_zenith_rows(directions: Vec<Direction>) -> Vec<Direction> {
+    let warp = |zenith: f64| ((FRAC_PI_2 - zenith).max(0.0) / CAMERA_PROBE_ROW_SCALE_RAD).asinh();
+    let unwarp = |w: f64| FRAC_PI_2 - CAMERA_PROBE_ROW_SCALE_RAD * w.sinh();
+    let (least_zenith, greatest_zenith) = (directions.iter())
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), d| {
+            (lo.min(d.zenith_rad), hi.max(d.zenith_rad))
+        });
+    let (w_low, w_high) = (warp(greatest_zenith), warp(least_zenith));
+    let last = (CAMERA_PROBE_ROWS - 1) as f64;
+    if directions.is_empty() || w_high <= w_low {
+        return directions;
+    }
+    (directions.into_iter())
+        .map(|d| {
+            let row = ((warp(d.zenith_rad) - w_low) / (w_high - w_low) * last).round();
+            let zenith_rad = if row <= 0.0 {
+                greatest_zenith
+            } else if row >= last {
+                least_zenith
+            } else {
+                unwarp(w_low + row / last * (w_high - w_low))
+            };
+            Direction { zenith_rad, ..d }
+        })
+        .collect()
 }
 
 /// The cheap rule the plan probes with: the fast method's direct rule at the tolerance, at most 1 %
@@ -711,5 +760,53 @@ impl RenderPlan {
         .filter(|v| v.is_finite())
         .sum();
         effects + self.cities_error
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use std::f64::consts::PI;
+
+    /// A perspective view's probes lie on at most [`CAMERA_PROBE_ROWS`] zenith angles, the view's
+    /// lowest pixel exactly among them; moved onto rows, every direction keeps its azimuth and moves
+    /// in zenith by at most half a row.
+    #[test]
+    fn a_perspective_views_probes_lie_on_shared_zenith_rows() {
+        let camera = Camera::Perspective {
+            yaw_deg: 30.0,
+            pitch_deg: 20.0,
+            fov_deg: 60.0,
+        };
+        let (width, height) = (192, 128);
+        let Views::Directions(probes) = Views::of_camera(&camera, width, height) else {
+            panic!("a perspective view is its directions");
+        };
+        let pixels: Vec<Direction> = (0..height)
+            .flat_map(|y| (0..width).map(move |x| (x, y)))
+            .filter_map(|(x, y)| camera.direction(x, y, width, height))
+            .collect();
+        let lowest_pixel = pixels.iter().map(|d| d.zenith_rad).fold(0.0, f64::max);
+        let mut zeniths: Vec<f64> = probes.iter().map(|d| d.zenith_rad).collect();
+        zeniths.sort_by(f64::total_cmp);
+        zeniths.dedup();
+        assert!(
+            (2..=CAMERA_PROBE_ROWS).contains(&zeniths.len()),
+            "{} zenith angles",
+            zeniths.len()
+        );
+        assert_eq!(zeniths.last(), Some(&lowest_pixel));
+
+        let on_rows = on_zenith_rows(pixels.clone());
+        let highest_pixel = pixels.iter().map(|d| d.zenith_rad).fold(PI, f64::min);
+        let warp = |z: f64| ((FRAC_PI_2 - z) / CAMERA_PROBE_ROW_SCALE_RAD).asinh();
+        let row = (warp(highest_pixel) - warp(lowest_pixel)) / (CAMERA_PROBE_ROWS - 1) as f64;
+        for (pixel, probe) in pixels.iter().zip(&on_rows) {
+            assert_eq!(pixel.azimuth_rad, probe.azimuth_rad);
+            let moved = (warp(probe.zenith_rad) - warp(pixel.zenith_rad)).abs();
+            assert!(moved <= 0.5 * row + 1e-9, "moved {moved} > half of {row}");
+            assert!((highest_pixel..=lowest_pixel).contains(&probe.zenith_rad));
+        }
     }
 }
