@@ -452,35 +452,22 @@ fn dir(zenith_rad: f64, azimuth_rad: f64) -> Direction {
 }
 
 /// Each city's sky on its own, ready to be sampled in any direction. The fast method tabulates
-/// each city once ([`FastSky`] of a sky of that city alone: the report needs each city's share,
-/// which the scene's tables, summed over cities, do not keep); the other methods evaluate every
-/// direction (`Sky::eval` gives each city's share).
+/// each city once ([`FastSky::build_per_city`]: a table a city, no fields, as the report needs
+/// each city's share), and a city in its faint band is held to its bound on the sum's tolerance
+/// as in a render (each city alone held to its own would integrate most of them directly in most
+/// directions: a real site's report took 230 s); the other methods evaluate every direction
+/// (`Sky::eval` gives each city's share).
 pub struct PerCity<'a> {
     sky: &'a Sky,
     method: &'a Method,
-    tables: Option<Vec<Option<FastSky>>>,
+    tables: Option<FastSky>,
 }
 
 impl<'a> PerCity<'a> {
     /// The cities of `sky` under `method` (the fast method builds its tables here, once).
     pub fn new(sky: &'a Sky, method: &'a Method) -> Self {
         let tables = match method {
-            Method::Fast(params) => Some(
-                sky.cities
-                    .par_iter()
-                    .zip(&sky.simulated)
-                    .map(|(city, &on)| {
-                        on.then(|| {
-                            let alone = Sky {
-                                cities: vec![city.clone()],
-                                simulated: vec![true],
-                                plan: sky.plan.clone(),
-                            };
-                            FastSky::build(&alone, params)
-                        })
-                    })
-                    .collect(),
-            ),
+            Method::Fast(params) => Some(FastSky::build_per_city(sky, params)),
             _ => None,
         };
         PerCity {
@@ -494,9 +481,7 @@ impl<'a> PerCity<'a> {
     pub fn eval(&self, dir: Direction, out: &mut [f64]) {
         match &self.tables {
             Some(tables) => {
-                for (o, t) in out.iter_mut().zip(tables) {
-                    *o = t.as_ref().map_or(0.0, |t| t.luminance(dir).0);
-                }
+                tables.luminance_per_city(dir, out);
             }
             None => {
                 let e = self.sky.eval(dir, self.method);

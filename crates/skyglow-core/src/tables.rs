@@ -67,6 +67,17 @@ const CHECK_SHARE_POINT: f64 = 0.5;
 /// The cells a disk's table checks: each costs a disk integral (hundreds of line integrals), and a
 /// disk's sky is smooth away from the horizon and its outline.
 const CHECK_CELLS_DISK: f64 = 120.0;
+/// A table's faint-band bound ([`CityTable::faint_bound`]) is twice the largest miss its
+/// self-check found in the band (as a field's band noise), from at least
+/// [`FAINT_BOUND_MIN_CHECKS`] points there, no less than this fraction of its open-sky peak and no
+/// more than 2 [`FAINT_OF_PEAK`] of it (where its checks are fewer). Why: the band's values come
+/// from ln(b + floor) with the floor at [`FLOOR_OF_PEAK`], relatively as accurate as above it
+/// where the sky is smooth; the fixed 2e-3 of the peak made a real site's faint towns (most of
+/// them, at the horizon away from their azimuth) the direct rule's work: 16.3 of Kitt Peak's 24.7
+/// million pixel evaluations at 128x128.
+const FAINT_BOUND_FLOOR_OF_PEAK: f64 = 1e-5;
+/// The faint-band check points a table needs to bound its band by them.
+const FAINT_BOUND_MIN_CHECKS: usize = 16;
 /// The share of the tolerance left to the cities in their faint band (known to an absolute bound,
 /// see [`FastSky::luminance`]): their bounds together stay within it, however many there are.
 pub(crate) const FAINT_SHARE: f64 = 0.2;
@@ -218,7 +229,15 @@ pub struct CityTable {
     pub bypass: bool,
     /// The tolerance the table was built for.
     tolerance: f64,
+    /// The absolute error bound of a lookup in the faint band, cd km⁻² (see
+    /// [`FAINT_BOUND_FLOOR_OF_PEAK`]).
+    faint_bound: f64,
 }
+
+/// One self-check point: the elevation and |β| of its cell's far corner, its error (relative; in
+/// the faint band as a share of the bound, see [`CityTable::check_error`]) and, in the faint
+/// band, its absolute miss (cd km⁻²).
+type Checked = (f64, f64, f64, Option<f64>);
 
 /// The elevation of a city's horizon edge at relative azimuth β (0 where there is none): below
 /// it there is no light at all.
@@ -372,6 +391,7 @@ impl CityTable {
             let checks = Self::self_check(&tables, lanes, method, evaluations);
             for (table, checked) in tables.iter_mut().zip(&checks) {
                 table.judge(checked, settings);
+                table.bound_faint_band(checked);
             }
             let good = REFINE_ABOVE * settings.tolerance;
             let done = tables.iter().all(|t| t.estimated_error <= good);
@@ -398,7 +418,7 @@ impl CityTable {
     /// The table's estimated error from its self-check: misses confined to the first degrees
     /// above the horizon (a disk's soft edge there, for a city above the observer) are evaluated
     /// directly over the (elevation, |β|) box they span, instead of refining the whole table.
-    fn judge(&mut self, checked: &[(f64, f64, f64)], settings: &TableSettings) {
+    fn judge(&mut self, checked: &[Checked], settings: &TableSettings) {
         self.estimated_error = checked.iter().map(|c| c.2).fold(0.0, f64::max);
         let good = REFINE_ABOVE * settings.tolerance;
         let missed = checked.iter().filter(|c| c.2 > good);
@@ -425,6 +445,19 @@ impl CityTable {
                 .map(|c| c.2)
                 .fold(0.0, f64::max);
         }
+    }
+
+    /// The faint band's bound from the self-check's misses there (see
+    /// [`FAINT_BOUND_FLOOR_OF_PEAK`]).
+    fn bound_faint_band(&mut self, checked: &[Checked]) {
+        let misses: Vec<f64> = checked.iter().filter_map(|c| c.3).collect();
+        let most = 2.0 * FAINT_OF_PEAK * self.open_peak;
+        self.faint_bound = if misses.len() >= FAINT_BOUND_MIN_CHECKS {
+            let worst = misses.into_iter().fold(0.0, f64::max);
+            (2.0 * worst).clamp(FAINT_BOUND_FLOOR_OF_PEAK * self.open_peak, most)
+        } else {
+            most
+        };
     }
 
     /// The tables of `lanes` (one city at several wavelengths, a disk at one) at grid step
@@ -527,6 +560,7 @@ impl CityTable {
                     cos_direct_radius,
                     estimated_error: 0.0,
                     bypass: false,
+                    faint_bound: 2.0 * FAINT_OF_PEAK * open_peak,
                 }
             })
             .collect()
@@ -729,9 +763,9 @@ impl CityTable {
         lanes: &[PreparedCity],
         method: &Method,
         evaluations: &AtomicU64,
-    ) -> Vec<Vec<(f64, f64, f64)>> {
+    ) -> Vec<Vec<Checked>> {
         let (this, city) = (&tables[0], &lanes[0]);
-        let checked: Vec<Vec<(f64, f64, f64)>> = this
+        let checked: Vec<Vec<Checked>> = this
             .check_points(city)
             .par_iter()
             .map(|&(beta, above_edge, top, beta_top)| {
@@ -751,15 +785,18 @@ impl CityTable {
                     .map(|t| t.lookup(dir.zenith_rad, dir.azimuth_rad))
                     .collect();
                 if looked.iter().all(Option::is_none) {
-                    return vec![(top, beta_top, 0.0); tables.len()];
+                    return vec![(top, beta_top, 0.0, None); tables.len()];
                 }
                 let direct = point_values(lanes, dir, method, evaluations);
                 tables
                     .iter()
                     .zip(looked.iter().zip(&direct))
                     .map(|(t, (table, &direct))| match table {
-                        Some(table) => (top, beta_top, t.check_error(*table, direct)),
-                        None => (top, beta_top, 0.0),
+                        Some(table) => {
+                            let faint_miss = t.is_faint(*table).then(|| (table - direct).abs());
+                            (top, beta_top, t.check_error(*table, direct), faint_miss)
+                        }
+                        None => (top, beta_top, 0.0, None),
                     })
                     .collect()
             })
@@ -883,6 +920,7 @@ impl CityTable {
             city_direction: self.city_direction,
             cos_direct_radius: self.cos_direct_radius,
             bypass: self.bypass,
+            faint_bound: self.faint_bound,
         }
     }
 
@@ -898,9 +936,10 @@ impl CityTable {
         value < FAINT_OF_PEAK * self.open_peak
     }
 
-    /// The absolute error bound of a value in the faint band, cd km⁻².
+    /// The absolute error bound of a value in the faint band, cd km⁻² (see
+    /// [`FAINT_BOUND_FLOOR_OF_PEAK`]).
     pub fn faint_bound(&self) -> f64 {
-        2.0 * FAINT_OF_PEAK * self.open_peak
+        self.faint_bound
     }
 }
 
@@ -939,6 +978,8 @@ pub struct CityTableData<'a> {
     pub cos_direct_radius: f64,
     /// Every lookup is evaluated directly.
     pub bypass: bool,
+    /// The absolute error bound of a lookup in the faint band, cd km⁻².
+    pub faint_bound: f64,
 }
 
 /// The fields of `sky`'s many point cities that share a kernel, at `tolerance` with the direct
@@ -986,11 +1027,25 @@ impl FastSky {
     /// render plan used of it (the tables and the plan keep the one tolerance together when the
     /// plan was made at it, as every front end does).
     pub fn build(sky: &Sky, params: &FastParams) -> Self {
+        Self::build_with(sky, params, true)
+    }
+
+    /// [`FastSky::build`] with a table for every simulated city and no fields, so that
+    /// [`FastSky::luminance_per_city`] knows each city's share (a report's).
+    pub fn build_per_city(sky: &Sky, params: &FastParams) -> Self {
+        Self::build_with(sky, params, false)
+    }
+
+    fn build_with(sky: &Sky, params: &FastParams, with_fields: bool) -> Self {
         let tolerance = params.tolerance.min(sky.plan.method_tolerance());
         let settings = TableSettings::for_tolerance(tolerance);
         let direct = Method::Fast(FastParams { tolerance });
         let evaluations = AtomicU64::new(0);
-        let (fields, in_field, field_evaluations) = build_fields(sky, tolerance, &direct);
+        let (fields, in_field, field_evaluations) = if with_fields {
+            build_fields(sky, tolerance, &direct)
+        } else {
+            (Vec::new(), vec![false; sky.cities.len()], 0)
+        };
         let tables = sky
             .cities
             .iter()
@@ -1065,9 +1120,27 @@ impl FastSky {
 
     /// Luminance (cd/m²) in `dir` and the integrand evaluations it took (0 from the tables).
     pub fn luminance(&self, dir: Direction) -> (f64, u64) {
+        self.luminance_into(dir, None)
+    }
+
+    /// [`FastSky::luminance`], with each city's luminance (cd/m²) written into `per_city` (one
+    /// entry a city of the sky; 0 for a culled city and for the cities of a field, whose light is
+    /// only in the sum: see [`FastSky::build_per_city`]). The cities in their faint band are
+    /// known to their bound, which the sum's tolerance holds, not to their own.
+    pub fn luminance_per_city(&self, dir: Direction, per_city: &mut [f64]) -> (f64, u64) {
+        per_city.fill(0.0);
+        self.luminance_into(dir, Some(per_city))
+    }
+
+    fn luminance_into(&self, dir: Direction, mut per_city: Option<&mut [f64]>) -> (f64, u64) {
         if !dir.is_above_horizon() {
             return (0.0, 0);
         }
+        let mut record = |i: usize, value: f64| {
+            if let Some(out) = per_city.as_deref_mut() {
+                out[i] = value.max(0.0) * CD_M2_PER_CD_KM2;
+            }
+        };
         let mut total = 0.0;
         let mut evaluations = 0;
         for field in &self.fields {
@@ -1080,28 +1153,26 @@ impl FastSky {
             let (city, Some(table)) = (&self.sky.cities[i], &self.tables[i]) else {
                 continue;
             };
-            match table.lookup(dir.zenith_rad, dir.azimuth_rad) {
-                Some(v) if v >= FAINT_OF_PEAK * table.open_peak => total += v,
+            let value = match table.lookup(dir.zenith_rad, dir.azimuth_rad) {
+                Some(v) if v >= FAINT_OF_PEAK * table.open_peak => v,
                 Some(v) => {
                     faint.push((i, v));
-                    total += v;
+                    v
                 }
                 None => {
                     let r = city.integral(dir, &self.direct);
                     evaluations += r.evaluations;
-                    total += r.value;
+                    r.value
                 }
-            }
+            };
+            total += value;
+            record(i, value);
         }
-        // A city in its faint band is known to about FAINT_OF_PEAK of its peak. Their bounds
+        // A city in its faint band is known to its table's faint bound. Their bounds
         // together must fit FAINT_SHARE of this pixel's tolerance: the cities with the largest
         // bounds are evaluated directly until the rest fit (each city alone fitting is not enough:
         // a thousand faint towns could each use the whole tolerance).
-        let bound_of = |i: usize| {
-            self.tables[i]
-                .as_ref()
-                .map_or(0.0, |t| 2.0 * FAINT_OF_PEAK * t.open_peak)
-        };
+        let bound_of = |i: usize| self.tables[i].as_ref().map_or(0.0, CityTable::faint_bound);
         faint.sort_by(|a, b| bound_of(b.0).total_cmp(&bound_of(a.0)));
         let mut remaining: f64 = faint.iter().map(|&(i, _)| bound_of(i)).sum();
         for (i, v) in faint {
@@ -1112,6 +1183,7 @@ impl FastSky {
             let r = self.sky.cities[i].integral(dir, &self.direct);
             evaluations += r.evaluations;
             total += r.value - v;
+            record(i, r.value);
             remaining -= bound_of(i);
         }
         (total.max(0.0) * CD_M2_PER_CD_KM2, evaluations)

@@ -346,3 +346,75 @@ fn random_scenes_keep_the_tolerance_through_the_plan_and_the_tables() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// A table's faint band (below 1e-3 of its open-sky peak) is known to the bound its self-check
+/// measured there (`CityTable::faint_bound`, which a render's faint-band rule sums): it holds at
+/// every faint lookup of a dense grid of directions, far more than the check's points, for far
+/// towns, a town above the observer and an observer high above the towns, at 1 % and 0.1 %.
+#[test]
+fn a_tables_faint_band_keeps_its_measured_bound() {
+    use rayon::prelude::*;
+    use skyglow_core::tables::FastSky;
+    let cases: Vec<(&str, Scene)> = vec![
+        ("50 km", far_scene(50.0, 1e5, 1.0, true)),
+        ("300 km", far_scene(300.0, 1e6, 1.0, true)),
+        ("800 km, K = 3", far_scene(800.0, 1e7, 3.0, true)),
+        ("above the observer", {
+            let mut s = far_scene(40.0, 1e5, 1.0, true);
+            s.cities[0] = s.cities[0].clone().with_altitude(1.5);
+            s
+        }),
+        ("observer at 2 km", {
+            let mut s = far_scene(120.0, 1e5, 1.0, true);
+            s.observer.altitude_km = 2.0;
+            s
+        }),
+    ];
+    let mut directions: Vec<Direction> = Vec::new();
+    for e in [
+        0.21, 0.25, 0.3, 0.4, 0.6, 0.8, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 9.0, 14.0, 20.0, 30.0, 45.0,
+        60.0, 75.0, 90.0,
+    ] {
+        for a in 0..144 {
+            directions.push(Direction::from_degrees(90.0 - e, 2.5 * a as f64 + 0.3));
+        }
+    }
+    let mut failures = Vec::new();
+    let mut measured = 0;
+    for (name, scene) in &cases {
+        let sky = fixed_sky(scene);
+        for t in [1e-2, 1e-3] {
+            let fast = FastSky::build(&sky, &FastParams { tolerance: t });
+            let table = fast.tables()[0].as_ref().expect("a table");
+            let most = 2e-3 * table.export().open_peak;
+            if table.faint_bound() < most {
+                measured += 1;
+            }
+            let direct = Method::Fast(FastParams { tolerance: 1e-5 });
+            let (faint, worst) = directions
+                .par_iter()
+                .filter_map(|&dir| {
+                    let v = table.value(dir).filter(|&v| table.is_faint(v))?;
+                    let exact = sky.cities[0].integral(dir, &direct).value.max(0.0);
+                    Some((v - exact).abs() / table.faint_bound())
+                })
+                .fold(|| (0, 0.0f64), |(n, w), e| (n + 1, w.max(e)))
+                .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+            eprintln!(
+                "{name} at {t}: {faint} faint lookups, worst miss {worst:.3} of the bound ({:.2e} of the peak)",
+                table.faint_bound() / table.export().open_peak
+            );
+            if worst > 1.0 {
+                failures.push(format!(
+                    "{name} at {t}: a faint miss {worst:.3} times its bound"
+                ));
+            }
+        }
+    }
+    // The bound is the check's, not the band's ceiling, for most of them.
+    assert!(
+        measured >= 5,
+        "only {measured} tables bounded by their checks"
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

@@ -547,7 +547,7 @@ fn fast_faint_main(@builtin(global_invocation_id) id: vec3<u32>,
 // slot c, cd km^-2.
 fn faint_bound(c: u32) -> f32 {
     let h = tdata[tparams.table_directory + c];
-    return 2.0 * tparams.faint_of_peak * tables_f32(h + TABLE_OPEN_PEAK);
+    return tables_f32(h + TABLE_FAINT_BOUND);
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)

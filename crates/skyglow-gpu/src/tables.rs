@@ -63,10 +63,12 @@ pub mod table_word {
     pub const COS_DIRECT: u32 = 18;
     /// 1 when the table is bypassed (every lookup direct).
     pub const BYPASS: u32 = 19;
+    /// The absolute error bound of a lookup in the faint band, cd km⁻².
+    pub const FAINT_BOUND: u32 = 20;
     /// Word offset of the values.
-    pub const VALUES: u32 = 20;
+    pub const VALUES: u32 = 21;
     /// Words of a header.
-    pub const LEN: u32 = 21;
+    pub const LEN: u32 = 22;
 }
 
 /// The words of a field's header (core: `aggregate::TownField` and its kernel).
@@ -170,6 +172,7 @@ pub fn word_constants() -> Vec<(&'static str, &'static str, String)> {
         ("TABLE_DIRECTION", "u32", u(tw::DIRECTION)),
         ("TABLE_COS_DIRECT", "u32", u(tw::COS_DIRECT)),
         ("TABLE_BYPASS", "u32", u(tw::BYPASS)),
+        ("TABLE_FAINT_BOUND", "u32", u(tw::FAINT_BOUND)),
         ("TABLE_VALUES", "u32", u(tw::VALUES)),
         ("FIELD_ROWS", "u32", u(fw::ROWS)),
         ("FIELD_FLOOR", "u32", u(fw::FLOOR)),
@@ -386,6 +389,7 @@ fn push_table(words: &mut Vec<u32>, t: &CityTableData) {
         (tw::DIRECTION + 2, f(t.city_direction[2])),
         (tw::COS_DIRECT, f(t.cos_direct_radius)),
         (tw::BYPASS, u32::from(t.bypass)),
+        (tw::FAINT_BOUND, f(t.faint_bound)),
         (tw::VALUES, (start + tw::LEN as usize) as u32),
     ] {
         h[word as usize] = value;

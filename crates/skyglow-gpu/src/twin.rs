@@ -2054,5 +2054,5 @@ pub fn fields_value(
 /// Core: `CityTable::faint_bound` of the city in slot `c`, cd km⁻².
 pub fn faint_bound(data: &[u32], p: &GpuTablesParams, c: u32) -> f32 {
     let h = data[(p.table_directory + c) as usize];
-    2.0 * p.faint_of_peak * tables_f32(data, h + tw::OPEN_PEAK)
+    tables_f32(data, h + tw::FAINT_BOUND)
 }
