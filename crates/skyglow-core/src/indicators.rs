@@ -333,6 +333,9 @@ impl Measured {
     }
 }
 
+/// The azimuths of a grid row evaluated together, one task of [`integrate`].
+const ROW_PART: usize = 90;
+
 /// Integrate the fields of `sources` sources over `grid`: `eval(dir, out)` writes each source's
 /// luminance (cd/m²) in `dir` into `out`; `natural` is the sky the fractions compare with.
 pub fn integrate(
@@ -349,13 +352,20 @@ pub fn integrate(
         .map(|&(z, w)| w * z.sin() * sqm_response(z))
         .sum::<f64>()
         * TAU;
-    // Row −1 is the zenith, row −2 the 60° ring, then the grid's rows; all in parallel.
-    let tasks: Vec<isize> = (-2..grid.rows.len() as isize).collect();
+    // Row −1 is the zenith, row −2 the 60° ring, then the grid's rows, each in parts of
+    // ROW_PART azimuths; all in parallel (the rows next to the horizon cost more than all the
+    // others together at a real site: whole, the last of them ran alone).
+    let parts = m.div_ceil(ROW_PART).max(1);
+    let tasks: Vec<(isize, usize)> = [(-2, 0), (-1, 0)]
+        .into_iter()
+        .chain((0..grid.rows.len() as isize).flat_map(|r| (0..parts).map(move |k| (r, k))))
+        .collect();
     let empty = || (vec![Sums::new(m); sources], [0.0f64; 2]);
     let (sums, fractions) = tasks
         .par_iter()
-        .fold(empty, |mut acc, &task| {
-            add_row(grid, task, sources, eval, natural, &mut acc);
+        .fold(empty, |mut acc, &(task, part)| {
+            let columns = part * ROW_PART..((part + 1) * ROW_PART).min(m);
+            add_row(grid, task, columns, sources, eval, natural, &mut acc);
             acc
         })
         .reduce(empty, |mut a, b| {
@@ -372,7 +382,7 @@ pub fn integrate(
     let mut scratch = (vec![Sums::new(m)], [0.0; 2]);
     for task in -2..grid.rows.len() as isize {
         scratch.0[0] = Sums::new(m);
-        add_row(grid, task, 1, &nat_eval, natural, &mut scratch);
+        add_row(grid, task, 0..m, 1, &nat_eval, natural, &mut scratch);
         n.add(&scratch.0[0]);
     }
     let natural_linear = n.finish(grid, sqm_norm);
@@ -391,6 +401,7 @@ pub fn integrate(
 fn add_row(
     grid: &Grid,
     task: isize,
+    columns: std::ops::Range<usize>,
     sources: usize,
     eval: &(dyn Fn(Direction, &mut [f64]) + Sync),
     natural: &NaturalSky,
@@ -420,8 +431,8 @@ fn add_row(
     let in_band = z >= (90.0 - HORIZON_BAND_DEG).to_radians();
     let sqm = sqm_response(z);
     let cell = w * sin_z;
-    for (j, &a) in grid.azimuths.iter().enumerate() {
-        let d = dir(z, a);
+    for j in columns {
+        let d = dir(z, grid.azimuths[j]);
         eval(d, &mut values);
         let mut total = 0.0;
         for (s, &v) in acc.0.iter_mut().zip(&values) {
