@@ -455,7 +455,9 @@ impl CityTable {
         self.faint_bound = if misses.len() >= FAINT_BOUND_MIN_CHECKS {
             let worst = misses.into_iter().fold(0.0, f64::max);
             // max then min, not clamp: no panic whatever the peak.
-            (2.0 * worst).max(FAINT_BOUND_FLOOR_OF_PEAK * self.open_peak).min(most)
+            (2.0 * worst)
+                .max(FAINT_BOUND_FLOOR_OF_PEAK * self.open_peak)
+                .min(most)
         } else {
             most
         };
