@@ -6,6 +6,8 @@
 //! round and ρ from the observer to the edge, so the 1/ρ of the nearby elements is cancelled by the
 //! area element ρ dρ. Both are split where the line of sight's ground track crosses the disk.
 
+use crate::geometry::GroundCrossing;
+use crate::integrand::DISK_ELEMENT_MIN_MISS_DISTANCE_KM;
 use crate::methods::DiskRule;
 use crate::quadrature::{GaussLegendre, Integral, integrate_adaptive};
 use std::cell::Cell;
@@ -64,8 +66,135 @@ pub fn ridge_offsets(zenith: f64) -> impl Iterator<Item = f64> {
         .filter(move |_| with_ridge)
 }
 
+/// The half-widths (radians of α) at which pieces end beside the ground track: the ridge's
+/// ([`ridge_offsets`]), or, where the line of sight rises through the disk's ground near it
+/// ([`Disk::crossing_near`]), the ridge's (at most [`RIDGE_MAX_HALF_WIDTH`]) and every step of the
+/// ladder: there the inner integral peaks like log |α − β| over every scale down to the element
+/// floor, at any zenith angle and inside the ridge too (measured at the hard scene's ridge town,
+/// its ground crossed at 89.63°: 16 × 12 nodes +2.8e-4 with the ridge's pieces only, −5e-6 with
+/// the ladder).
+fn azimuth_offsets(zenith: f64, crossing: bool) -> Vec<f64> {
+    if !crossing {
+        return ridge_offsets(zenith).collect();
+    }
+    let ridge = ridge_half_width(zenith).min(RIDGE_MAX_HALF_WIDTH);
+    std::iter::once(ridge)
+        .chain((1..=RIDGE_LADDER_STEPS).map(|k| RIDGE_MAX_HALF_WIDTH / RIDGE_LADDER_RATIO.powi(k)))
+        .collect()
+}
+
+/// A crossing this many radii or less from the disk's centre gets the crossing's pieces: further
+/// off, the elements nearest it are at least a radius from the line of sight, and its peak is
+/// smooth across the disk.
+pub const CROSSING_NEAR_RADII: f64 = 2.0;
+
+/// How the radial variable of one chord is integrated: in one clustered piece, or, beside a ground
+/// crossing, through the peak of the elements nearest it.
+#[derive(Debug, Clone, Copy)]
+enum Radial {
+    /// ρ over [ρ1, ρ2] through the clustering map.
+    Plain { rho1: f64, rho2: f64 },
+    /// Piece k: ρ = centre + widths[k] · sinh s for s over spans[k], each through the clustering
+    /// map: the elements' integrals fall like 1 / √((ρ − centre)² + width²) on each side of the
+    /// centre, which is flat in s.
+    Peak {
+        centre_km: f64,
+        widths_km: [f64; 2],
+        spans: [[f64; 2]; 2],
+    },
+}
+
+impl Radial {
+    /// The chord [ρ1, ρ2] at element azimuth α, the line of sight at relative azimuth β rising
+    /// through the ground at `crossing` (if near the disk).
+    fn new(
+        [rho1, rho2]: [f64; 2],
+        alpha: f64,
+        beta: f64,
+        crossing: Option<GroundCrossing>,
+    ) -> Self {
+        let plain = Radial::Plain { rho1, rho2 };
+        let Some(c) = crossing else {
+            return plain;
+        };
+        // δ: the elements' azimuth from the ground track. The chord passes nearest the crossing at
+        // ρ = ρ_c cos δ, |δ| ρ_c from it. Nearer the observer the line of sight is below the
+        // elements' ground up to the crossing, so their integrals go like 1 / (distance to the
+        // crossing): that half-width. Beyond it they see the line pass over them, missed by
+        // √((ρ_c sin δ)² + (x sin e)²) at x beyond the centre (e the elevation there): that
+        // half-width, 1 / sin e times longer (a grazing line of sight runs low over the ground).
+        let (sin_d, cos_d) = crate::sky::wrap_angle(beta - alpha).sin_cos();
+        if cos_d <= 0.0 {
+            return plain;
+        }
+        let centre_km = c.distance_km * cos_d;
+        let near_km = (c.distance_km * sin_d.abs()).max(DISK_ELEMENT_MIN_MISS_DISTANCE_KM);
+        let beyond_km = near_km / c.sin_elevation;
+        let span = |width: f64| {
+            let s_of = |rho: f64| ((rho - centre_km) / width).asinh();
+            [s_of(rho1), s_of(rho2)]
+        };
+        let halves = |[a, b]: [f64; 2]| [[a, 0.5 * (a + b)], [0.5 * (a + b), b]];
+        let (widths_km, spans) = if centre_km <= rho1 {
+            ([beyond_km; 2], halves(span(beyond_km)))
+        } else if centre_km >= rho2 {
+            ([near_km; 2], halves(span(near_km)))
+        } else {
+            (
+                [near_km, beyond_km],
+                [[span(near_km)[0], 0.0], [0.0, span(beyond_km)[1]]],
+            )
+        };
+        Radial::Peak {
+            centre_km,
+            widths_km,
+            spans,
+        }
+    }
+
+    /// How many pieces the radial variable has.
+    fn pieces(&self) -> usize {
+        match self {
+            Radial::Plain { .. } => 1,
+            Radial::Peak { .. } => 2,
+        }
+    }
+
+    /// ρ and dρ/dv at v ∈ [0, 1] of piece `k`.
+    fn point(&self, k: usize, v: f64) -> (f64, f64) {
+        match *self {
+            Radial::Plain { rho1, rho2 } => clustered_point(rho1, rho2, v),
+            Radial::Peak {
+                centre_km,
+                widths_km,
+                spans,
+            } => {
+                let (s, ds_dv) = clustered_point(spans[k][0], spans[k][1], v);
+                let rho = (centre_km + widths_km[k] * s.sinh()).max(0.0);
+                (rho, widths_km[k] * s.cosh() * ds_dv)
+            }
+        }
+    }
+}
+
 impl Disk {
-    fn outer(&self, beta: f64, zenith: f64) -> Outer {
+    /// `crossing` if it lies within [`CROSSING_NEAR_RADII`] radii of the disk's centre, the line
+    /// of sight at relative azimuth `beta`.
+    pub fn crossing_near(
+        &self,
+        beta: f64,
+        crossing: Option<GroundCrossing>,
+    ) -> Option<GroundCrossing> {
+        let (d, r) = (self.centre_distance_km, self.radius_km);
+        crossing.filter(|c| {
+            let rho = c.distance_km;
+            let half = (0.5 * beta).sin();
+            let from_centre_sq = (rho - d) * (rho - d) + 4.0 * rho * d * half * half;
+            from_centre_sq < (CROSSING_NEAR_RADII * r).powi(2)
+        })
+    }
+
+    fn outer(&self, beta: f64, zenith: f64, near_crossing: bool) -> Outer {
         let (d, r) = (self.centre_distance_km, self.radius_km);
         if d >= r {
             let mut points = vec![-FRAC_PI_2, 0.0, FRAC_PI_2];
@@ -75,7 +204,7 @@ impl Disk {
                 points.push(crossing);
                 // dτ/dα at the crossing turns widths in α into ones in τ.
                 let dtau_dalpha = beta.cos() * d / (r * crossing.cos()).max(1e-12);
-                for width in ridge_offsets(zenith) {
+                for width in azimuth_offsets(zenith, near_crossing) {
                     let width = width * dtau_dalpha;
                     points.extend([crossing - width, crossing + width]);
                 }
@@ -91,7 +220,7 @@ impl Disk {
             let mut points = vec![-PI, -FRAC_PI_2, 0.0, FRAC_PI_2, PI];
             let b = crate::sky::wrap_angle(beta);
             points.push(b);
-            for width in ridge_offsets(zenith) {
+            for width in azimuth_offsets(zenith, near_crossing) {
                 points.extend([b - width, b + width]);
             }
             points.retain(|t| t.abs() <= PI);
@@ -127,15 +256,22 @@ impl Disk {
     }
 
     /// The disk integral of `point(ρ, α)` (an element's line integral at ground distance ρ and
-    /// azimuth offset α from the centre) by nested adaptive Gauss–Kronrod, to `rel_tol`.
+    /// azimuth offset α from the centre) by nested adaptive Gauss–Kronrod, to `rel_tol`; the line
+    /// of sight rises through the city's ground at `crossing`, if anywhere.
     pub fn integrate_adaptive(
         &self,
         beta: f64,
         zenith: f64,
         rel_tol: f64,
+        crossing: Option<GroundCrossing>,
         point: &dyn Fn(f64, f64) -> Integral,
     ) -> Integral {
-        let outer = self.outer(beta, zenith);
+        let crossing = self.crossing_near(beta, crossing);
+        // The crossing's ladder too: without it the outer error estimate misses the grazing
+        // crossing's narrow peak in α (the hard scene's ridge town at 89.66°: 1.07e-4 high at
+        // rel_tol 1e-5 and 1e-6, right at 1e-7); with it 1e-5 is right, at up to six times the
+        // evaluations (measured).
+        let outer = self.outer(beta, zenith, crossing.is_some());
         let evaluations = Cell::new(0u64);
         let worst_inner = Cell::new(0.0f64);
         let inner_tol = 0.25 * rel_tol;
@@ -154,8 +290,11 @@ impl Disk {
             if dalpha == 0.0 || rho2 <= rho1 || dt_ds == 0.0 {
                 return 0.0;
             }
-            let inner = integrate_adaptive(&[0.0, 1.0], inner_tol, 0.0, 2000, |v| {
-                let (rho, drho_dv) = clustered_point(rho1, rho2, v);
+            let radial = Radial::new([rho1, rho2], alpha, beta, crossing);
+            let radial_points: Vec<f64> = (0..=radial.pieces()).map(|k| k as f64).collect();
+            let inner = integrate_adaptive(&radial_points, inner_tol, 0.0, 2000, |v| {
+                let k = (v.floor() as usize).min(radial.pieces() - 1);
+                let (rho, drho_dv) = radial.point(k, v - k as f64);
                 let p = point(rho, alpha);
                 evaluations.set(evaluations.get() + p.evaluations);
                 if p.value != 0.0 && p.error.is_finite() {
@@ -182,14 +321,19 @@ impl Disk {
     /// pieces end where the line of sight's ground track crosses (where the elements' integrals peak
     /// like log |α − β| near the horizon) and at the observer (ρ log ρ), and the map's vanishing
     /// derivative there tames both, so that the rule's result varies smoothly with the direction.
+    /// Where the line of sight rises through the city's ground near the disk (`crossing`), each
+    /// chord is integrated through that peak ([`Radial`]) and the azimuth pieces beside the ground
+    /// track get the ladder.
     pub fn integrate_fixed(
         &self,
         beta: f64,
         zenith: f64,
         rule: DiskRule,
+        crossing: Option<GroundCrossing>,
         point: &dyn Fn(f64, f64) -> Integral,
     ) -> Integral {
-        let outer = self.outer(beta, zenith);
+        let crossing = self.crossing_near(beta, crossing);
+        let outer = self.outer(beta, zenith, crossing.is_some());
         let gl_outer = GaussLegendre::of_order(rule.azimuth_nodes);
         let gl_inner = GaussLegendre::of_order(rule.radial_nodes);
         let mut evaluations = 0u64;
@@ -200,11 +344,16 @@ impl Disk {
                 if dalpha == 0.0 || rho2 <= rho1 {
                     return 0.0;
                 }
-                let inner = clustered(gl_inner, rho1, rho2, &mut |rho| {
-                    let p = point(rho, alpha);
-                    evaluations += p.evaluations;
-                    p.value * rho
-                });
+                let radial = Radial::new([rho1, rho2], alpha, beta, crossing);
+                let mut inner = 0.0;
+                for k in 0..radial.pieces() {
+                    inner += gl_inner.integrate(0.0, 1.0, |v| {
+                        let (rho, drho_dv) = radial.point(k, v);
+                        let p = point(rho, alpha);
+                        evaluations += p.evaluations;
+                        p.value * rho * drho_dv
+                    });
+                }
                 inner * dalpha
             });
         }
@@ -261,7 +410,7 @@ mod tests {
             };
             // Looking up (no ridge pieces) and near the horizon (with them).
             for zenith in [0.3, 1.56] {
-                let a = disk.integrate_adaptive(beta, zenith, 1e-10, &unit);
+                let a = disk.integrate_adaptive(beta, zenith, 1e-10, None, &unit);
                 assert!((a.value - 1.0).abs() < 1e-8, "adaptive d={d}: {}", a.value);
                 let f = disk.integrate_fixed(
                     beta,
@@ -270,6 +419,7 @@ mod tests {
                         azimuth_nodes: 8,
                         radial_nodes: 4,
                     },
+                    None,
                     &unit,
                 );
                 assert!((f.value - 1.0).abs() < 1e-6, "fixed d={d}: {}", f.value);
@@ -290,7 +440,7 @@ mod tests {
                 centre_distance_km: d,
                 radius_km: 5.0,
             };
-            let a = disk.integrate_adaptive(0.4, 1.5, 1e-10, &sq);
+            let a = disk.integrate_adaptive(0.4, 1.5, 1e-10, None, &sq);
             assert!(
                 (a.value - (d * d + 12.5)).abs() < 1e-7 * (d * d + 12.5),
                 "d={d}: {}",

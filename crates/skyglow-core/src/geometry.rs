@@ -196,6 +196,55 @@ impl SightLine {
     }
 }
 
+/// Where a line of sight rises through the ground of a city above the observer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundCrossing {
+    /// Ground distance from the observer to the crossing, km (arc length on a curved Earth).
+    pub distance_km: f64,
+    /// Sine of the line of sight's elevation above the ground there.
+    pub sin_elevation: f64,
+}
+
+/// Where the line of sight of zenith angle `zenith` (radians, at most π/2) from an observer at
+/// `observer_height_km` above a city's ground (negative: the city is above it) rises through that
+/// ground; `None` when the observer is not below it. The elements there are missed by next to
+/// nothing: a disk's integrand has a point peak (like 1 / distance) at the crossing.
+pub fn ground_crossing(
+    zenith: f64,
+    observer_height_km: f64,
+    earth: Earth,
+) -> Option<GroundCrossing> {
+    let a = observer_height_km;
+    if a >= 0.0 || zenith > FRAC_PI_2 {
+        return None;
+    }
+    let (sin_z, cos_z) = zenith.sin_cos();
+    let crossing = match earth {
+        Earth::Flat => {
+            let distance_km = -a * sin_z / cos_z;
+            GroundCrossing {
+                distance_km,
+                sin_elevation: cos_z,
+            }
+        }
+        Earth::Curved {
+            sphere_radius_km: r,
+        } => {
+            // |O + u v| = r: u² + 2u (r + a) cos z + a (2r + a) = 0, its positive root written
+            // without cancellation.
+            let ra = r + a;
+            let q = a * (2.0 * r + a);
+            let b = ra * cos_z;
+            let u = -q / (b + (b * b - q).sqrt());
+            GroundCrossing {
+                distance_km: r * (u * sin_z).atan2(ra + u * cos_z),
+                sin_elevation: (u + b) / r,
+            }
+        }
+    };
+    (crossing.distance_km.is_finite() && crossing.sin_elevation > 0.0).then_some(crossing)
+}
+
 /// Whether ψ is above the element's horizontal (light can reach the point at all).
 #[inline]
 pub fn emits_towards(point: &PointGeometry) -> bool {
@@ -321,6 +370,35 @@ mod tests {
             let (a, b) = (flat.at(u), curved.at(u));
             assert!((a.height_km - b.height_km).abs() < 1e-5);
             assert!((a.cos_psi - b.cos_psi).abs() < 1e-7);
+        }
+    }
+
+    /// The line of sight passes through the element at its ground crossing, rising at the
+    /// elevation found, on a flat and a curved Earth, from the zenith to the horizon.
+    #[test]
+    fn the_ground_crossing_lies_on_the_line_of_sight() {
+        let curved = Earth::Curved {
+            sphere_radius_km: 6371.5,
+        };
+        // (A flat Earth's horizontal line of sight never reaches the ground above it.)
+        for (earth, last) in [(Earth::Flat, 89.63), (curved, 90.0)] {
+            for zenith_deg in [0.0f64, 23.4, 60.0, 89.0, last] {
+                let zenith = zenith_deg.to_radians();
+                let a = -0.4;
+                let c = ground_crossing(zenith, a, earth).expect("a crossing");
+                let position = ElementPosition {
+                    distance_km: c.distance_km,
+                    observer_height_km: a,
+                };
+                let line = SightLine::new(zenith, 0.0, position, earth);
+                assert!(
+                    line.miss_distance_km < 1e-9,
+                    "{earth:?} {zenith_deg}: {line:?}"
+                );
+                assert!((line.rise_per_km - c.sin_elevation).abs() < 1e-12);
+            }
+            assert_eq!(ground_crossing(0.3, 0.0, earth), None);
+            assert_eq!(ground_crossing(0.3, 0.2, earth), None);
         }
     }
 

@@ -177,6 +177,16 @@ impl<'a> ElementKernel<'a> {
     /// The disk integral at relative azimuth `beta` (of the city's centre) with the method's disk
     /// rule, its elements interpolated from this kernel.
     pub fn disk_integral(&self, disk: &Disk, beta: f64) -> Integral {
+        // Where the line of sight rises through the city's ground near the disk, the elements
+        // there peak like 1 / distance, which no grid follows: the disk is integrated directly.
+        let crossing = self.city.ground_crossing(self.zenith);
+        if disk.crossing_near(beta, crossing).is_some() {
+            let dir = crate::sky::Direction {
+                zenith_rad: self.zenith,
+                azimuth_rad: self.city.azimuth_rad + beta,
+            };
+            return self.city.integral(dir, self.method);
+        }
         let evaluations = std::cell::Cell::new(0u64);
         let element = |rho: f64, alpha: f64| {
             let (value, n) = self.value(rho, beta - alpha);
@@ -187,7 +197,8 @@ impl<'a> ElementKernel<'a> {
                 evaluations: 0,
             }
         };
-        let mut result = disk.integrate_fixed(beta, self.zenith, self.method.disk_rule(), &element);
+        let rule = self.method.disk_rule();
+        let mut result = disk.integrate_fixed(beta, self.zenith, rule, None, &element);
         result.evaluations = evaluations.get();
         result
     }

@@ -6,7 +6,7 @@ use crate::atmosphere::Coefficients;
 use crate::disk::Disk;
 use crate::emission::Emission;
 use crate::extinction::ColumnRule;
-use crate::geometry::{Earth, ElementPosition};
+use crate::geometry::{Earth, ElementPosition, GroundCrossing, ground_crossing};
 use crate::integrand::{
     DISK_ELEMENT_MIN_MISS_DISTANCE_KM, LineIntegrand, MIN_MISS_DISTANCE_KM, ObserverLeg, Optics,
 };
@@ -152,14 +152,23 @@ impl PreparedCity {
                     let beta_element = wrap_angle(beta - alpha);
                     self.element_integral_along(zenith, beta_element, rho, method, leg.as_ref())
                 };
+                let crossing = self.ground_crossing(zenith);
                 match method {
                     Method::Reference(p) => {
-                        disk.integrate_adaptive(beta, zenith, p.rel_tol, &element)
+                        disk.integrate_adaptive(beta, zenith, p.rel_tol, crossing, &element)
                     }
-                    other => disk.integrate_fixed(beta, zenith, other.disk_rule(), &element),
+                    other => {
+                        disk.integrate_fixed(beta, zenith, other.disk_rule(), crossing, &element)
+                    }
                 }
             }
         }
+    }
+
+    /// Where the line of sight at `zenith` (radians) rises through this city's ground, if the
+    /// city is above the observer.
+    pub fn ground_crossing(&self, zenith: f64) -> Option<GroundCrossing> {
+        ground_crossing(zenith, self.observer_height_km, self.optics.earth)
     }
 
     /// The observer's leg of this city's lines of sight at `zenith` (radians), for the many

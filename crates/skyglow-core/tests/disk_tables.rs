@@ -105,7 +105,7 @@ fn the_direct_disk_rule_keeps_its_tolerance_at_the_horizon_inside_and_beside_a_d
             };
             let disk = city.disk().expect("a disk");
             let truth = disk
-                .integrate_adaptive(beta, dir.zenith_rad, 1e-4, &element)
+                .integrate_adaptive(beta, dir.zenith_rad, 1e-4, None, &element)
                 .value;
             [0.01, 1e-3]
                 .into_iter()
@@ -156,4 +156,87 @@ fn a_disks_horizon_sky_from_inside_does_not_depend_on_its_elements_miss_distance
         point_floor < (1.0 - 3e-3) * lower,
         "{point_floor} against {lower}"
     );
+}
+
+/// A disk city whose ground is above the observer (on a hillside beside it, or a ridge far off):
+/// the line of sight rises through the city's ground, and the elements there are missed by next
+/// to nothing, a point peak inside the disk. The direct disk rule (what `fast` integrates near a
+/// disk, and builds its tables from) against the nested reference, at every tolerance. The first
+/// two towns are those of seeds 94 and 43 of `far_cities::random_scene`, which found it (−13.8 %
+/// at 1 % and −3.3 % at 0.1 % before the rule followed the crossing).
+#[test]
+fn the_direct_disk_rule_follows_a_line_of_sight_through_the_ground_of_a_city_above() {
+    use skyglow_core::AerosolPhase;
+    use skyglow_core::methods::ReferenceParams;
+    let scene = |k: f64, town: City| {
+        let mut scene = Scene {
+            cities: vec![town],
+            ..Scene::default()
+        };
+        scene.atmosphere.k = k;
+        scene.atmosphere.aerosol_phase = AerosolPhase::Garstang1991;
+        Sky::prepare(&scene, &RenderPlan::everything(&scene))
+    };
+    let cases = [
+        (
+            scene(
+                3.7953,
+                City::point("seed 94", 0.15106, 0.12434, 163_177.0)
+                    .with_radius(0.15652)
+                    .with_altitude(0.59093),
+            ),
+            vec![(23.3934, 28.0729), (35.0, 20.0)],
+        ),
+        (
+            scene(
+                4.969,
+                City::point("seed 43", 0.89849, 1.01997, 2_595_244.0)
+                    .with_radius(0.8364)
+                    .with_altitude(0.97888),
+            ),
+            vec![(45.0, 31.0), (35.7, 61.6)],
+        ),
+        // The hard scene's ridge town, 41 km off and 0.4 km up: on a curved Earth the line of
+        // sight crosses its ground inside it near 89.63°.
+        (
+            scene(
+                1.0,
+                City::point("ridge", 40.0, -10.0, 60_000.0)
+                    .with_radius(2.5)
+                    .with_altitude(0.4),
+            ),
+            vec![(89.63, 104.04), (89.66, 103.0)],
+        ),
+    ];
+    let runs: Vec<(&Sky, Direction)> = cases
+        .iter()
+        .flat_map(|(sky, dirs)| {
+            dirs.iter()
+                .map(move |&(z, az)| (sky, Direction::from_degrees(z, az)))
+        })
+        .collect();
+    // The nested reference at 1e-5: at the ridge town at 89.66° it agrees with 1e-7 to 1e-8 (1e-6
+    // costs two minutes there).
+    let reference = Method::Reference(ReferenceParams { rel_tol: 1e-5 });
+    let failures: Vec<String> = runs
+        .par_iter()
+        .flat_map(|&(sky, dir)| {
+            let city = &sky.cities[0];
+            let truth = city.integral(dir, &reference).value;
+            [0.01, 1e-3, 1e-4]
+                .into_iter()
+                .filter_map(|tolerance| {
+                    let fast = city.integral(dir, &Method::Fast(FastParams { tolerance }));
+                    let error = (fast.value - truth).abs() / truth;
+                    (error > tolerance || !error.is_finite()).then(|| {
+                        format!(
+                            "{} {dir:?}, tolerance {tolerance}: {:e} against {truth:e}",
+                            city.name, fast.value
+                        )
+                    })
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -79,7 +79,8 @@ fn leaf_eval(a: vec4<f32>, b: vec4<f32>) -> array<vec4<f32>, 4> {
         }
         case LEAF_DISK: {
             let r = disk_integrate_fixed(city, a.x, a.y, leaf.method);
-            let outer = disk_outer(city.distance_km, city.disk_radius_km, a.y, a.x);
+            let near_crossing = disk_crossing(city, a.x, a.y).exists;
+            let outer = disk_outer(city.distance_km, city.disk_radius_km, a.y, a.x, near_crossing);
             let chord = disk_chord(city.distance_km, city.disk_radius_km, outer.outside, a.z);
             out[0] = vec4<f32>(r.value, f32(r.evaluations), f32(r.incomplete),
                                select(0.0, 1.0, outer.outside));

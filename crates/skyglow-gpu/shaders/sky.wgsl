@@ -15,15 +15,19 @@ fn disk_ridge_half_width(zenith: f32) -> f32 {
 
 // Twin of twin::disk_ridge_offset (core: disk::ridge_offsets): the half-width of ladder slot k
 // beside a ridge of half-width `ridge` (slot 0: the ridge's own), or a negative value where core
-// has none.
-fn disk_ridge_offset(ridge: f32, k: u32) -> f32 {
+// has none. Near a ground crossing (core: disk::azimuth_offsets) slot 0 is the ridge's or the
+// widest step, and every step of the ladder is kept.
+fn disk_ridge_offset(ridge: f32, k: u32, near_crossing: bool) -> f32 {
+    let width = DISK_RIDGE_MAX_HALF_WIDTH / pow(DISK_RIDGE_LADDER_RATIO, f32(k));
+    if near_crossing {
+        return select(width, min(ridge, DISK_RIDGE_MAX_HALF_WIDTH), k == 0u);
+    }
     if ridge >= DISK_RIDGE_MAX_HALF_WIDTH {
         return -1.0;
     }
     if k == 0u {
         return ridge;
     }
-    let width = DISK_RIDGE_MAX_HALF_WIDTH / pow(DISK_RIDGE_LADDER_RATIO, f32(k));
     return select(-1.0, width, width > ridge);
 }
 
@@ -43,8 +47,109 @@ fn sort_disk_breakpoints(values: ptr<function, array<f32, DISK_MAX_BREAKPOINTS>>
     }
 }
 
-// Twin of Disk::outer (twin::disk_outer).
-fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -> DiskOuter {
+// Core's geometry::GroundCrossing (twin: Option<[distance, sin elevation]>), and whether there is
+// one.
+struct GroundCrossing {
+    exists: bool,
+    distance_km: f32,
+    sin_elevation: f32,
+}
+
+// Twin of twin::ground_crossing (core: geometry::ground_crossing): where the line of sight rises
+// through the ground of a city above the observer.
+fn ground_crossing(zenith: f32, observer_height_km: f32, o: GpuOptics) -> GroundCrossing {
+    let none = GroundCrossing(false, 0.0, 0.0);
+    let a = observer_height_km;
+    if a >= 0.0 || zenith > FRAC_PI_2 {
+        return none;
+    }
+    var sin_z = sin(zenith);
+    var cos_z = cos(zenith);
+    if zenith >= HORIZON_ZENITH {
+        sin_z = 1.0;
+        cos_z = 0.0;
+    }
+    if o.earth == EARTH_CURVED {
+        let r = o.sphere_radius_km;
+        let ra = r + a;
+        let q = a * (2.0 * r + a);
+        let b = ra * cos_z;
+        let u = -q / (b + sqrt(b * b - q));
+        let sin_e = (u + b) / r;
+        return GroundCrossing(sin_e > 0.0, r * atan2(u * sin_z, ra + u * cos_z), sin_e);
+    }
+    // A flat Earth's line of sight at the horizon never reaches the city's ground.
+    if cos_z <= 0.0 {
+        return none;
+    }
+    return GroundCrossing(true, -a * sin_z / cos_z, cos_z);
+}
+
+// Twin of twin::disk_crossing (core: Disk::crossing_near): the crossing if it is near the disk.
+fn disk_crossing(city: GpuCity, zenith: f32, beta: f32) -> GroundCrossing {
+    var c = ground_crossing(zenith, city.observer_height_km, city.optics);
+    let d = city.distance_km;
+    let rho = c.distance_km;
+    let half = sin(0.5 * beta);
+    let from_centre_sq = (rho - d) * (rho - d) + 4.0 * rho * d * half * half;
+    let near = DISK_CROSSING_NEAR_RADII * city.disk_radius_km;
+    c.exists = c.exists && from_centre_sq < near * near;
+    return c;
+}
+
+// Twin of twin::asinh_odd: asinh, odd, so that large negative arguments keep their precision.
+fn asinh_odd(x: f32) -> f32 {
+    let m = abs(x);
+    return sign(x) * log(m + sqrt(m * m + 1.0));
+}
+
+// Twin of twin::disk_radial_node (core: disk::Radial): node j of radial piece k of the chord
+// [rho1, rho2] at element azimuth alpha: (rho, its weight with the map's derivative, whether the
+// piece is used).
+fn disk_radial_node(rho1: f32, rho2: f32, alpha: f32, beta: f32, crossing: GroundCrossing, n: u32,
+                    k: u32, j: u32) -> vec3<f32> {
+    let plain = vec3<f32>(disk_clustered_node(rho1, rho2, n, j), select(0.0, 1.0, k == 0u));
+    let delta = wrap_angle(beta - alpha);
+    let sin_d = sin(delta);
+    let cos_d = cos(delta);
+    if !crossing.exists || cos_d <= 0.0 {
+        return plain;
+    }
+    let centre_km = crossing.distance_km * cos_d;
+    let near_km = max(crossing.distance_km * abs(sin_d), MIN_MISS_DISTANCE_KM);
+    let beyond_km = near_km / crossing.sin_elevation;
+    var width = near_km;
+    var a = 0.0;
+    var b = 0.0;
+    if centre_km <= rho1 || centre_km >= rho2 {
+        // The chord lies on one side of the centre: its side's width, the span in halves.
+        if centre_km <= rho1 {
+            width = beyond_km;
+        }
+        let s1 = asinh_odd((rho1 - centre_km) / width);
+        let s2 = asinh_odd((rho2 - centre_km) / width);
+        let mid = 0.5 * (s1 + s2);
+        a = select(mid, s1, k == 0u);
+        b = select(s2, mid, k == 0u);
+    } else if k == 0u {
+        a = asinh_odd((rho1 - centre_km) / near_km);
+    } else {
+        width = beyond_km;
+        b = asinh_odd((rho2 - centre_km) / beyond_km);
+    }
+    let node = disk_clustered_node(a, b, n, j);
+    return vec3<f32>(max(centre_km + width * sinh(node.x), 0.0),
+                     node.y * width * cosh(node.x), 1.0);
+}
+
+// Twin of twin::disk_radial_pieces: two radial pieces for a city above the observer, else one.
+fn disk_radial_pieces(city: GpuCity) -> u32 {
+    return select(1u, 2u, city.observer_height_km < 0.0);
+}
+
+// Twin of Disk::outer (twin::disk_outer); near_crossing as disk_crossing found.
+fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32,
+              near_crossing: bool) -> DiskOuter {
     let d = centre_distance_km;
     let r = radius_km;
     let ridge = disk_ridge_half_width(zenith);
@@ -63,7 +168,7 @@ fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -
             n += 1u;
             let dtau_dalpha = cos(beta) * d / max(r * cos(crossing), 1e-12);
             for (var k = 0u; k <= DISK_RIDGE_LADDER_STEPS; k++) {
-                let width = disk_ridge_offset(ridge, k);
+                let width = disk_ridge_offset(ridge, k, near_crossing);
                 if width < 0.0 {
                     continue;
                 }
@@ -89,7 +194,7 @@ fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -
         raw[5] = b;
         n = 6u;
         for (var k = 0u; k <= DISK_RIDGE_LADDER_STEPS; k++) {
-            let width = disk_ridge_offset(ridge, k);
+            let width = disk_ridge_offset(ridge, k, near_crossing);
             if width < 0.0 {
                 continue;
             }
@@ -157,10 +262,10 @@ fn disk_clustered_node(a: f32, b: f32, n: u32, i: u32) -> vec2<f32> {
     return vec2<f32>(a + span * s * s * (3.0 - 2.0 * s), 0.5 * g.y * span * 6.0 * s * (1.0 - s));
 }
 
-// Twin of twin::disk_element: element (piece p, azimuth node i, radial node j) of
-// Disk::integrate_fixed, with its whole weight (both rules, d alpha / dt, rho, 1 / (pi R^2)).
-fn disk_element(city: GpuCity, beta: f32, outer: DiskOuter, p: u32, i: u32, j: u32,
-                m: GpuMethod) -> CityElement {
+// Twin of twin::disk_element: element (piece p, azimuth node i, radial piece k, radial node j)
+// of Disk::integrate_fixed, with its whole weight (both rules, d alpha / dt, rho, 1 / (pi R^2)).
+fn disk_element(city: GpuCity, beta: f32, crossing: GroundCrossing, outer: DiskOuter, p: u32,
+                i: u32, k: u32, j: u32, m: GpuMethod) -> CityElement {
     let none = CityElement(false, 0.0, 0.0, 0.0);
     if p + 1u >= outer.count {
         return none;
@@ -176,7 +281,10 @@ fn disk_element(city: GpuCity, beta: f32, outer: DiskOuter, p: u32, i: u32, j: u
     if dalpha == 0.0 || rho2 <= rho1 {
         return none;
     }
-    let nr = disk_clustered_node(rho1, rho2, m.disk_radial_nodes, j);
+    let nr = disk_radial_node(rho1, rho2, alpha, beta, crossing, m.disk_radial_nodes, k, j);
+    if nr.z == 0.0 {
+        return none;
+    }
     let rho = nr.x;
     let weight = nt.y * nr.y * dalpha * rho / (PI * r * r);
     return CityElement(true, rho, wrap_angle(beta - alpha), weight);
@@ -185,7 +293,8 @@ fn disk_element(city: GpuCity, beta: f32, outer: DiskOuter, p: u32, i: u32, j: u
 // Twin of twin::city_item_count: 1 for a point city, every element slot for a disk city.
 fn city_item_count(city: GpuCity, m: GpuMethod) -> u32 {
     if city.disk_radius_km > 0.0 {
-        return DISK_MAX_PIECES * m.disk_azimuth_nodes * m.disk_radial_nodes;
+        return DISK_MAX_PIECES * m.disk_azimuth_nodes * m.disk_radial_nodes
+            * disk_radial_pieces(city);
     }
     return 1u;
 }
@@ -195,12 +304,15 @@ fn city_element(city: GpuCity, zenith: f32, beta: f32, item: u32, m: GpuMethod) 
     if city.disk_radius_km <= 0.0 {
         return CityElement(item == 0u, city.distance_km, beta, 1.0);
     }
-    let per_piece = m.disk_azimuth_nodes * m.disk_radial_nodes;
+    let radial_slots = m.disk_radial_nodes * disk_radial_pieces(city);
+    let per_piece = m.disk_azimuth_nodes * radial_slots;
     let p = item / per_piece;
-    let i = (item % per_piece) / m.disk_radial_nodes;
+    let i = (item % per_piece) / radial_slots;
+    let k = (item % radial_slots) / m.disk_radial_nodes;
     let j = item % m.disk_radial_nodes;
-    let outer = disk_outer(city.distance_km, city.disk_radius_km, beta, zenith);
-    return disk_element(city, beta, outer, p, i, j, m);
+    let crossing = disk_crossing(city, zenith, beta);
+    let outer = disk_outer(city.distance_km, city.disk_radius_km, beta, zenith, crossing.exists);
+    return disk_element(city, beta, crossing, outer, p, i, k, j, m);
 }
 
 // Twin of twin::city_item: item `item` of the city at (zenith, relative azimuth beta), its line

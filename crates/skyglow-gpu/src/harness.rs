@@ -252,7 +252,8 @@ pub fn twin_leaf(
         }
         Leaf::Disk => {
             let r = disk_integrate_fixed(city, ax, ay, method);
-            let outer = disk_outer(city.distance_km, city.disk_radius_km, ay, ax);
+            let near_crossing = disk_crossing(city, ax, ay).is_some();
+            let outer = disk_outer(city.distance_km, city.disk_radius_km, ay, ax, near_crossing);
             let chord = disk_chord(city.distance_km, city.disk_radius_km, outer.outside, az);
             let p = outer.points;
             // Four slots of four: the breakpoints after the seventh are not reported (the value

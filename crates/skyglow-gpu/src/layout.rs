@@ -35,6 +35,9 @@ pub const DISK_RIDGE_LADDER_STEPS: u32 = skyglow_core::disk::RIDGE_LADDER_STEPS 
 /// Most breakpoints of a disk city's outer variable (the observer inside: −π, −π/2, 0, π/2, π, β
 /// and both sides of the ridge and of each ladder step, core: `Disk::outer`).
 pub const DISK_MAX_BREAKPOINTS: u32 = 6 + 2 * (1 + DISK_RIDGE_LADDER_STEPS);
+/// Core's `disk::CROSSING_NEAR_RADII`: a ground crossing this many radii or less from a disk's
+/// centre gets the crossing's pieces.
+pub const DISK_CROSSING_NEAR_RADII: f32 = skyglow_core::disk::CROSSING_NEAR_RADII as f32;
 /// Most pieces of a disk city's outer variable.
 pub const DISK_MAX_PIECES: u32 = DISK_MAX_BREAKPOINTS - 1;
 /// Most doublings of the far range in the fast method's tail (core: `fast::MAX_DOUBLINGS`).
@@ -93,6 +96,11 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         ("DISK_MAX_PIECES", "u32", u(DISK_MAX_PIECES)),
         ("DISK_MAX_BREAKPOINTS", "u32", u(DISK_MAX_BREAKPOINTS)),
         ("DISK_RIDGE_LADDER_STEPS", "u32", u(DISK_RIDGE_LADDER_STEPS)),
+        (
+            "DISK_CROSSING_NEAR_RADII",
+            "f32",
+            wgsl_f32(DISK_CROSSING_NEAR_RADII),
+        ),
         (
             "DISK_RIDGE_LADDER_RATIO",
             "f32",

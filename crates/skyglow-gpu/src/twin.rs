@@ -12,10 +12,10 @@
 
 use crate::layout::consts::*;
 use crate::layout::{
-    DISK_MAX_BREAKPOINTS, DISK_MAX_PIECES, DISK_RIDGE_LADDER_RATIO, DISK_RIDGE_LADDER_STEPS,
-    DISK_RIDGE_MAX_HALF_WIDTH, FAST_MAX_DOUBLINGS, GpuCamera, GpuCity, GpuMethod, GpuOptics,
-    GpuPixel, HUGE_BOUND, MAX_BREAKPOINTS, PAPER_STACK_SIZE, UNBOUNDED_KM, kink_cotangents_f64,
-    tag,
+    DISK_CROSSING_NEAR_RADII, DISK_MAX_BREAKPOINTS, DISK_MAX_PIECES, DISK_RIDGE_LADDER_RATIO,
+    DISK_RIDGE_LADDER_STEPS, DISK_RIDGE_MAX_HALF_WIDTH, FAST_MAX_DOUBLINGS, GpuCamera, GpuCity,
+    GpuMethod, GpuOptics, GpuPixel, HUGE_BOUND, MAX_BREAKPOINTS, PAPER_STACK_SIZE, UNBOUNDED_KM,
+    kink_cotangents_f64, tag,
 };
 use skyglow_core::atmosphere::AerosolPhase;
 
@@ -1164,15 +1164,24 @@ pub fn disk_ridge_half_width(zenith: f32) -> f32 {
 }
 
 /// Twin of `disk::ridge_offsets`: the half-width of ladder slot `k` beside a ridge of half-width
-/// `ridge` (`disk_ridge_half_width`; slot 0: the ridge's own), or none where core has none.
-pub fn disk_ridge_offset(ridge: f32, k: u32) -> Option<f32> {
+/// `ridge` (`disk_ridge_half_width`; slot 0: the ridge's own), or none where core has none;
+/// `near_crossing`: the line of sight rises through the disk's ground near it (core:
+/// `disk::azimuth_offsets`), where slot 0 is the ridge's or the widest step and every step is kept.
+pub fn disk_ridge_offset(ridge: f32, k: u32, near_crossing: bool) -> Option<f32> {
+    let width = DISK_RIDGE_MAX_HALF_WIDTH / DISK_RIDGE_LADDER_RATIO.powi(k as i32);
+    if near_crossing {
+        return Some(if k == 0 {
+            ridge.min(DISK_RIDGE_MAX_HALF_WIDTH)
+        } else {
+            width
+        });
+    }
     if ridge >= DISK_RIDGE_MAX_HALF_WIDTH {
         return None;
     }
     if k == 0 {
         return Some(ridge);
     }
-    let width = DISK_RIDGE_MAX_HALF_WIDTH / DISK_RIDGE_LADDER_RATIO.powi(k as i32);
     (width > ridge).then_some(width)
 }
 
@@ -1182,8 +1191,113 @@ pub fn sort_disk_breakpoints(values: &mut [f32]) {
     sort_ascending(values);
 }
 
-/// Twin of `Disk::outer`.
-pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f32) -> DiskOuter {
+/// Twin of `geometry::ground_crossing`: where the line of sight rises through the ground of a city
+/// above the observer, [distance, sine of the elevation there], or none.
+pub fn ground_crossing(zenith: f32, observer_height_km: f32, o: &GpuOptics) -> Option<[f32; 2]> {
+    let a = observer_height_km;
+    if a >= 0.0 || zenith > FRAC_PI_2 {
+        return None;
+    }
+    let (sin_z, cos_z) = if zenith >= HORIZON_ZENITH {
+        (1.0, 0.0)
+    } else {
+        zenith.sin_cos()
+    };
+    let (distance_km, sin_elevation) = if o.earth == tag::EARTH_CURVED {
+        let r = o.sphere_radius_km;
+        let ra = r + a;
+        let q = a * (2.0 * r + a);
+        let b = ra * cos_z;
+        let u = -q / (b + (b * b - q).sqrt());
+        (r * (u * sin_z).atan2(ra + u * cos_z), (u + b) / r)
+    } else {
+        (-a * sin_z / cos_z, cos_z)
+    };
+    (distance_km.is_finite() && sin_elevation > 0.0).then_some([distance_km, sin_elevation])
+}
+
+/// Twin of `Disk::crossing_near` for `city` (a disk) at (zenith, relative azimuth `beta`).
+pub fn disk_crossing(city: &GpuCity, zenith: f32, beta: f32) -> Option<[f32; 2]> {
+    let (d, r) = (city.distance_km, city.disk_radius_km);
+    ground_crossing(zenith, city.observer_height_km, &city.optics).filter(|c| {
+        let rho = c[0];
+        let half = (0.5 * beta).sin();
+        let from_centre_sq = (rho - d) * (rho - d) + 4.0 * rho * d * half * half;
+        from_centre_sq < (DISK_CROSSING_NEAR_RADII * r).powi(2)
+    })
+}
+
+/// asinh as WGSL computes it here (odd, so that large negative arguments keep their precision).
+pub fn asinh_odd(x: f32) -> f32 {
+    let m = x.abs();
+    (m + (m * m + 1.0).sqrt()).ln().copysign(x)
+}
+
+/// Twin of `disk::Radial`: node `j` of radial piece `k` of the chord [ρ1, ρ2] at element azimuth
+/// α, [ρ, its weight with the map's derivative], or none for an unused piece.
+#[allow(clippy::too_many_arguments)]
+pub fn disk_radial_node(
+    rho1: f32,
+    rho2: f32,
+    alpha: f32,
+    beta: f32,
+    crossing: Option<[f32; 2]>,
+    n: u32,
+    k: u32,
+    j: u32,
+) -> Option<[f32; 2]> {
+    let plain = (k == 0).then(|| disk_clustered_node(rho1, rho2, n, j));
+    let Some([distance_km, sin_elevation]) = crossing else {
+        return plain;
+    };
+    let (sin_d, cos_d) = wrap_angle(beta - alpha).sin_cos();
+    if cos_d <= 0.0 {
+        return plain;
+    }
+    // The GPU's elements have the point cities' floor (1 mm, `MIN_MISS_DISTANCE_KM`).
+    let centre_km = distance_km * cos_d;
+    let near_km = (distance_km * sin_d.abs()).max(MIN_MISS_DISTANCE_KM);
+    let beyond_km = near_km / sin_elevation;
+    let span = |width: f32| {
+        [
+            asinh_odd((rho1 - centre_km) / width),
+            asinh_odd((rho2 - centre_km) / width),
+        ]
+    };
+    let half = |[a, b]: [f32; 2]| {
+        let mid = 0.5 * (a + b);
+        if k == 0 { [a, mid] } else { [mid, b] }
+    };
+    let (width, [a, b]) = if centre_km <= rho1 {
+        (beyond_km, half(span(beyond_km)))
+    } else if centre_km >= rho2 {
+        (near_km, half(span(near_km)))
+    } else if k == 0 {
+        (near_km, [span(near_km)[0], 0.0])
+    } else {
+        (beyond_km, [0.0, span(beyond_km)[1]])
+    };
+    let [s, weight_s] = disk_clustered_node(a, b, n, j);
+    Some([
+        (centre_km + width * s.sinh()).max(0.0),
+        weight_s * width * s.cosh(),
+    ])
+}
+
+/// How many radial pieces a disk city's chords have: two for a city above the observer (the
+/// crossing's, [`disk_radial_node`]), else one.
+pub fn disk_radial_pieces(city: &GpuCity) -> u32 {
+    if city.observer_height_km < 0.0 { 2 } else { 1 }
+}
+
+/// Twin of `Disk::outer`; `near_crossing` as `Disk::crossing_near` found.
+pub fn disk_outer(
+    centre_distance_km: f32,
+    radius_km: f32,
+    beta: f32,
+    zenith: f32,
+    near_crossing: bool,
+) -> DiskOuter {
     let (d, r) = (centre_distance_km, radius_km);
     let ridge = disk_ridge_half_width(zenith);
     let mut raw = [0.0f32; DISK_MAX_BREAKPOINTS as usize];
@@ -1205,7 +1319,7 @@ pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f3
             push(crossing, FRAC_PI_2);
             let dtau_dalpha = beta.cos() * d / (r * crossing.cos()).max(1e-12);
             for k in 0..=DISK_RIDGE_LADDER_STEPS {
-                if let Some(width) = disk_ridge_offset(ridge, k) {
+                if let Some(width) = disk_ridge_offset(ridge, k, near_crossing) {
                     push(crossing - width * dtau_dalpha, FRAC_PI_2);
                     push(crossing + width * dtau_dalpha, FRAC_PI_2);
                 }
@@ -1220,7 +1334,7 @@ pub fn disk_outer(centre_distance_km: f32, radius_km: f32, beta: f32, zenith: f3
         let b = wrap_angle(beta);
         push(b, PI);
         for k in 0..=DISK_RIDGE_LADDER_STEPS {
-            if let Some(width) = disk_ridge_offset(ridge, k) {
+            if let Some(width) = disk_ridge_offset(ridge, k, near_crossing) {
                 push(b - width, PI);
                 push(b + width, PI);
             }
@@ -1290,17 +1404,16 @@ pub fn disk_clustered_node(a: f32, b: f32, n: u32, i: u32) -> [f32; 2] {
     ]
 }
 
-/// One element of `Disk::integrate_fixed`: piece `p` of the outer variable, its azimuth node `i`
-/// and radial node `j`, with its whole weight (both clustered rules, dα/dt, ρ and 1/(π R_c²)), so that the
+/// One element of `Disk::integrate_fixed`: piece `p` of the outer variable, its azimuth node `i`,
+/// radial piece `k` and radial node `j`, with its whole weight (both clustered rules, dα/dt, ρ and 1/(π R_c²)), so that the
 /// disk integral is the plain sum of its weighted elements.
 #[allow(clippy::too_many_arguments)]
 pub fn disk_element(
     city: &GpuCity,
     beta: f32,
+    crossing: Option<[f32; 2]>,
     outer: &DiskOuter,
-    p: u32,
-    i: u32,
-    j: u32,
+    [p, i, k, j]: [u32; 4],
     m: &GpuMethod,
 ) -> CityElement {
     let none = CityElement {
@@ -1319,7 +1432,11 @@ pub fn disk_element(
     if dalpha == 0.0 || rho2 <= rho1 {
         return none;
     }
-    let [rho, weight_rho] = disk_clustered_node(rho1, rho2, m.disk_radial_nodes, j);
+    let Some([rho, weight_rho]) =
+        disk_radial_node(rho1, rho2, alpha, beta, crossing, m.disk_radial_nodes, k, j)
+    else {
+        return none;
+    };
     CityElement {
         in_use: true,
         distance_km: rho,
@@ -1332,7 +1449,7 @@ pub fn disk_element(
 /// element of [`DISK_MAX_PIECES`] pieces, used or not, so that items have fixed slots.
 pub fn city_item_count(city: &GpuCity, m: &GpuMethod) -> u32 {
     if city.disk_radius_km > 0.0 {
-        DISK_MAX_PIECES * m.disk_azimuth_nodes * m.disk_radial_nodes
+        DISK_MAX_PIECES * m.disk_azimuth_nodes * m.disk_radial_nodes * disk_radial_pieces(city)
     } else {
         1
     }
@@ -1354,12 +1471,16 @@ pub fn city_element(
             weight: 1.0,
         };
     }
-    let per_piece = m.disk_azimuth_nodes * m.disk_radial_nodes;
+    let radial_slots = m.disk_radial_nodes * disk_radial_pieces(city);
+    let per_piece = m.disk_azimuth_nodes * radial_slots;
     let p = item / per_piece;
-    let i = (item % per_piece) / m.disk_radial_nodes;
+    let i = (item % per_piece) / radial_slots;
+    let k = (item % radial_slots) / m.disk_radial_nodes;
     let j = item % m.disk_radial_nodes;
-    let outer = disk_outer(city.distance_km, city.disk_radius_km, beta, zenith);
-    disk_element(city, beta, &outer, p, i, j, m)
+    let crossing = disk_crossing(city, zenith, beta);
+    let (d, r) = (city.distance_km, city.disk_radius_km);
+    let outer = disk_outer(d, r, beta, zenith, crossing.is_some());
+    disk_element(city, beta, crossing, &outer, [p, i, k, j], m)
 }
 
 /// Item `item` of `city` at (zenith, relative azimuth `beta`): its line integral times its

@@ -194,7 +194,13 @@ pub fn core_luminance_right_limit(
                 centre_distance_km: city.distance_km,
                 radius_km,
             }
-            .integrate_fixed(beta, zenith, method.disk_rule(), &element),
+            .integrate_fixed(
+                beta,
+                zenith,
+                method.disk_rule(),
+                city.ground_crossing(zenith),
+                &element,
+            ),
         };
         total += r.value * skyglow_core::units::CD_M2_PER_CD_KM2;
         evaluations += r.evaluations;
