@@ -114,6 +114,22 @@ impl Views {
     /// rim and each column's lowest pixel, with the largest zenith angle among all its pixel
     /// centres.
     pub fn of_camera(camera: &crate::camera::Camera, width: usize, height: usize) -> Self {
+        // Each column's lowest pixel: where the horizon crosses the image (a perspective camera
+        // pitched up by less than half its field of view), that edge is the view's nearest to the
+        // horizon, not the rim.
+        let lowest: Vec<Direction> = (0..width)
+            .filter_map(|x| {
+                (0..height)
+                    .filter_map(|y| camera.direction(x, y, width, height))
+                    .max_by(|a, b| a.zenith_rad.total_cmp(&b.zenith_rad))
+            })
+            .collect();
+        if let crate::camera::Camera::AllSky | crate::camera::Camera::Panorama { .. } = camera {
+            let max_zenith = lowest.iter().map(|d| d.zenith_rad).fold(0.0, f64::max);
+            return Views::Hemisphere {
+                max_zenith_rad: max_zenith.min(FRAC_PI_2),
+            };
+        }
         let step_x = width.div_ceil(48).max(1);
         let step_y = height.div_ceil(48).max(1);
         let mut directions = Vec::new();
@@ -132,26 +148,8 @@ impl Views {
                 }
             }
         }
-        // Each column's lowest pixel: where the horizon crosses the image (a perspective camera
-        // pitched up by less than half its field of view), that edge is the view's nearest to the
-        // horizon, not the rim.
-        let lowest: Vec<Direction> = (0..width)
-            .filter_map(|x| {
-                (0..height)
-                    .filter_map(|y| camera.direction(x, y, width, height))
-                    .max_by(|a, b| a.zenith_rad.total_cmp(&b.zenith_rad))
-            })
-            .collect();
-        let max_zenith = lowest.iter().map(|d| d.zenith_rad).fold(0.0, f64::max);
         directions.extend(lowest);
-        match camera {
-            crate::camera::Camera::AllSky | crate::camera::Camera::Panorama { .. } => {
-                Views::Hemisphere {
-                    max_zenith_rad: max_zenith.min(FRAC_PI_2),
-                }
-            }
-            _ => Views::Directions(on_zenith_rows(directions)),
-        }
+        Views::Directions(on_zenith_rows(directions))
     }
 
     /// The probe directions for a scene: a grid over the views, and each city's direction at the

@@ -76,6 +76,12 @@ const CHECK_CELLS_DISK: f64 = 120.0;
 /// them, at the horizon away from their azimuth) the direct rule's work: 16.3 of Kitt Peak's 24.7
 /// million pixel evaluations at 128x128.
 const FAINT_BOUND_FLOOR_OF_PEAK: f64 = 1e-5;
+
+/// The largest faint-band bound, 2 [`FAINT_OF_PEAK`] of a table's open-sky peak: the bound of a
+/// table whose checks there are too few to measure it.
+fn faint_ceiling(open_peak: f64) -> f64 {
+    2.0 * FAINT_OF_PEAK * open_peak
+}
 /// The faint-band check points a table needs to bound its band by them.
 const FAINT_BOUND_MIN_CHECKS: usize = 16;
 /// The share of the tolerance left to the cities in their faint band (known to an absolute bound,
@@ -451,7 +457,7 @@ impl CityTable {
     /// [`FAINT_BOUND_FLOOR_OF_PEAK`]).
     fn bound_faint_band(&mut self, checked: &[Checked]) {
         let misses: Vec<f64> = checked.iter().filter_map(|c| c.3).collect();
-        let most = 2.0 * FAINT_OF_PEAK * self.open_peak;
+        let most = faint_ceiling(self.open_peak);
         self.faint_bound = if misses.len() >= FAINT_BOUND_MIN_CHECKS {
             let worst = misses.into_iter().fold(0.0, f64::max);
             // max then min, not clamp: no panic whatever the peak.
@@ -563,7 +569,7 @@ impl CityTable {
                     cos_direct_radius,
                     estimated_error: 0.0,
                     bypass: false,
-                    faint_bound: 2.0 * FAINT_OF_PEAK * open_peak,
+                    faint_bound: faint_ceiling(open_peak),
                 }
             })
             .collect()
@@ -814,9 +820,8 @@ impl CityTable {
     /// peak, see FastSky::luminance) the share of that bound used, scaled so that meeting the
     /// bound counts as meeting the tolerance.
     fn check_error(&self, table: f64, direct: f64) -> f64 {
-        let peak = self.open_peak;
-        if table < FAINT_OF_PEAK * peak {
-            (table - direct).abs() / (2.0 * FAINT_OF_PEAK * peak) * 0.5 * self.tolerance
+        if self.is_faint(table) {
+            (table - direct).abs() / faint_ceiling(self.open_peak) * 0.5 * self.tolerance
         } else {
             (table - direct).abs() / direct.max(1e-300)
         }
@@ -1157,7 +1162,7 @@ impl FastSky {
                 continue;
             };
             let value = match table.lookup(dir.zenith_rad, dir.azimuth_rad) {
-                Some(v) if v >= FAINT_OF_PEAK * table.open_peak => v,
+                Some(v) if !table.is_faint(v) => v,
                 Some(v) => {
                     faint.push((i, v));
                     v
