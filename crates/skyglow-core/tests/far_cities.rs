@@ -297,7 +297,13 @@ fn random_scenes_keep_the_tolerance_through_the_plan_and_the_tables() {
         let started = std::time::Instant::now();
         let t = if seed % 4 == 3 { 1e-3 } else { 1e-2 };
         let scene = random_scene(seed, t);
-        let sky = Sky::prepare(&scene, &RenderPlan::new(&scene, &Views::hemisphere()));
+        // Planned for the views checked, down to the horizon (`Views::hemisphere()` stops at
+        // 89.9°: a render plans for its own pixels, and a city culled for views down to 89.9° may
+        // matter at 89.95°, as seed 108's 372 km town does where a near town's light ends).
+        let views = Views::Hemisphere {
+            max_zenith_rad: std::f64::consts::FRAC_PI_2,
+        };
+        let sky = Sky::prepare(&scene, &RenderPlan::new(&scene, &views));
         let truth = Sky::prepare(&scene, &RenderPlan::everything(&scene));
         let fast = FastSky::build(&sky, &FastParams { tolerance: t });
         let mut rng = Rng(seed + 77);
