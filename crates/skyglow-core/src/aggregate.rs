@@ -144,6 +144,20 @@ const FIELD_FLOOR_CD_KM2: f64 = crate::compare::ERROR_FLOOR_CD_M2 / crate::units
 /// Points the field checks (fewer for very large fields: each costs a lookup per city and ring).
 const FIELD_CHECKS: usize = 240;
 
+/// Towns of one kind but for their ground's altitude (every real site) share a field whose kernel
+/// has the observer's height above their ground as a fourth axis ([`HeightAxis`]), from this
+/// distance on: the field's horizon band comes from its rows, as for [`BAND_ROWS_FROM_KM`]. The
+/// split moves out (doubling, up to [`HEIGHT_AXIS_UP_TO_KM`]) while the field misses.
+const HEIGHT_AXIS_FROM_KM: f64 = BAND_ROWS_FROM_KM;
+/// The farthest split of [`HEIGHT_AXIS_FROM_KM`], km.
+const HEIGHT_AXIS_UP_TO_KM: f64 = 80.0;
+/// ... and where the observer is at least this far above their ground, km. Why: near the
+/// observer's own height, and above it, a near town's peak moves with its height (towards a town
+/// above the observer the sky peaks at its elevation), which no interpolation in height follows.
+/// Measured at stop 29 with the observer at 0.3 km, linear weights between two heights: 1.4e-3 at
+/// 100 km for towns 0.40 to 0.45 km high, but a factor of 7.6e3 at 3 km for towns 0.32 to 0.36 km.
+const HEIGHT_AXIS_MIN_KM: f64 = 0.25;
+
 /// The grid resolution for a tolerance.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Resolution {
@@ -153,6 +167,8 @@ struct Resolution {
     grid_step: f64,
     /// Multiplies every row's azimuth samples (a power of two).
     azimuth_factor: usize,
+    /// Step of the nodes of a [`HeightAxis`], km.
+    height_step_km: f64,
 }
 
 impl Resolution {
@@ -165,6 +181,26 @@ impl Resolution {
             ring_step: (0.1 * scale).clamp(0.03, 0.4),
             grid_step: (0.3 * scale).clamp(0.04, 0.7),
             azimuth_factor: 1,
+            height_step_km: (0.15 * scale).clamp(0.02, 0.3),
+        }
+    }
+
+    /// The first resolution of a field over heights ([`HeightAxis`]): its towns are from
+    /// [`HEIGHT_AXIS_FROM_KM`] on, where the kernel is smoother than next to the observer, and
+    /// each node of height costs a kernel, so its rings and grid start 1.5 times coarser (refined
+    /// by its checks as any field's). Measured on 300 random towns 0 to 1 km high, the observer
+    /// at 1.5 km (97 in the field), 1 %, as (ring and grid steps, height step): estimated error,
+    /// worst against the reference at 24 directions, integrand evaluations:
+    /// (plain, 0.1 km) 7.4e-4, 1.4e-4, 7.3e7; (plain, 0.2 km) 2.5e-3, 1.6e-4, 4.7e7; (rings 1.5x,
+    /// 0.15 km) 9.9e-4, 1.4e-4, 4.1e7; (both 1.5x, 0.15 km) 2.2e-3, 3.1e-4, 1.9e7, the choice;
+    /// (plain, 0.3 km) missed, refined: 3.1e8. The check refines from 3.5e-3. The towns' own
+    /// tables cost about 1.5e5 a town.
+    fn over_heights(tolerance: f64) -> Self {
+        let plain = Self::for_tolerance(tolerance);
+        Resolution {
+            ring_step: plain.ring_step * 1.5,
+            grid_step: plain.grid_step * 1.5,
+            ..plain
         }
     }
 }
@@ -185,6 +221,44 @@ pub fn kernel_key(city: &PreparedCity) -> Option<String> {
     Some(format!(
         "{optics:?}|{psi4_share}|{:?}",
         city.observer_height_km.to_bits()
+    ))
+}
+
+/// Whether two prepared point cities can share a field over heights ([`HeightAxis`]): everything
+/// but their position, their output and their ground's altitude the same (the coefficients and
+/// the sphere of their ground moved to the observer's height, to 9 digits: they come from
+/// different altitudes).
+pub fn height_kind_key(city: &PreparedCity) -> Option<String> {
+    if city.disk_radius_km.is_some() {
+        return None;
+    }
+    let (_, unit) = unit_emission(city)?;
+    let level = city.with_observer_height(0.0);
+    let c = level.optics.coefficients;
+    let sphere = match level.optics.earth {
+        crate::geometry::Earth::Flat => "flat".to_string(),
+        crate::geometry::Earth::Curved { sphere_radius_km } => format!("{sphere_radius_km:.9e}"),
+    };
+    let optics = crate::integrand::Optics {
+        emission: crate::emission::Emission {
+            lambertian_cd: 0.0,
+            psi4_cd: 0.0,
+        },
+        coefficients: crate::atmosphere::Coefficients {
+            molecular_per_km: 0.0,
+            aerosol_scattering_per_km: 0.0,
+            aerosol_extinction_per_km: 0.0,
+            ..c
+        },
+        earth: crate::geometry::Earth::Flat,
+        ..level.optics
+    };
+    Some(format!(
+        "{optics:?}|{:.9e}|{:.9e}|{:.9e}|{sphere}|{}",
+        c.molecular_per_km,
+        c.aerosol_scattering_per_km,
+        c.aerosol_extinction_per_km,
+        psi4_share(&unit)
     ))
 }
 
@@ -272,6 +346,7 @@ fn unit_emission(city: &PreparedCity) -> Option<(f64, crate::emission::Emission)
 }
 
 /// The sky of a unit city on rings of distance: T(d_k, e, β) on a grid in warped (e, β).
+#[derive(Clone)]
 struct Kernel {
     /// ln d of ring 0 (a ghost below the nearest city); rings are `ring_step` apart.
     ln_distance0: f64,
@@ -299,7 +374,11 @@ struct TownRings {
     linear: ((usize, f64), (usize, f64)),
 }
 
+/// Each ring's sources of a field: (output × ring weight, azimuth), ring by ring.
+type RingSources = Vec<Vec<(f64, f64)>>;
+
 /// One ring of the kernel: its distance and its grid (shared with the cache).
+#[derive(Clone)]
 struct KernelRing {
     distance_km: f64,
     values: Arc<RingValues>,
@@ -523,14 +602,7 @@ impl Kernel {
     fn ring_weights(&self, distance_km: f64) -> [(usize, f64); 4] {
         let x = (distance_km.ln() - self.ln_distance0) / self.ring_step;
         let k = (x.floor() as isize).clamp(1, self.rings.len() as isize - 3) as usize;
-        let t = x - k as f64;
-        // Cubic Lagrange weights on nodes −1, 0, 1, 2.
-        let l = [
-            -t * (t - 1.0) * (t - 2.0) / 6.0,
-            (t + 1.0) * (t - 1.0) * (t - 2.0) / 2.0,
-            -(t + 1.0) * t * (t - 2.0) / 2.0,
-            (t + 1.0) * t * (t - 1.0) / 6.0,
-        ];
+        let l = lagrange_cubic(x - k as f64);
         let mut out = [(0, 0.0); 4];
         for (a, la) in l.iter().enumerate() {
             let ring = k - 1 + a;
@@ -611,6 +683,85 @@ impl Kernel {
     }
 }
 
+/// Cubic Lagrange weights on nodes −1, 0, 1, 2 at `t` (between nodes 0 and 1 in use).
+fn lagrange_cubic(t: f64) -> [f64; 4] {
+    [
+        -t * (t - 1.0) * (t - 2.0) / 6.0,
+        (t + 1.0) * (t - 1.0) * (t - 2.0) / 2.0,
+        -(t + 1.0) * t * (t - 2.0) / 2.0,
+        (t + 1.0) * t * (t - 1.0) / 6.0,
+    ]
+}
+
+/// The observer's height above the towns' ground as a fourth axis of a field's kernel: one
+/// kernel a node of height (at whole multiples of the step, so that the cache shares them), each
+/// town's output split between the four nodes around its height by cubic Lagrange weights, as
+/// between rings. Every node's kernel has the same grid and rings (the field's `kernel` is node
+/// 0's, for the grid).
+struct HeightAxis {
+    /// The observer's height above node 0's ground, km; nodes are `step_km` apart.
+    height0_km: f64,
+    step_km: f64,
+    kernels: Vec<Kernel>,
+    /// Each member's observer height, km.
+    member_heights: Vec<f64>,
+}
+
+impl HeightAxis {
+    /// The kernels for towns whose observer heights are `heights` (km, each at least two steps),
+    /// `template` a unit town of the kind at any height.
+    fn build(
+        template: &PreparedCity,
+        heights: Vec<f64>,
+        distance_range_km: (f64, f64),
+        resolution: &Resolution,
+        method: &Method,
+        evaluations: &AtomicU64,
+    ) -> (HeightAxis, CacheUse) {
+        let step = resolution.height_step_km;
+        let (low, high) = (heights.iter()).fold((f64::INFINITY, 0.0f64), |(lo, hi), &h| {
+            (lo.min(h), hi.max(h))
+        });
+        // One node below the lowest town and two past the highest, as for the rings.
+        let first = ((low / step).floor() as i64 - 1).max(0);
+        let last = (high / step).floor() as i64 + 2;
+        let mut usage = CacheUse::default();
+        let kernels = (first..=last)
+            .map(|j| {
+                let node = template.with_observer_height(j as f64 * step);
+                let (kernel, used) =
+                    Kernel::build(&node, distance_range_km, resolution, method, evaluations);
+                usage.built += used.built;
+                usage.found += used.found;
+                kernel
+            })
+            .collect();
+        let axis = HeightAxis {
+            height0_km: first as f64 * step,
+            step_km: step,
+            kernels,
+            member_heights: heights,
+        };
+        (axis, usage)
+    }
+
+    /// The four nodes around `height_km` and their weights.
+    fn node_weights(&self, height_km: f64) -> [(usize, f64); 4] {
+        let x = (height_km - self.height0_km) / self.step_km;
+        let k = (x.floor() as isize).clamp(1, self.kernels.len() as isize - 3) as usize;
+        let l = lagrange_cubic(x - k as f64);
+        [0, 1, 2, 3].map(|a| (k - 1 + a, l[a]))
+    }
+
+    /// T of member `c` at `distance_km`, (e, β), cd km⁻² per unit of its output.
+    fn value(&self, c: usize, distance_km: f64, elevation: f64, beta: f64) -> f64 {
+        (self.node_weights(self.member_heights[c]).iter())
+            .map(|&(k, w)| w * self.kernels[k].value(distance_km, elevation, beta))
+            .sum::<f64>()
+            .max(0.0)
+    }
+}
+
 /// How a field sums its horizon band (below [`HORIZON_BAND_RAD`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BandRule {
@@ -659,6 +810,54 @@ pub fn town_fields(
     }
 }
 
+/// The fields over heights ([`TownField::build_over_heights`]) of the point towns `include`
+/// takes, grouped by [`height_kind_key`], at `tolerance` with the direct rule `method`: of each
+/// group, the towns from [`HEIGHT_AXIS_FROM_KM`] on with the observer at least
+/// [`HEIGHT_AXIS_MIN_KM`] (and two height steps) above their ground. Where a field misses its
+/// tolerance it is built again from twice as far, up to [`HEIGHT_AXIS_UP_TO_KM`]; the last is
+/// returned if none keeps it (then its towns get tables: the caller checks).
+pub fn height_fields(
+    cities: &[PreparedCity],
+    include: impl Fn(usize) -> bool,
+    tolerance: f64,
+    method: &Method,
+) -> Vec<TownField> {
+    let lowest_km =
+        HEIGHT_AXIS_MIN_KM.max(2.0 * Resolution::for_tolerance(tolerance).height_step_km);
+    let mut groups: std::collections::BTreeMap<String, Vec<usize>> = Default::default();
+    for (i, city) in cities.iter().enumerate() {
+        if !include(i)
+            || city.distance_km < HEIGHT_AXIS_FROM_KM
+            || city.observer_height_km < lowest_km
+        {
+            continue;
+        }
+        if let Some(key) = height_kind_key(city) {
+            groups.entry(key).or_default().push(i);
+        }
+    }
+    let distance = |i: usize| cities[i].distance_km;
+    let mut fields = Vec::new();
+    for mut members in groups.into_values() {
+        members.sort_by(|&a, &b| distance(a).total_cmp(&distance(b)));
+        let mut split_km = HEIGHT_AXIS_FROM_KM;
+        loop {
+            let first = members.partition_point(|&i| distance(i) < split_km);
+            if members.len() - first < AGGREGATE_MIN_CITIES {
+                break;
+            }
+            let field =
+                TownField::build_over_heights(cities, members[first..].to_vec(), tolerance, method);
+            split_km *= 2.0;
+            if field.estimated_error <= tolerance || split_km > HEIGHT_AXIS_UP_TO_KM {
+                fields.push(field);
+                break;
+            }
+        }
+    }
+    fields
+}
+
 /// A [`BandRule::PerTown`] field of `members` (sorted by distance); where it misses its tolerance,
 /// again without the towns nearer than [`NEAREST_LEFT_OUT_FROM_KM`], then twice that, up to
 /// [`NEAREST_LEFT_OUT_UP_TO_KM`], until it keeps it (the towns left out are not members: they get
@@ -698,6 +897,9 @@ pub struct TownField {
     /// How its horizon band is summed.
     pub band: BandRule,
     kernel: Kernel,
+    /// For towns at several heights above their ground: a kernel a node of height (`kernel` is
+    /// node 0's).
+    heights: Option<HeightAxis>,
     /// Each member's output scale, azimuth and distance.
     sources: Vec<(f64, f64, f64)>,
     /// Each member's rings in the kernel (the horizon band's lookups).
@@ -744,6 +946,29 @@ impl TownField {
         method: &Method,
         band: BandRule,
     ) -> TownField {
+        Self::build_over(cities, members, tolerance, method, band, false)
+    }
+
+    /// The field of `members` (scene indices into `cities`, all with one [`height_kind_key`], the
+    /// observer at least two height steps above each one's ground) over their heights
+    /// ([`HeightAxis`]), its horizon band from its rows.
+    pub fn build_over_heights(
+        cities: &[PreparedCity],
+        members: Vec<usize>,
+        tolerance: f64,
+        method: &Method,
+    ) -> TownField {
+        Self::build_over(cities, members, tolerance, method, BandRule::Rows, true)
+    }
+
+    fn build_over(
+        cities: &[PreparedCity],
+        members: Vec<usize>,
+        tolerance: f64,
+        method: &Method,
+        band: BandRule,
+        over_heights: bool,
+    ) -> TownField {
         let evaluations = AtomicU64::new(0);
         let template = &unit_city(&cities[members[0]]);
         let sources: Vec<(f64, f64, f64)> = members
@@ -757,13 +982,37 @@ impl TownField {
         let near = sources.iter().map(|s| s.2).fold(f64::INFINITY, f64::min);
         let far = sources.iter().map(|s| s.2).fold(0.0, f64::max);
         let share = 0.5 * tolerance;
-        let mut resolution = Resolution::for_tolerance(tolerance);
-        let (kernel, mut kernel_rings) =
-            Kernel::build(template, (near, far), &resolution, method, &evaluations);
+        let mut resolution = match over_heights {
+            true => Resolution::over_heights(tolerance),
+            false => Resolution::for_tolerance(tolerance),
+        };
+        let heights: Vec<f64> = (members.iter())
+            .map(|&i| cities[i].observer_height_km)
+            .collect();
+        let kernels = |resolution: &Resolution| -> (Kernel, Option<HeightAxis>, CacheUse) {
+            let range = (near, far);
+            if over_heights {
+                let (axis, usage) = HeightAxis::build(
+                    template,
+                    heights.clone(),
+                    range,
+                    resolution,
+                    method,
+                    &evaluations,
+                );
+                (axis.kernels[0].clone(), Some(axis), usage)
+            } else {
+                let (kernel, usage) =
+                    Kernel::build(template, range, resolution, method, &evaluations);
+                (kernel, None, usage)
+            }
+        };
+        let (kernel, heights, mut kernel_rings) = kernels(&resolution);
         let mut field = TownField {
             members,
             band,
             kernel,
+            heights,
             sources,
             town_rings: Vec::new(),
             template: template.clone(),
@@ -786,7 +1035,7 @@ impl TownField {
             field.assemble(resolution.azimuth_factor);
             field.window =
                 window_width.map(|w| BandWindow::build(&field, w, resolution.azimuth_factor));
-            let check = field.self_check(template, method, &evaluations);
+            let check = field.self_check(method, &evaluations);
             field.estimated_error = check.kernel.max(check.faint_band) + check.aggregation;
             // Twice the worst seen (the check samples the band), and at least the kernel's error
             // above the band: where every band check is darker than the floor (a lone cluster away
@@ -815,9 +1064,10 @@ impl TownField {
             if kernel_fails {
                 resolution.ring_step /= REFINE_FACTOR;
                 resolution.grid_step /= REFINE_FACTOR;
-                let (kernel, usage) =
-                    Kernel::build(template, (near, far), &resolution, method, &evaluations);
+                resolution.height_step_km /= REFINE_FACTOR;
+                let (kernel, heights, usage) = kernels(&resolution);
                 field.kernel = kernel;
+                field.heights = heights;
                 kernel_rings.built += usage.built;
                 kernel_rings.found += usage.found;
             }
@@ -845,7 +1095,7 @@ impl TownField {
             .map(|s| self.kernel.town_rings(s.2))
             .collect();
         let kernel = &self.kernel;
-        let per_ring = self.ring_sources();
+        let per_node = self.node_sources();
         // Rows below the horizon band's stencil are never looked up (the band takes each town
         // from the kernel) and are left empty: they are the finest in azimuth, most of the FFTs.
         // One row of margin for the GPU's f32 row position at the band's edge.
@@ -862,7 +1112,12 @@ impl TownField {
                     return Vec::new();
                 }
                 let n = Self::azimuth_samples(kernel.row_elevation(row), factor);
-                Self::row_sum(kernel, &per_ring, row, n, None)
+                let mut sum = vec![0.0; n];
+                for (node, per_ring) in &per_node {
+                    let node_sum = Self::row_sum(node, per_ring, row, n, None);
+                    sum.iter_mut().zip(node_sum).for_each(|(s, v)| *s += v);
+                }
+                sum
             })
             .collect();
         let open_row = (1..kernel.rows)
@@ -901,6 +1156,40 @@ impl TownField {
     /// Each ring's sources: (output × ring weight, azimuth).
     fn ring_sources(&self) -> Vec<Vec<(f64, f64)>> {
         ring_sources(&self.kernel, &self.sources)
+    }
+
+    /// Each node's kernel and its rings' sources (one node but over heights), each town's output
+    /// weighted by its node weights.
+    fn node_sources(&self) -> Vec<(&Kernel, RingSources)> {
+        let Some(axis) = &self.heights else {
+            return vec![(&self.kernel, self.ring_sources())];
+        };
+        let mut per_node = vec![Vec::new(); axis.kernels.len()];
+        for (c, &(scale, azimuth, distance)) in self.sources.iter().enumerate() {
+            for (k, w) in axis.node_weights(axis.member_heights[c]) {
+                per_node[k].push((scale * w, azimuth, distance));
+            }
+        }
+        (axis.kernels.iter().zip(per_node))
+            .map(|(kernel, sources)| (kernel, ring_sources(kernel, &sources)))
+            .collect()
+    }
+
+    /// The interpolated kernel's T of member `c` at (e, β), cd km⁻² per unit of its output.
+    fn member_value(&self, c: usize, elevation: f64, beta: f64) -> f64 {
+        let distance = self.sources[c].2;
+        match &self.heights {
+            Some(axis) => axis.value(c, distance, elevation, beta),
+            None => self.kernel.value(distance, elevation, beta),
+        }
+    }
+
+    /// Member `c`'s unit city (output 1, azimuth 0), at its own height above its ground.
+    fn member_unit(&self, c: usize) -> PreparedCity {
+        match &self.heights {
+            Some(axis) => (self.template).with_observer_height(axis.member_heights[c]),
+            None => self.template.clone(),
+        }
     }
 
     /// One row's S at `n` azimuths: Σ over rings of the circular convolution of the ring's bins
@@ -1102,25 +1391,15 @@ impl TownField {
     /// (the interpolated kernel against the direct rule, estimated from [`KERNEL_SAMPLES`] members
     /// drawn in proportion to their light there: the mean of their relative errors so weighted is
     /// an unbiased estimate of the kernel's share of the error of the sum).
-    fn self_check(
-        &self,
-        template: &PreparedCity,
-        method: &Method,
-        evaluations: &AtomicU64,
-    ) -> FieldCheck {
+    fn self_check(&self, method: &Method, evaluations: &AtomicU64) -> FieldCheck {
         self.check_points()
             .par_iter()
             .enumerate()
             .map(|(m, &dir)| {
                 let elevation = FRAC_PI_2 - dir.zenith_rad;
-                let light: Vec<f64> = self
-                    .sources
-                    .iter()
-                    .map(|&(scale, azimuth, distance)| {
-                        scale
-                            * self
-                                .kernel
-                                .value(distance, elevation, dir.azimuth_rad - azimuth)
+                let light: Vec<f64> = (self.sources.iter().enumerate())
+                    .map(|(c, &(scale, azimuth, _))| {
+                        scale * self.member_value(c, elevation, dir.azimuth_rad - azimuth)
                     })
                     .collect();
                 let sum: f64 = light.iter().sum();
@@ -1150,10 +1429,14 @@ impl TownField {
                 let town_error = |c: usize| {
                     let (_, azimuth, distance) = self.sources[c];
                     let beta = dir.azimuth_rad - azimuth;
+                    let unit = self.member_unit(c);
                     let exact =
-                        Kernel::direct(template, distance, elevation, beta, method, evaluations);
-                    let (interpolated, spread) =
-                        self.kernel.value_and_spread(distance, elevation, beta);
+                        Kernel::direct(&unit, distance, elevation, beta, method, evaluations);
+                    let (interpolated, spread) = match self.heights {
+                        // Its band is by rows: no spread is used.
+                        Some(_) => (self.member_value(c, elevation, beta), 0.0),
+                        None => self.kernel.value_and_spread(distance, elevation, beta),
+                    };
                     // Relative to the larger of the two: a town whose interpolated light is next
                     // to nothing counts as wholly missed, not as a factor of 1e300.
                     let error = (interpolated - exact).abs();
@@ -1243,6 +1526,12 @@ impl TownField {
         }
     }
 
+    /// The nodes of height of its kernel: 1 for towns of one height, more for a field over
+    /// heights ([`TownField::build_over_heights`]).
+    pub fn height_nodes(&self) -> usize {
+        self.heights.as_ref().map_or(1, |axis| axis.kernels.len())
+    }
+
     /// The width of the horizon band's window (see [`BAND_WINDOW_RAD`]) and its rows' error
     /// bound (relative to the sky); None where every town of the band is summed one by one.
     pub fn band_window(&self) -> Option<(f64, f64)> {
@@ -1252,7 +1541,8 @@ impl TownField {
     /// Whether `city` (a point town, not necessarily a member) can be looked up in this field's
     /// kernel: of the field's kind and within the kernel's distances.
     pub fn can_look_up(&self, city: &PreparedCity) -> bool {
-        kernel_key(city).is_some_and(|k| Some(k) == kernel_key(&self.template))
+        self.heights.is_none()
+            && kernel_key(city).is_some_and(|k| Some(k) == kernel_key(&self.template))
             && self.kernel.covers(city.distance_km)
     }
 
@@ -1271,7 +1561,11 @@ impl TownField {
 
     /// The interpolated kernel's T of member `c` and its spread (the band's error estimate, before
     /// the field's factor), cd km⁻² per unit of its output.
+    /// (A field over heights has its band by rows: its spread is 0.)
     pub fn member_kernel_spread(&self, c: usize, dir: Direction) -> (f64, f64) {
+        if self.heights.is_some() {
+            return (self.member_kernel_value(c, dir), 0.0);
+        }
         let (_, azimuth, distance) = self.sources[c];
         self.kernel.value_and_spread(
             distance,
@@ -1284,12 +1578,8 @@ impl TownField {
     /// per unit of its output: the horizon band's value of one town before any is evaluated
     /// directly.
     pub fn member_kernel_value(&self, c: usize, dir: Direction) -> f64 {
-        let (_, azimuth, distance) = self.sources[c];
-        self.kernel.value(
-            distance,
-            FRAC_PI_2 - dir.zenith_rad,
-            dir.azimuth_rad - azimuth,
-        )
+        let azimuth = self.sources[c].1;
+        self.member_value(c, FRAC_PI_2 - dir.zenith_rad, dir.azimuth_rad - azimuth)
     }
 }
 
@@ -1366,6 +1656,7 @@ const PROBE_RESOLUTION: Resolution = Resolution {
     ring_step: 0.25,
     grid_step: 0.45,
     azimuth_factor: 1,
+    height_step_km: 0.2,
 };
 
 /// Each city's line (or disk) integral at each probe, cd km⁻² (`[probe][city]`): for groups of at

@@ -230,6 +230,23 @@ pub struct Coefficients {
     pub molecular_scale_per_km: f64,
     /// Aerosol inverse scale height a, km⁻¹.
     pub aerosol_scale_per_km: f64,
+    /// How fast the aerosol coefficients at the ground fall with the ground's altitude, km⁻¹: a
+    /// where K refers to sea level, c where it refers to the city's ground (model.md 6).
+    pub aerosol_ground_scale_per_km: f64,
+}
+
+impl Coefficients {
+    /// The coefficients at a ground `raised_km` higher (lower where negative).
+    pub fn at_ground_raised_by(&self, raised_km: f64) -> Coefficients {
+        let molecular = (-self.molecular_scale_per_km * raised_km).exp();
+        let aerosol = (-self.aerosol_ground_scale_per_km * raised_km).exp();
+        Coefficients {
+            molecular_per_km: self.molecular_per_km * molecular,
+            aerosol_scattering_per_km: self.aerosol_scattering_per_km * aerosol,
+            aerosol_extinction_per_km: self.aerosol_extinction_per_km * aerosol,
+            ..*self
+        }
+    }
 }
 
 impl Atmosphere {
@@ -269,12 +286,13 @@ impl Atmosphere {
         let a = self.aerosol_scale_per_km();
         let (molecular_factor, aerosol_factor) = self.wavelength_factors();
         let molecular_v = MOLECULAR_SCATTERING_SEA_LEVEL_PER_KM * (-c * city_altitude_km).exp();
-        let aerosol_base = match self.k_reference {
-            KReference::SeaLevel => {
-                MOLECULAR_SCATTERING_SEA_LEVEL_PER_KM * (-a * city_altitude_km).exp()
-            }
-            KReference::City => molecular_v,
-        } * aerosol_factor;
+        let aerosol_ground_scale = match self.k_reference {
+            KReference::SeaLevel => a,
+            KReference::City => c,
+        };
+        let aerosol_base = MOLECULAR_SCATTERING_SEA_LEVEL_PER_KM
+            * (-aerosol_ground_scale * city_altitude_km).exp()
+            * aerosol_factor;
         let k = if aerosols { self.k } else { 0.0 };
         Coefficients {
             molecular_per_km: molecular_v * molecular_factor,
@@ -282,6 +300,7 @@ impl Atmosphere {
             aerosol_extinction_per_km: AEROSOL_EXTINCTION_RATIO * k * aerosol_base,
             molecular_scale_per_km: c,
             aerosol_scale_per_km: a,
+            aerosol_ground_scale_per_km: aerosol_ground_scale,
         }
     }
 

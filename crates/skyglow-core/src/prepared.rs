@@ -126,6 +126,28 @@ impl PreparedCity {
         }
     }
 
+    /// This city with its ground moved so that the observer is `observer_height_km` above it
+    /// (the observer stays where it is): the coefficients at the new ground and, on a curved
+    /// Earth, the sphere through it.
+    pub fn with_observer_height(&self, observer_height_km: f64) -> PreparedCity {
+        let raised_km = self.observer_height_km - observer_height_km;
+        let earth = match self.optics.earth {
+            Earth::Flat => Earth::Flat,
+            Earth::Curved { sphere_radius_km } => Earth::Curved {
+                sphere_radius_km: sphere_radius_km + raised_km,
+            },
+        };
+        PreparedCity {
+            observer_height_km,
+            optics: Optics {
+                coefficients: self.optics.coefficients.at_ground_raised_by(raised_km),
+                earth,
+                ..self.optics
+            },
+            ..self.clone()
+        }
+    }
+
     /// The element at the city's centre.
     pub fn centre(&self) -> ElementPosition {
         ElementPosition {
@@ -267,5 +289,67 @@ impl PreparedCity {
             position,
         };
         line_integral(method, &integrand, &context)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::atmosphere::KReference;
+
+    #[test]
+    fn a_city_moved_to_another_ground_is_the_city_prepared_there() {
+        let effects = Effects {
+            aerosol_scattering: true,
+            double_scattering: true,
+            earth_curvature: true,
+        };
+        for (reference, curved) in [
+            (KReference::SeaLevel, true),
+            (KReference::City, true),
+            (KReference::SeaLevel, false),
+        ] {
+            let mut scene = Scene::default();
+            scene.atmosphere.k_reference = reference;
+            scene.observer.altitude_km = 2.1;
+            let effects = Effects {
+                earth_curvature: curved,
+                ..effects
+            };
+            let town = |altitude_km: f64| {
+                let city = City::point("t", 40.0, 30.0, 2e4).with_altitude(altitude_km);
+                PreparedCity::new(&scene, &city, effects, false)
+            };
+            let (moved, there) = (town(0.4).with_observer_height(2.1 - 1.3), town(1.3));
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300);
+            let (m, t) = (moved.optics.coefficients, there.optics.coefficients);
+            assert!(close(moved.observer_height_km, there.observer_height_km));
+            assert!(close(m.molecular_per_km, t.molecular_per_km), "{m:?} {t:?}");
+            assert!(close(
+                m.aerosol_scattering_per_km,
+                t.aerosol_scattering_per_km
+            ));
+            assert!(close(
+                m.aerosol_extinction_per_km,
+                t.aerosol_extinction_per_km
+            ));
+            match (moved.optics.earth, there.optics.earth) {
+                (
+                    Earth::Curved {
+                        sphere_radius_km: a,
+                    },
+                    Earth::Curved {
+                        sphere_radius_km: b,
+                    },
+                ) => {
+                    assert!(close(a, b))
+                }
+                (a, b) => assert_eq!(a, b),
+            }
+            let dir = Direction::from_degrees(85.0, 36.0);
+            let method = Method::from_name("fast").expect("fast");
+            let (a, b) = (moved.integral(dir, &method), there.integral(dir, &method));
+            assert!(close(a.value, b.value) || (a.value - b.value).abs() <= 1e-9 * b.value);
+        }
     }
 }

@@ -1451,6 +1451,25 @@ impl Scene {
         });
         Scene::of_towns(cities)
     }
+
+    /// [`Scene::random_towns`] on uneven ground, as a real site's towns are: each town's altitude
+    /// spread evenly (a low-discrepancy sequence) from 0 to `highest_km`, the observer at
+    /// `observer_km` above sea level.
+    pub fn random_towns_on_ground(
+        count: usize,
+        seed: u64,
+        highest_km: f64,
+        observer_km: f64,
+    ) -> Scene {
+        let mut scene = Scene::random_towns(count, seed);
+        scene.observer.altitude_km = observer_km;
+        for (i, town) in scene.cities.iter_mut().enumerate() {
+            // The golden-ratio sequence, apart from the generator's three axes.
+            let u = ((i as f64 + 1.0) * 0.618_033_988_749_895 + 0.3).fract();
+            town.altitude_km = highest_km * u;
+        }
+        scene
+    }
 }
 
 /// The nearest town of [`Scene::random_towns`], km.

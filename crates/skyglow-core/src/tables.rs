@@ -20,7 +20,7 @@
 //! hard scene at 1 %: 3.9 s to build all five tables instead of about 40 s for the town around the
 //! observer alone.
 
-use crate::aggregate::{TownField, kernel_groups, town_fields};
+use crate::aggregate::{TownField, height_fields, kernel_groups, town_fields};
 use crate::kernel::ElementKernel;
 use crate::methods::{FastParams, Method};
 use crate::sky::{Direction, PreparedCity, Sky, wrap_angle};
@@ -998,21 +998,33 @@ pub(crate) fn build_fields(
     tolerance: f64,
     direct: &Method,
 ) -> (Vec<TownField>, Vec<bool>, u64) {
-    let (fields, missed): (Vec<TownField>, Vec<TownField>) =
+    let (mut fields, mut missed): (Vec<TownField>, Vec<TownField>) =
         kernel_groups(&sky.cities, |i| sky.simulated[i])
             .into_iter()
             .flat_map(|members| town_fields(&sky.cities, members, tolerance, direct))
             .partition(|f| f.estimated_error <= tolerance);
+    let mut in_field = vec![false; sky.cities.len()];
+    let mark = |fields: &[TownField], in_field: &mut Vec<bool>| {
+        (fields.iter().flat_map(|f| &f.members)).for_each(|&i| in_field[i] = true)
+    };
+    mark(&fields, &mut in_field);
+    // The towns left, of one kind but for their ground's altitude (a real site's), over heights.
+    let (over_heights, missed_over_heights): (Vec<TownField>, Vec<TownField>) = height_fields(
+        &sky.cities,
+        |i| sky.simulated[i] && !in_field[i],
+        tolerance,
+        direct,
+    )
+    .into_iter()
+    .partition(|f| f.estimated_error <= tolerance);
+    mark(&over_heights, &mut in_field);
+    fields.extend(over_heights);
+    missed.extend(missed_over_heights);
     let evaluations: u64 = fields
         .iter()
         .chain(&missed)
         .map(|f| f.build_evaluations)
         .sum();
-    let mut in_field = vec![false; sky.cities.len()];
-    fields
-        .iter()
-        .flat_map(|f| &f.members)
-        .for_each(|&i| in_field[i] = true);
     (fields, in_field, evaluations)
 }
 

@@ -2,7 +2,8 @@
 //! rule, the plan's shared-kernel probes against direct probes, and the towns generator.
 
 use skyglow_core::aggregate::{
-    BandRule, TownField, convolved_probe_sums, kernel_groups, kernel_key, probe_values, town_fields,
+    BandRule, TownField, convolved_probe_sums, height_fields, kernel_groups, kernel_key,
+    probe_values, town_fields,
 };
 use skyglow_core::compare::ERROR_FLOOR_CD_M2;
 use skyglow_core::methods::FastParams;
@@ -514,6 +515,82 @@ fn a_field_leaves_its_nearest_towns_to_tables_where_they_would_fail_it() {
             error <= tolerance,
             "{dir:?}: {got:.4e} against {exact:.4e} ({:.2} %)",
             100.0 * error
+        );
+    }
+}
+
+#[test]
+fn towns_at_many_heights_share_a_field_over_heights_within_the_tolerance() {
+    // A real site's towns each stand on their own ground: 200 random towns 0 to 1 km high, the
+    // observer at 1.5 km. Those from 10 km on make one field whose kernel has the observer's
+    // height above a town's ground as an axis; the field's sky against its towns' direct sum, low
+    // over the horizon, next to towns' azimuths and in the open sky, at two tolerances.
+    use rayon::prelude::*;
+    let scene = Scene::random_towns_on_ground(200, 5, 1.0, 1.5);
+    let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
+    let floor = ERROR_FLOOR_CD_M2 / CD_M2_PER_CD_KM2;
+    let mut directions = hard_directions(&scene, 60);
+    // Grazing, along the nearest town of the field and beside it.
+    let nearest = (sky.cities.iter())
+        .filter(|c| c.distance_km >= 10.0)
+        .min_by(|a, b| a.distance_km.total_cmp(&b.distance_km))
+        .expect("towns beyond 10 km");
+    let azimuth = nearest.azimuth_rad.to_degrees();
+    directions.extend(grid(
+        &[0.0, 0.01, 0.1],
+        &[azimuth, azimuth + 0.03, azimuth + 1.0],
+    ));
+    for tolerance in [0.02, 0.01] {
+        let direct = Method::Fast(FastParams { tolerance });
+        let fields = height_fields(&sky.cities, |_| true, tolerance, &direct);
+        assert_eq!(fields.len(), 1, "one kind of town: one field over heights");
+        let field = &fields[0];
+        let members = &field.members;
+        let heights = |i: &usize| (1000.0 * sky.cities[*i].observer_height_km).round() as i64;
+        let mut distinct: Vec<i64> = members.iter().map(heights).collect();
+        distinct.sort();
+        distinct.dedup();
+        assert!(
+            members.len() >= 60 && distinct.len() >= 50,
+            "{} members at {} heights",
+            members.len(),
+            distinct.len()
+        );
+        assert!(members.iter().all(
+            |&i| sky.cities[i].distance_km >= 10.0 && sky.cities[i].observer_height_km >= 0.25
+        ));
+        assert_eq!(field.band, BandRule::Rows);
+        assert!(
+            field.estimated_error <= tolerance,
+            "its own estimate {:.2e} misses {tolerance}",
+            field.estimated_error
+        );
+        let worst = directions
+            .par_iter()
+            .map(|&dir| {
+                let exact: f64 = (members.iter())
+                    .map(|&i| sky.cities[i].integral(dir, &direct).value)
+                    .sum();
+                let (got, evaluations) = field.luminance_integral(dir, &direct);
+                assert_eq!(evaluations, 0, "{dir:?}: a field by rows integrated a town");
+                assert!(got.is_finite() && got >= 0.0);
+                let error = (got - exact).abs() / exact.max(floor);
+                assert!(
+                    error <= tolerance,
+                    "{tolerance}: {dir:?}: field {got:.4e}, direct sum {exact:.4e} cd/km² ({:.2} %)",
+                    100.0 * error
+                );
+                error
+            })
+            .reduce(|| 0.0, f64::max);
+        println!(
+            "tolerance {tolerance}: {} towns at {} heights, worst {worst:.2e} over {} directions, \
+             estimate {:.2e}, {} evaluations",
+            members.len(),
+            distinct.len(),
+            directions.len(),
+            field.estimated_error,
+            field.build_evaluations
         );
     }
 }

@@ -90,6 +90,16 @@ fn cases() -> Vec<Case> {
             },
             size: (96, 24),
         },
+        Case {
+            // 240 towns on their own ground (0 to 1 km, the observer at 1.5 km): those from
+            // 10 km on one field over heights (a kernel a node of height), the others tables.
+            name: "heights-240",
+            scene: Scene::random_towns_on_ground(240, 5, 1.0, 1.5),
+            camera: Camera::Panorama {
+                top_zenith_deg: 88.0,
+            },
+            size: (96, 24),
+        },
     ]
 }
 
@@ -112,6 +122,13 @@ fn render_both(
     };
     let frame = Frame::whole(case.camera, case.size.0, case.size.1);
     let fast = FastSky::build(&sky, &params);
+    if case.name.starts_with("heights") {
+        assert!(
+            fast.fields().iter().any(|f| f.height_nodes() > 1),
+            "{}: no field over heights",
+            case.name
+        );
+    }
     let mut renderer = GpuRenderer::new(ctx).expect("a renderer");
     renderer.prepare_tables(&sky, &fast).expect("uploads");
     let (gpu, timing) = renderer
