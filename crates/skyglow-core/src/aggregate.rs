@@ -725,10 +725,11 @@ impl HeightAxis {
         // One node below the lowest town and two past the highest, as for the rings.
         let first = ((low / step).floor() as i64 - 1).max(0);
         let last = (high / step).floor() as i64 + 2;
+        let level = level_town(template);
         let mut usage = CacheUse::default();
         let kernels = (first..=last)
             .map(|j| {
-                let node = template.with_observer_height(j as f64 * step);
+                let node = level.with_observer_height(j as f64 * step);
                 let (kernel, used) =
                     Kernel::build(&node, distance_range_km, resolution, method, evaluations);
                 usage.built += used.built;
@@ -760,6 +761,23 @@ impl HeightAxis {
             .sum::<f64>()
             .max(0.0)
     }
+}
+
+/// The unit town `template` with its ground at the observer's height, its coefficients and sphere
+/// to 12 digits: the same for every town of its [`height_kind_key`], whichever is the template
+/// (they differ in their last bits, coming from different altitudes), so that a field's nodes,
+/// and their cache keys, do not change when a town is moved or raised.
+fn level_town(template: &PreparedCity) -> PreparedCity {
+    let round = |v: f64| format!("{v:.12e}").parse::<f64>().unwrap_or(v);
+    let mut level = template.with_observer_height(0.0);
+    let c = &mut level.optics.coefficients;
+    c.molecular_per_km = round(c.molecular_per_km);
+    c.aerosol_scattering_per_km = round(c.aerosol_scattering_per_km);
+    c.aerosol_extinction_per_km = round(c.aerosol_extinction_per_km);
+    if let crate::geometry::Earth::Curved { sphere_radius_km } = &mut level.optics.earth {
+        *sphere_radius_km = round(*sphere_radius_km);
+    }
+    level
 }
 
 /// How a field sums its horizon band (below [`HORIZON_BAND_RAD`]).

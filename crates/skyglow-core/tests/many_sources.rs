@@ -593,4 +593,19 @@ fn towns_at_many_heights_share_a_field_over_heights_within_the_tolerance() {
             field.build_evaluations
         );
     }
+    // The nodes are the kind's, not the first town's: that town raised (within the others'
+    // heights) builds no kernel ring again (the cache has them all).
+    let tolerance = 0.02;
+    let direct = Method::Fast(FastParams { tolerance });
+    let first = height_fields(&sky.cities, |_| true, tolerance, &direct);
+    let mut raised = scene.clone();
+    raised.cities[first[0].members[0]].altitude_km = 0.5;
+    let sky = Sky::prepare(&raised, &RenderPlan::fixed(&raised));
+    let again = height_fields(&sky.cities, |_| true, tolerance, &direct);
+    assert_eq!(again[0].members, first[0].members);
+    assert_eq!(
+        again[0].kernel_rings.built, 0,
+        "a raised town built {} rings",
+        again[0].kernel_rings.built
+    );
 }
