@@ -58,12 +58,16 @@ pub const RIDGE_LADDER_STEPS: i32 = 3;
 pub fn ridge_offsets(zenith: f64) -> impl Iterator<Item = f64> {
     let ridge = ridge_half_width(zenith);
     let with_ridge = ridge < RIDGE_MAX_HALF_WIDTH;
-    let ladder = (1..=RIDGE_LADDER_STEPS)
-        .map(|k| RIDGE_MAX_HALF_WIDTH / RIDGE_LADDER_RATIO.powi(k))
-        .filter(move |&w| w > ridge);
+    let ladder = ladder_steps().filter(move |&w| w > ridge);
     std::iter::once(ridge)
         .chain(ladder)
         .filter(move |_| with_ridge)
+}
+
+/// Every step of the ladder beside the ridge: [`RIDGE_MAX_HALF_WIDTH`] / ratio^k, k = 1 to
+/// [`RIDGE_LADDER_STEPS`], radians of α.
+fn ladder_steps() -> impl Iterator<Item = f64> {
+    (1..=RIDGE_LADDER_STEPS).map(|k| RIDGE_MAX_HALF_WIDTH / RIDGE_LADDER_RATIO.powi(k))
 }
 
 /// The half-widths (radians of α) at which pieces end beside the ground track: the ridge's
@@ -78,9 +82,7 @@ fn azimuth_offsets(zenith: f64, crossing: bool) -> Vec<f64> {
         return ridge_offsets(zenith).collect();
     }
     let ridge = ridge_half_width(zenith).min(RIDGE_MAX_HALF_WIDTH);
-    std::iter::once(ridge)
-        .chain((1..=RIDGE_LADDER_STEPS).map(|k| RIDGE_MAX_HALF_WIDTH / RIDGE_LADDER_RATIO.powi(k)))
-        .collect()
+    std::iter::once(ridge).chain(ladder_steps()).collect()
 }
 
 /// A crossing this many radii or less from the disk's centre gets the crossing's pieces: further
@@ -291,8 +293,9 @@ impl Disk {
                 return 0.0;
             }
             let radial = Radial::new([rho1, rho2], alpha, beta, crossing);
-            let radial_points: Vec<f64> = (0..=radial.pieces()).map(|k| k as f64).collect();
-            let inner = integrate_adaptive(&radial_points, inner_tol, 0.0, 2000, |v| {
+            // The pieces' ends in v: one or two pieces.
+            let radial_points = &[0.0, 1.0, 2.0][..=radial.pieces()];
+            let inner = integrate_adaptive(radial_points, inner_tol, 0.0, 2000, |v| {
                 let k = (v.floor() as usize).min(radial.pieces() - 1);
                 let (rho, drho_dv) = radial.point(k, v - k as f64);
                 let p = point(rho, alpha);
