@@ -212,12 +212,8 @@ pub fn kernel_key(city: &PreparedCity) -> Option<String> {
         return None;
     }
     let (_, unit) = unit_emission(city)?;
-    let mut optics = city.optics;
+    let optics = without_emission(&city.optics);
     let psi4_share = psi4_share(&unit);
-    optics.emission = crate::emission::Emission {
-        lambertian_cd: 0.0,
-        psi4_cd: 0.0,
-    };
     Some(format!(
         "{optics:?}|{psi4_share}|{:?}",
         city.observer_height_km.to_bits()
@@ -240,10 +236,6 @@ pub fn height_kind_key(city: &PreparedCity) -> Option<String> {
         crate::geometry::Earth::Curved { sphere_radius_km } => format!("{sphere_radius_km:.9e}"),
     };
     let optics = crate::integrand::Optics {
-        emission: crate::emission::Emission {
-            lambertian_cd: 0.0,
-            psi4_cd: 0.0,
-        },
         coefficients: crate::atmosphere::Coefficients {
             molecular_per_km: 0.0,
             aerosol_scattering_per_km: 0.0,
@@ -251,7 +243,7 @@ pub fn height_kind_key(city: &PreparedCity) -> Option<String> {
             ..c
         },
         earth: crate::geometry::Earth::Flat,
-        ..level.optics
+        ..without_emission(&level.optics)
     };
     Some(format!(
         "{optics:?}|{:.9e}|{:.9e}|{:.9e}|{sphere}|{}",
@@ -260,6 +252,17 @@ pub fn height_kind_key(city: &PreparedCity) -> Option<String> {
         c.aerosol_extinction_per_km,
         psi4_share(&unit)
     ))
+}
+
+/// `optics` without its emission: what towns of one kind share (their outputs differ).
+fn without_emission(optics: &crate::integrand::Optics) -> crate::integrand::Optics {
+    crate::integrand::Optics {
+        emission: crate::emission::Emission {
+            lambertian_cd: 0.0,
+            psi4_cd: 0.0,
+        },
+        ..*optics
+    }
 }
 
 /// The share of the ψ⁴ term of a unit emission to 12 digits: cities of one emission law differ in
@@ -305,17 +308,10 @@ fn same_kind(a: &PreparedCity, b: &PreparedCity) -> bool {
     let (Some((_, unit_a)), Some((_, unit_b))) = (unit_emission(a), unit_emission(b)) else {
         return false;
     };
-    let without_emission = |c: &PreparedCity| crate::integrand::Optics {
-        emission: crate::emission::Emission {
-            lambertian_cd: 0.0,
-            psi4_cd: 0.0,
-        },
-        ..c.optics
-    };
     a.disk_radius_km.is_none()
         && b.disk_radius_km.is_none()
         && a.observer_height_km.to_bits() == b.observer_height_km.to_bits()
-        && without_emission(a) == without_emission(b)
+        && without_emission(&a.optics) == without_emission(&b.optics)
         && (unit_a.psi4_cd.to_bits() == unit_b.psi4_cd.to_bits()
             || psi4_share(&unit_a) == psi4_share(&unit_b))
 }
@@ -732,8 +728,7 @@ impl HeightAxis {
                 let node = level.with_observer_height(j as f64 * step);
                 let (kernel, used) =
                     Kernel::build(&node, distance_range_km, resolution, method, evaluations);
-                usage.built += used.built;
-                usage.found += used.found;
+                usage += used;
                 kernel
             })
             .collect();
@@ -841,7 +836,7 @@ pub fn height_fields(
     method: &Method,
 ) -> Vec<TownField> {
     let lowest_km =
-        HEIGHT_AXIS_MIN_KM.max(2.0 * Resolution::for_tolerance(tolerance).height_step_km);
+        HEIGHT_AXIS_MIN_KM.max(2.0 * Resolution::over_heights(tolerance).height_step_km);
     let mut groups: std::collections::BTreeMap<String, Vec<usize>> = Default::default();
     for (i, city) in cities.iter().enumerate() {
         if !include(i)
@@ -1086,8 +1081,7 @@ impl TownField {
                 let (kernel, heights, usage) = kernels(&resolution);
                 field.kernel = kernel;
                 field.heights = heights;
-                kernel_rings.built += usage.built;
-                kernel_rings.found += usage.found;
+                kernel_rings += usage;
             }
             if aggregation_fails {
                 resolution.azimuth_factor *= 2;

@@ -162,6 +162,13 @@ pub struct CacheUse {
     pub found: usize,
 }
 
+impl std::ops::AddAssign for CacheUse {
+    fn add_assign(&mut self, other: CacheUse) {
+        self.built += other.built;
+        self.found += other.found;
+    }
+}
+
 /// The rings `indices` of the kernel grid `description`, from the cache where it has them, the
 /// others from `build` (run in parallel), which then joins the cache.
 pub fn rings(
