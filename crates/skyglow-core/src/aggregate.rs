@@ -51,8 +51,20 @@ const FLOOR_OF_PEAK: f64 = 1e-7;
 /// A check is passed when its error is within this fraction of its share of the tolerance.
 const REFINE_ABOVE: f64 = 0.7;
 
-/// Most refinements of the kernel and of the field.
+/// Refinements of a field's kernel allowed whatever its cost ...
 const MAX_REFINEMENTS: u32 = 2;
+/// ... and more while the next kernel's line integrals are at most this share of what its towns'
+/// own tables would cost (each refinement multiplies them by about 2.2, or 2.9 over heights).
+/// Why: a field that misses gives every town a table. Measured on 10,000 towns in five clusters of
+/// 10 km, 20 to 131 km away, at 1 %: every field missed by a little after two refinements, and the
+/// 8,630 simulated towns' tables took 795 s.
+const KERNEL_SHARE_OF_TABLES: f64 = 0.25;
+/// A city's table, in kernel line integrals (about 1.5e5 evaluations, a line integral of the
+/// kernel about 80).
+const TABLE_LINE_INTEGRALS: f64 = 1_800.0;
+/// Most rounds of checks of a field: the aggregation's and the band window's refinements cost no
+/// kernel, so they go on past [`MAX_REFINEMENTS`].
+const MAX_CHECK_ROUNDS: u32 = 8;
 
 /// The azimuth step of a field row, as a fraction of its elevation (the width of a town's peak at
 /// that elevation), with the elevation taken at least [`PEAK_FLOOR_RAD`].
@@ -1044,7 +1056,9 @@ impl TownField {
         // Each half of the tolerance refined on its own: the kernel (finer rings and grid) where
         // its sampled error misses, the azimuth grids where the aggregation misses; the band's
         // window widens where its rows' error takes too much of the band's allowance.
-        for refinement in 0..=MAX_REFINEMENTS {
+        let tables_cost = TABLE_LINE_INTEGRALS * field.sources.len() as f64;
+        let mut kernel_refinements = 0;
+        for round in 1..=MAX_CHECK_ROUNDS {
             field.assemble(resolution.azimuth_factor);
             field.window =
                 window_width.map(|w| BandWindow::build(&field, w, resolution.azimuth_factor));
@@ -1063,18 +1077,20 @@ impl TownField {
             if window_fails {
                 window_width = window_width.map(|w| 2.0 * w).filter(|&w| w < FRAC_PI_2);
             }
-            let kernel_fails = check.kernel > REFINE_ABOVE * share;
+            let refine_kernel = check.kernel > REFINE_ABOVE * share
+                && (kernel_refinements < MAX_REFINEMENTS
+                    || field.refined_kernel_cost() <= KERNEL_SHARE_OF_TABLES * tables_cost);
             let aggregation_fails = check.aggregation > REFINE_ABOVE * share
                 && resolution.azimuth_factor * MIN_AZIMUTH_SAMPLES < MAX_AZIMUTH_SAMPLES;
-            if refinement == MAX_REFINEMENTS || !(kernel_fails || aggregation_fails || window_fails)
-            {
+            if round == MAX_CHECK_ROUNDS || !(refine_kernel || aggregation_fails || window_fails) {
                 if window_fails {
                     // Its rows still miss: the band town by town, which holds to its share.
                     field.window = None;
                 }
                 break;
             }
-            if kernel_fails {
+            if refine_kernel {
+                kernel_refinements += 1;
                 resolution.ring_step /= REFINE_FACTOR;
                 resolution.grid_step /= REFINE_FACTOR;
                 resolution.height_step_km /= REFINE_FACTOR;
@@ -1542,6 +1558,14 @@ impl TownField {
     /// heights ([`TownField::build_over_heights`]).
     pub fn height_nodes(&self) -> usize {
         self.heights.as_ref().map_or(1, |axis| axis.kernels.len())
+    }
+
+    /// The line integrals of the next refinement's kernel, about (each of its steps divided by
+    /// [`REFINE_FACTOR`]).
+    fn refined_kernel_cost(&self) -> f64 {
+        let k = &self.kernel;
+        let axes = if self.heights.is_some() { 4 } else { 3 };
+        (self.height_nodes() * k.rings.len() * k.rows * k.columns) as f64 * REFINE_FACTOR.powi(axes)
     }
 
     /// The width of the horizon band's window (see [`BAND_WINDOW_RAD`]) and its rows' error

@@ -84,6 +84,33 @@ fn direct_sum(sky: &Sky, dir: Direction, method: &Method) -> f64 {
         .sum()
 }
 
+/// The worst error of `field` against its towns' direct sum by `method` over `directions`,
+/// relative to the larger of that sum and the comparisons' floor; each within `tolerance`.
+fn worst_field_error(
+    field: &TownField,
+    sky: &Sky,
+    directions: &[Direction],
+    method: &Method,
+    tolerance: f64,
+) -> f64 {
+    let floor = ERROR_FLOOR_CD_M2 / CD_M2_PER_CD_KM2;
+    let mut worst: f64 = 0.0;
+    for &dir in directions {
+        let exact = direct_sum(sky, dir, method);
+        let (got, _) = field.luminance_integral(dir, method);
+        assert!(got.is_finite() && got >= 0.0);
+        let error = (got - exact).abs() / exact.max(floor);
+        worst = worst.max(error);
+        assert!(
+            error <= tolerance,
+            "{dir:?}: field {got:.4e}, direct {exact:.4e} cd/km² ({:.2} % of the larger of it \
+             and the floor)",
+            100.0 * error
+        );
+    }
+    worst
+}
+
 /// Every pair of an elevation and an azimuth (degrees).
 fn grid(elevations_deg: &[f64], azimuths_deg: &[f64]) -> Vec<Direction> {
     elevations_deg
@@ -132,26 +159,62 @@ fn a_lone_cluster_of_towns_keeps_its_tolerance_all_round() {
              tabulated one by one",
             field.estimated_error
         );
-        let floor = ERROR_FLOOR_CD_M2 / CD_M2_PER_CD_KM2;
-        let mut worst: f64 = 0.0;
-        for azimuth_deg in [60.0, 63.0, 90.0, 150.0, 240.0] {
-            for elevation_deg in [0.05, 0.15, 0.5, 2.0, 10.0, 45.0] {
-                let dir = Direction::from_degrees(90.0 - elevation_deg, azimuth_deg);
-                let exact = direct_sum(&sky, dir, &direct);
-                let (got, _) = field.luminance_integral(dir, &direct);
-                assert!(got.is_finite() && got >= 0.0);
-                let error = (got - exact).abs() / exact.max(floor);
-                worst = worst.max(error);
-                assert!(
-                    error <= tolerance,
-                    "{centre_km} km, {elevation_deg}° at {azimuth_deg}°: field {got:.4e}, \
-                     direct {exact:.4e} cd/km² ({:.2} % of the larger of it and the floor)",
-                    100.0 * error
-                );
-            }
-        }
+        let directions = grid(
+            &[0.05, 0.15, 0.5, 2.0, 10.0, 45.0],
+            &[60.0, 63.0, 90.0, 150.0, 240.0],
+        );
+        let worst = worst_field_error(&field, &sky, &directions, &direct, tolerance);
         println!("cluster at {centre_km} km: worst {worst:.2e}");
     }
+}
+
+#[test]
+fn clustered_towns_keep_one_field_within_the_tolerance() {
+    // 1,800 towns in five clusters of 10 km, 20 to 131 km away in five directions: a region of
+    // towns, not towns all round. With two refinements of everything its field missed a little
+    // (the aggregation and the band's window), and every town got a table (1,729 tables, 147 s
+    // for the 2,000-town scene); the aggregation and the window now refine on their own.
+    let tolerance = 0.01;
+    let direct = Method::Fast(FastParams { tolerance });
+    let mut scene = cluster(360, 20.0, 60.0, 10.0);
+    for j in 1..5 {
+        let centre_km = 20.0 * 1.6f64.powi(j);
+        let more = cluster(360, centre_km, 60.0 + 72.0 * j as f64, 10.0);
+        scene.cities.extend(more.cities);
+    }
+    let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
+    let all: Vec<usize> = (0..scene.cities.len()).collect();
+    let fields = town_fields(&sky.cities, all, tolerance, &direct);
+    assert_eq!(fields.len(), 1);
+    let field = &fields[0];
+    assert!(
+        field.estimated_error <= tolerance && field.members.len() == scene.cities.len(),
+        "{} of {} towns, estimate {:.2e}",
+        field.members.len(),
+        scene.cities.len(),
+        field.estimated_error
+    );
+    let mut directions = hard_directions(&scene, 40);
+    for j in 0..5 {
+        // Along each cluster and past its edges, low over the horizon.
+        for (e, da) in [
+            (0.03, 0.0),
+            (0.1, 5.0),
+            (0.15, -9.0),
+            (0.3, 12.0),
+            (1.0, 20.0),
+        ] {
+            directions.push(Direction::from_degrees(
+                90.0 - e,
+                60.0 + 72.0 * j as f64 + da,
+            ));
+        }
+    }
+    let worst = worst_field_error(field, &sky, &directions, &direct, tolerance);
+    println!(
+        "five clusters: worst {worst:.2e}, estimate {:.2e}",
+        field.estimated_error
+    );
 }
 
 #[test]
@@ -449,10 +512,12 @@ fn the_plans_estimate_is_the_joint_change_of_its_culled_towns() {
 }
 
 #[test]
-fn a_field_leaves_its_nearest_towns_to_tables_where_they_would_fail_it() {
+fn a_field_around_the_observer_with_towns_metres_away_keeps_its_tolerance() {
     // The observer among towns (1,200 within 10 km, at its own ground level), three of them
-    // within 200 m: with those the field misses the tolerance (its nearest rings light the whole
-    // sky); the field is built again without them, and they get tables.
+    // within 200 m. Before the field's aggregation and band window could be refined past the
+    // kernel's two refinements, this field missed the tolerance and was built again without its
+    // three nearest towns (`aggregate::per_town_field`), which then got tables; now it keeps it
+    // with them. Either way the render's sky must keep it against every town's direct rule.
     let tolerance = 0.01;
     let golden = 0.618_033_988_749_894_9_f64;
     let spread = (0..1_200).map(|i| {
@@ -473,12 +538,6 @@ fn a_field_leaves_its_nearest_towns_to_tables_where_they_would_fail_it() {
     let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
     let direct = Method::Fast(FastParams { tolerance });
     let all: Vec<usize> = (0..scene.cities.len()).collect();
-    let whole = TownField::build(&sky.cities, all.clone(), tolerance, &direct);
-    assert!(
-        whole.estimated_error > tolerance,
-        "the case needs a field that misses with its nearest towns: {:.2e}",
-        whole.estimated_error
-    );
     let fields = town_fields(&sky.cities, all, tolerance, &direct);
     assert_eq!(fields.len(), 1);
     let field = &fields[0];
@@ -487,15 +546,12 @@ fn a_field_leaves_its_nearest_towns_to_tables_where_they_would_fail_it() {
         "{:.2e}",
         field.estimated_error
     );
-    assert_eq!(
-        field.members.len(),
-        1_200,
-        "every town but the three nearest"
-    );
-    assert!(field.members.iter().all(|&i| i >= 3));
+    // Every town is in the field, or the nearest are left to tables.
+    let left_out = scene.cities.len() - field.members.len();
+    assert!(field.members.iter().all(|&i| i >= left_out));
     // The render's sky: the field and the three towns' tables, against every town's direct rule.
     let tables = skyglow_core::tables::FastSky::build(&sky, &FastParams { tolerance });
-    assert_eq!(tables.tables().iter().flatten().count(), 3);
+    assert_eq!(tables.tables().iter().flatten().count(), left_out);
     let mut directions = hard_directions(&scene, 40);
     for &(_, azimuth, _) in &nearest {
         let a = azimuth.to_degrees();
