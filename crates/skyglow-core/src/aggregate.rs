@@ -815,12 +815,19 @@ pub fn town_fields(
     let distance = |i: usize| cities[i].distance_km;
     members.sort_by(|&a, &b| distance(a).total_cmp(&distance(b)));
     let mut split_km = BAND_ROWS_FROM_KM;
+    let mut tried = None;
     loop {
         let near = members.partition_point(|&i| distance(i) < split_km);
         let far = members.len() - near;
         if far < BAND_ROWS_MIN_TOWNS || far < near {
             return vec![per_town_field(cities, members, tolerance, method)];
         }
+        if tried == Some(near) {
+            // The same towns as the split before, which missed (a field is built deterministically).
+            split_km *= 2.0;
+            continue;
+        }
+        tried = Some(near);
         let beyond = members[near..].to_vec();
         let rows = TownField::build_with_band(cities, beyond, tolerance, method, BandRule::Rows);
         if rows.estimated_error <= tolerance {
@@ -866,18 +873,28 @@ pub fn height_fields(
     for mut members in groups.into_values() {
         members.sort_by(|&a, &b| distance(a).total_cmp(&distance(b)));
         let mut split_km = HEIGHT_AXIS_FROM_KM;
+        let mut missed: Option<(usize, TownField)> = None;
         loop {
             let first = members.partition_point(|&i| distance(i) < split_km);
             if members.len() - first < AGGREGATE_MIN_CITIES {
                 break;
             }
-            let field =
-                TownField::build_over_heights(cities, members[first..].to_vec(), tolerance, method);
             split_km *= 2.0;
+            let field = match missed.take() {
+                // The same towns as the split before: the same field (built deterministically).
+                Some((tried, field)) if tried == first => field,
+                _ => TownField::build_over_heights(
+                    cities,
+                    members[first..].to_vec(),
+                    tolerance,
+                    method,
+                ),
+            };
             if field.estimated_error <= tolerance || split_km > HEIGHT_AXIS_UP_TO_KM {
                 fields.push(field);
                 break;
             }
+            missed = Some((first, field));
         }
     }
     fields
