@@ -1075,6 +1075,8 @@ impl TownField {
         // window widens where its rows' error takes too much of the band's allowance.
         let tables_cost = TABLE_LINE_INTEGRALS * field.sources.len() as f64;
         let mut kernel_refinements = 0;
+        // The aggregation's error before its last refinement.
+        let mut aggregation_before = f64::INFINITY;
         for round in 1..=MAX_CHECK_ROUNDS {
             field.assemble(resolution.azimuth_factor);
             field.window =
@@ -1097,9 +1099,17 @@ impl TownField {
             let refine_kernel = check.kernel > REFINE_ABOVE * share
                 && (kernel_refinements < MAX_REFINEMENTS
                     || field.refined_kernel_cost() <= KERNEL_SHARE_OF_TABLES * tables_cost);
+            // Finer azimuths only while the last refinement helped (where the rows' error is in
+            // elevation, more azimuths do nothing).
             let aggregation_fails = check.aggregation > REFINE_ABOVE * share
+                && check.aggregation < 0.9 * aggregation_before
                 && resolution.azimuth_factor * MIN_AZIMUTH_SAMPLES < MAX_AZIMUTH_SAMPLES;
-            if round == MAX_CHECK_ROUNDS || !(refine_kernel || aggregation_fails || window_fails) {
+            // The kernel's error alone misses and is refined no more: no other refinement helps.
+            let hopeless = !refine_kernel && check.kernel.max(check.faint_band) > tolerance;
+            if round == MAX_CHECK_ROUNDS
+                || hopeless
+                || !(refine_kernel || aggregation_fails || window_fails)
+            {
                 if window_fails {
                     // Its rows still miss: the band town by town, which holds to its share.
                     field.window = None;
@@ -1117,6 +1127,7 @@ impl TownField {
                 kernel_rings += usage;
             }
             if aggregation_fails {
+                aggregation_before = check.aggregation;
                 resolution.azimuth_factor *= 2;
             }
         }
