@@ -1077,8 +1077,14 @@ impl TownField {
         let mut kernel_refinements = 0;
         // The aggregation's error before its last refinement.
         let mut aggregation_before = f64::INFINITY;
+        // The rows depend on the kernel and the azimuth samples only: a round that refined just
+        // the band's window keeps them.
+        let mut rows_current = false;
         for round in 1..=MAX_CHECK_ROUNDS {
-            field.assemble(resolution.azimuth_factor);
+            if !rows_current {
+                field.assemble(resolution.azimuth_factor);
+                rows_current = true;
+            }
             field.window =
                 window_width.map(|w| BandWindow::build(&field, w, resolution.azimuth_factor));
             let check = field.self_check(method, &evaluations);
@@ -1125,10 +1131,12 @@ impl TownField {
                 field.kernel = kernel;
                 field.heights = heights;
                 kernel_rings += usage;
+                rows_current = false;
             }
             if aggregation_fails {
                 aggregation_before = check.aggregation;
                 resolution.azimuth_factor *= 2;
+                rows_current = false;
             }
         }
         field.build_evaluations = evaluations.into_inner();

@@ -549,7 +549,7 @@ fn a_field_around_the_observer_with_towns_metres_away_keeps_its_tolerance() {
     // Every town is in the field, or the nearest are left to tables.
     let left_out = scene.cities.len() - field.members.len();
     assert!(field.members.iter().all(|&i| i >= left_out));
-    // The render's sky: the field and the three towns' tables, against every town's direct rule.
+    // The render's sky: the field and the left-out towns' tables, against every town's direct rule.
     let tables = skyglow_core::tables::FastSky::build(&sky, &FastParams { tolerance });
     assert_eq!(tables.tables().iter().flatten().count(), left_out);
     let mut directions = hard_directions(&scene, 40);
