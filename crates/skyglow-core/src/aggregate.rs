@@ -74,6 +74,8 @@ const AZIMUTH_STEP_OF_ELEVATION: f64 = 0.125;
 const PEAK_FLOOR_RAD: f64 = 0.000_872_664_6; // 0.05°
 /// Azimuth samples of a row, at least and at most (powers of two, for the FFT).
 const MIN_AZIMUTH_SAMPLES: usize = 256;
+/// The most rows a field has between two of its kernel's.
+const MAX_ROW_FACTOR: usize = 8;
 const MAX_AZIMUTH_SAMPLES: usize = 1 << 16;
 
 /// Below this elevation a field's rows are not used: there the kernel's interpolation misses by
@@ -369,10 +371,40 @@ struct Kernel {
     /// β columns from 0 to π.
     columns: usize,
     step_azimuth: f64,
+    /// The sphere's radius on a curved Earth (where the towns have horizon edges), km.
+    sphere_radius_km: Option<f64>,
+    /// The observer's height above the towns' ground, km.
+    observer_height_km: f64,
 }
 
-/// Rows and columns of an (e, β) on a kernel's grid, with their weights.
-type Stencil = (([usize; 4], [f64; 4]), ([usize; 4], [f64; 4]));
+/// The rows around an elevation on a kernel's grid and their Catmull-Rom weights, with the
+/// elevation (a ring's column whose rows start at a horizon edge has a stencil of its own, see
+/// [`KernelRing::edges`]).
+#[derive(Debug, Clone, Copy)]
+struct RowStencil {
+    elevation: f64,
+    rows: [usize; 4],
+    weights: [f64; 4],
+}
+
+/// Columns around a relative azimuth on a kernel's grid and their Catmull-Rom weights.
+type ColumnStencil = ([usize; 4], [f64; 4]);
+
+/// The rows of one elevation on a kernel's grid: the stencil of the columns from the horizon, and
+/// for many lookups at this elevation (every town of a field) each ring's columns' own, made once
+/// (each is an asinh: 16 a lookup where made anew).
+struct Rows {
+    shared: RowStencil,
+    /// Ring by ring, column by column (rings × columns), or made on demand where `None`.
+    own: Option<Vec<RowStencil>>,
+}
+
+impl Rows {
+    /// The rows for a few lookups (each column's own made on demand).
+    fn few(shared: RowStencil) -> Rows {
+        Rows { shared, own: None }
+    }
+}
 
 /// A town's rings and weights (T d² interpolated in ln d): the four of the cubic and the two of the
 /// linear interpolation (for the spread). They depend on its distance only.
@@ -390,6 +422,12 @@ type RingSources = Vec<Vec<(f64, f64)>>;
 struct KernelRing {
     distance_km: f64,
     values: Arc<RingValues>,
+    /// Each column's rows start this far above the horizon, rad: at the ring's horizon edge
+    /// ([`crate::tables::table_edge`], 0 where there is none), as a city table's do. Away from its
+    /// towns, low in the sky, a town's light rises from nothing at that edge by decades within a
+    /// tenth of a degree; rows from the horizon put the edge between rows that are 0.1° apart
+    /// there, where no interpolation can follow it (a lone cluster 40 km away missed by 17 %).
+    edges: Vec<f64>,
 }
 
 impl Kernel {
@@ -435,9 +473,14 @@ impl Kernel {
             step_elevation: span_elevation / (real_rows - 1) as f64,
             columns,
             step_azimuth: span_azimuth / (columns - 1) as f64,
+            sphere_radius_km: match template.optics.earth {
+                crate::geometry::Earth::Curved { sphere_radius_km } => Some(sphere_radius_km),
+                crate::geometry::Earth::Flat => None,
+            },
+            observer_height_km: template.observer_height_km,
         };
         let description = format!(
-            "town kernel|{}|ring step {:?}|grid {}x{} step {:?}|warps {:?}|{method:?}",
+            "town kernel|rows from the edge|{}|ring step {:?}|grid {}x{} step {:?}|warps {:?}|{method:?}",
             kernel_key(template).unwrap_or_default(),
             step.to_bits(),
             kernel.rows,
@@ -454,9 +497,13 @@ impl Kernel {
         kernel.rings = rings
             .into_iter()
             .enumerate()
-            .map(|(k, values)| KernelRing {
-                distance_km: (kernel.ln_distance0 + k as f64 * step).exp(),
-                values,
+            .map(|(k, values)| {
+                let distance_km = (kernel.ln_distance0 + k as f64 * step).exp();
+                KernelRing {
+                    distance_km,
+                    values,
+                    edges: kernel.column_edges(distance_km),
+                }
             })
             .collect();
         (kernel, usage)
@@ -508,6 +555,24 @@ impl Kernel {
         r.value.max(0.0)
     }
 
+    /// tan χ of the horizon edge of a town `distance_km` away, if it has one.
+    fn edge_tan_chi(&self, distance_km: f64) -> Option<f64> {
+        (self.sphere_radius_km).and_then(|r| {
+            crate::tables::horizon_edge_tan_chi(r, distance_km, self.observer_height_km)
+        })
+    }
+
+    /// Where each column's rows start on the ring at `distance_km` (see [`KernelRing::edges`]).
+    fn column_edges(&self, distance_km: f64) -> Vec<f64> {
+        let tan_chi = self.edge_tan_chi(distance_km);
+        (0..self.columns)
+            .map(|column| {
+                let beta = self.azimuth_warp.inverse(column as f64 * self.step_azimuth);
+                crate::tables::table_edge(tan_chi, beta)
+            })
+            .collect()
+    }
+
     /// The unit city's observer leg at each row's zenith angle (`None` on a flat Earth).
     fn row_legs(&self, template: &PreparedCity) -> Vec<Option<ObserverLeg>> {
         (0..self.rows)
@@ -528,13 +593,15 @@ impl Kernel {
         evaluations: &AtomicU64,
     ) -> RingValues {
         let (rows, columns) = (self.rows, self.columns);
+        let edges = self.column_edges(distance_km);
         let raw: Vec<f64> = (columns..rows * columns)
             .into_par_iter()
             .map(|k| {
                 let (row, column) = (k / columns, k % columns);
-                let elevation = self.row_elevation(row);
+                let elevation = self.row_elevation(row) + edges[column];
                 let beta = self.azimuth_warp.inverse(column as f64 * self.step_azimuth);
-                let leg = legs[row].as_ref();
+                // A row's leg is made for its elevation from the horizon.
+                let leg = legs[row].as_ref().filter(|_| edges[column] == 0.0);
                 Self::direct_along(
                     template,
                     distance_km,
@@ -584,26 +651,74 @@ impl Kernel {
     }
 
     /// The four rows around elevation e and their Catmull-Rom weights.
-    fn row_stencil(&self, elevation: f64) -> ([usize; 4], [f64; 4]) {
+    fn row_stencil(&self, elevation: f64) -> RowStencil {
         let f = self.row_position(elevation);
         let i = (f.floor() as isize).clamp(1, self.rows as isize - 3) as usize;
-        let w = catmull_rom((f - i as f64).clamp(0.0, 1.0));
-        ([i - 1, i, i + 1, i + 2], w)
+        RowStencil {
+            elevation,
+            rows: [i - 1, i, i + 1, i + 2],
+            weights: catmull_rom((f - i as f64).clamp(0.0, 1.0)),
+        }
     }
 
-    /// T of ring `ring` on the stencil of an (e, β), cd km⁻².
-    fn ring_at(&self, ring: &KernelRing, stencil: &Stencil) -> f64 {
-        let ((rows, row_w), (columns, column_w)) = stencil;
-        let ln: f64 = (0..4)
-            .map(|r| {
-                let values = &ring.values.values[rows[r] * self.columns..];
-                row_w[r]
-                    * (0..4)
-                        .map(|c| column_w[c] * values[columns[c]])
-                        .sum::<f64>()
+    /// The stencil of kernel row `row` itself.
+    fn exact_row(&self, row: usize) -> RowStencil {
+        let last = self.rows - 1;
+        RowStencil {
+            elevation: self.row_elevation(row),
+            rows: [
+                row.saturating_sub(1),
+                row,
+                (row + 1).min(last),
+                (row + 2).min(last),
+            ],
+            weights: [0.0, 1.0, 0.0, 0.0],
+        }
+    }
+
+    /// The rows of one elevation for many lookups there (see [`Rows`]).
+    fn rows_for_many(&self, elevation: f64) -> Rows {
+        let shared = self.row_stencil(elevation);
+        let own = (self.rings.iter())
+            .flat_map(|ring| {
+                ring.edges.iter().map(move |&edge| match edge {
+                    0.0 => shared,
+                    edge => self.row_stencil(elevation - edge),
+                })
             })
+            .collect();
+        Rows {
+            shared,
+            own: Some(own),
+        }
+    }
+
+    /// The rows of `rows`' elevation in column `column` of ring `k`: its own where the column's
+    /// rows start at an edge.
+    fn column_rows(&self, k: usize, column: usize, rows: &Rows) -> RowStencil {
+        match (self.rings[k].edges[column], &rows.own) {
+            (0.0, _) => rows.shared,
+            (_, Some(own)) => own[k * self.columns + column],
+            (edge, None) => self.row_stencil(rows.shared.elevation - edge),
+        }
+    }
+
+    /// ln(T + floor) of ring `k` in column `column` at the elevation of `rows`. Every lookup
+    /// interpolates the rings at one elevation, as the field's rows sum them.
+    fn ring_ln(&self, k: usize, column: usize, rows: &Rows) -> f64 {
+        let own = self.column_rows(k, column, rows);
+        let values = &self.rings[k].values.values;
+        (0..4)
+            .map(|r| own.weights[r] * values[own.rows[r] * self.columns + column])
+            .sum()
+    }
+
+    /// T of ring `k` at the elevation of `rows` and on the column stencil of a β, cd km⁻².
+    fn ring_at(&self, k: usize, rows: &Rows, (columns, column_w): &ColumnStencil) -> f64 {
+        let ln: f64 = (0..4)
+            .map(|c| column_w[c] * self.ring_ln(k, columns[c], rows))
             .sum();
-        (ln.exp() - ring.values.floor).max(0.0)
+        (ln.exp() - self.rings[k].values.floor).max(0.0)
     }
 
     /// The rings around `distance_km` and the weights that turn their T d² into this distance's.
@@ -621,14 +736,18 @@ impl Kernel {
     }
 
     /// T of ring `ring` by bilinear interpolation on the inner 2x2 of `stencil`, cd km⁻².
-    fn ring_at_linear(&self, ring: &KernelRing, stencil: &Stencil) -> f64 {
-        let ((rows, row_w), (columns, column_w)) = stencil;
+    fn ring_at_linear(&self, k: usize, rows: &Rows, (columns, column_w): &ColumnStencil) -> f64 {
+        let ring = &self.rings[k];
         // Catmull-Rom reproduces linear functions: the weights' first moment is the fraction t.
         let fraction = |w: &[f64; 4]| -w[0] + w[2] + 2.0 * w[3];
-        let (ty, tx) = (fraction(row_w), fraction(column_w));
-        let ln = |r: usize, c: usize| ring.values.values[rows[r] * self.columns + columns[c]];
-        let ln = (1.0 - ty) * ((1.0 - tx) * ln(1, 1) + tx * ln(1, 2))
-            + ty * ((1.0 - tx) * ln(2, 1) + tx * ln(2, 2));
+        let along_rows = |c: usize| {
+            let own = self.column_rows(k, columns[c], rows);
+            let ty = fraction(&own.weights);
+            let ln = |r: usize| ring.values.values[own.rows[r] * self.columns + columns[c]];
+            (1.0 - ty) * ln(1) + ty * ln(2)
+        };
+        let tx = fraction(column_w);
+        let ln = (1.0 - tx) * along_rows(1) + tx * along_rows(2);
         (ln.exp() - ring.values.floor).max(0.0)
     }
 
@@ -638,21 +757,16 @@ impl Kernel {
     /// two are alike; the band's bound is a measured multiple of it).
     fn value_and_spread(&self, distance_km: f64, elevation: f64, beta: f64) -> (f64, f64) {
         let rings = self.town_rings(distance_km);
-        self.value_and_spread_on(&self.row_stencil(elevation), beta, &rings)
+        self.value_and_spread_on(&Rows::few(self.row_stencil(elevation)), beta, &rings)
     }
 
     /// [`Kernel::value_and_spread`] from the row stencil of an elevation and a town's rings.
-    fn value_and_spread_on(
-        &self,
-        rows: &([usize; 4], [f64; 4]),
-        beta: f64,
-        rings: &TownRings,
-    ) -> (f64, f64) {
-        let stencil = (*rows, self.column_stencil(beta));
-        let cubic = self.value_on(&stencil, &rings.cubic);
+    fn value_and_spread_on(&self, rows: &Rows, beta: f64, rings: &TownRings) -> (f64, f64) {
+        let columns = self.column_stencil(beta);
+        let cubic = self.value_on(rows, &columns, &rings.cubic);
         let ((k, wk), (j, wj)) = rings.linear;
-        let linear = wk * self.ring_at_linear(&self.rings[k], &stencil)
-            + wj * self.ring_at_linear(&self.rings[j], &stencil);
+        let linear = wk * self.ring_at_linear(k, rows, &columns)
+            + wj * self.ring_at_linear(j, rows, &columns);
         (cubic, (cubic - linear).abs())
     }
 
@@ -671,8 +785,13 @@ impl Kernel {
 
     /// T of a unit city at `distance_km`, (e, β), from the rings (one stencil for all four).
     fn value(&self, distance_km: f64, elevation: f64, beta: f64) -> f64 {
-        let stencil = (self.row_stencil(elevation), self.column_stencil(beta));
-        self.value_on(&stencil, &self.ring_weights(distance_km))
+        self.value_at(&Rows::few(self.row_stencil(elevation)), distance_km, beta)
+    }
+
+    /// [`Kernel::value`] at the elevation of `rows`.
+    fn value_at(&self, rows: &Rows, distance_km: f64, beta: f64) -> f64 {
+        let columns = self.column_stencil(beta);
+        self.value_on(rows, &columns, &self.ring_weights(distance_km))
     }
 
     /// Whether `distance_km` lies between the kernel's first and last real rings.
@@ -682,10 +801,10 @@ impl Kernel {
     }
 
     /// T on an (e, β) stencil from rings with their weights.
-    fn value_on(&self, stencil: &Stencil, weights: &[(usize, f64); 4]) -> f64 {
+    fn value_on(&self, rows: &Rows, columns: &ColumnStencil, weights: &[(usize, f64); 4]) -> f64 {
         weights
             .iter()
-            .map(|&(k, w)| w * self.ring_at(&self.rings[k], stencil))
+            .map(|&(k, w)| w * self.ring_at(k, rows, columns))
             .sum::<f64>()
             .max(0.0)
     }
@@ -765,6 +884,14 @@ impl HeightAxis {
     fn value(&self, c: usize, distance_km: f64, elevation: f64, beta: f64) -> f64 {
         (self.node_weights(self.member_heights[c]).iter())
             .map(|&(k, w)| w * self.kernels[k].value(distance_km, elevation, beta))
+            .sum::<f64>()
+            .max(0.0)
+    }
+
+    /// [`HeightAxis::value`] at the elevation of `rows`, each node's (see [`Kernel::rows_for_many`]).
+    fn value_at(&self, rows: &[Rows], c: usize, distance_km: f64, beta: f64) -> f64 {
+        (self.node_weights(self.member_heights[c]).iter())
+            .map(|&(k, w)| w * self.kernels[k].value_at(&rows[k], distance_km, beta))
             .sum::<f64>()
             .max(0.0)
     }
@@ -955,8 +1082,10 @@ pub struct TownField {
     /// The horizon band's allowance: the towns' bounds left unevaluated are at most this fraction
     /// of the band's sky.
     band_share: f64,
-    /// Rows index-aligned with the kernel's (row 0 a ghost below the horizon).
+    /// Rows on the kernel's, `row_factor` to a kernel row (row 0 a ghost below the horizon).
     rows: Vec<FieldRow>,
+    /// Field rows to a kernel row.
+    row_factor: usize,
     /// A per-town band's split in azimuth (see [`BAND_WINDOW_RAD`]); None: every town one by one.
     window: Option<BandWindow>,
     floor: f64,
@@ -1061,6 +1190,7 @@ impl TownField {
             band_noise: 1.0,
             band_share: BAND_SHARE * tolerance,
             rows: Vec::new(),
+            row_factor: 1,
             window: None,
             floor: 0.0,
             estimated_error: 0.0,
@@ -1075,8 +1205,12 @@ impl TownField {
         // window widens where its rows' error takes too much of the band's allowance.
         let tables_cost = TABLE_LINE_INTEGRALS * field.sources.len() as f64;
         let mut kernel_refinements = 0;
-        // The aggregation's error before its last refinement.
+        // The aggregation's error before its last refinement, and the axis refined: its error is
+        // in azimuth (the bins and samples) or in elevation (the rows, where a lone cluster's light
+        // rises from its towns' horizon edges); each is refined while it helps, then the other.
         let mut aggregation_before = f64::INFINITY;
+        let mut refine_rows = false;
+        let mut axes_tried = 1;
         // The rows depend on the kernel and the azimuth samples only: a round that refined just
         // the band's window keeps them.
         let mut rows_current = false;
@@ -1105,11 +1239,16 @@ impl TownField {
             let refine_kernel = check.kernel > REFINE_ABOVE * share
                 && (kernel_refinements < MAX_REFINEMENTS
                     || field.refined_kernel_cost() <= KERNEL_SHARE_OF_TABLES * tables_cost);
-            // Finer azimuths only while the last refinement helped (where the rows' error is in
-            // elevation, more azimuths do nothing).
-            let aggregation_fails = check.aggregation > REFINE_ABOVE * share
-                && check.aggregation < 0.9 * aggregation_before
-                && resolution.azimuth_factor * MIN_AZIMUTH_SAMPLES < MAX_AZIMUTH_SAMPLES;
+            let aggregation_misses = check.aggregation > REFINE_ABOVE * share;
+            if aggregation_misses && check.aggregation >= 0.9 * aggregation_before {
+                refine_rows = !refine_rows;
+                axes_tried += 1;
+            }
+            let room = match refine_rows {
+                true => field.row_factor < MAX_ROW_FACTOR,
+                false => resolution.azimuth_factor * MIN_AZIMUTH_SAMPLES < MAX_AZIMUTH_SAMPLES,
+            };
+            let aggregation_fails = aggregation_misses && axes_tried <= 2 && room;
             // The kernel's error alone misses and is refined no more: no other refinement helps.
             let hopeless = !refine_kernel && check.kernel.max(check.faint_band) > tolerance;
             if round == MAX_CHECK_ROUNDS
@@ -1135,7 +1274,10 @@ impl TownField {
             }
             if aggregation_fails {
                 aggregation_before = check.aggregation;
-                resolution.azimuth_factor *= 2;
+                match refine_rows {
+                    true => field.row_factor *= 2,
+                    false => resolution.azimuth_factor *= 2,
+                }
                 rows_current = false;
             }
         }
@@ -1163,30 +1305,36 @@ impl TownField {
         // Rows below the horizon band's stencil are never looked up (the band takes each town
         // from the kernel) and are left empty: they are the finest in azimuth, most of the FFTs.
         // One row of margin for the GPU's f32 row position at the band's edge.
+        let m = self.row_factor;
         let first_used = match self.band {
-            BandRule::PerTown => kernel.row_stencil(HORIZON_BAND_RAD).0[0]
+            BandRule::PerTown => self.field_row_stencil(HORIZON_BAND_RAD).rows[0]
                 .saturating_sub(1)
                 .max(1),
             BandRule::Rows => 1,
         };
-        let rows: Vec<Vec<f64>> = (1..kernel.rows)
+        let field_rows = (kernel.rows - 2) * m + 2;
+        let rows: Vec<Vec<f64>> = (1..field_rows)
             .into_par_iter()
             .map(|row| {
                 if row < first_used {
                     return Vec::new();
                 }
-                let n = Self::azimuth_samples(kernel.row_elevation(row), factor);
+                let n = Self::azimuth_samples(self.field_row_elevation(row), factor);
                 let mut sum = vec![0.0; n];
                 for (node, per_ring) in &per_node {
-                    let node_sum = Self::row_sum(node, per_ring, row, n, None);
+                    let stencil = match (row - 1) % m {
+                        0 => node.exact_row(1 + (row - 1) / m),
+                        _ => node.row_stencil(self.field_row_elevation(row)),
+                    };
+                    let node_sum = Self::row_sum(node, per_ring, &stencil, n, None);
                     sum.iter_mut().zip(node_sum).for_each(|(s, v)| *s += v);
                 }
                 sum
             })
             .collect();
-        let open_row = (1..kernel.rows)
-            .find(|&r| kernel.row_elevation(r) >= 5f64.to_radians())
-            .unwrap_or(kernel.rows - 1);
+        let open_row = (1..field_rows)
+            .find(|&r| self.field_row_elevation(r) >= 5f64.to_radians())
+            .unwrap_or(field_rows - 1);
         let open_peak = rows[open_row - 1..]
             .iter()
             .flatten()
@@ -1248,6 +1396,25 @@ impl TownField {
         }
     }
 
+    /// The rows of an elevation for every member's lookup there: one [`Rows`] a node of height.
+    fn rows_for_members(&self, elevation: f64) -> Vec<Rows> {
+        match &self.heights {
+            Some(axis) => (axis.kernels.iter())
+                .map(|k| k.rows_for_many(elevation))
+                .collect(),
+            None => vec![self.kernel.rows_for_many(elevation)],
+        }
+    }
+
+    /// [`TownField::member_value`] at the elevation of `rows` ([`TownField::rows_for_members`]).
+    fn member_value_at(&self, rows: &[Rows], c: usize, beta: f64) -> f64 {
+        let distance = self.sources[c].2;
+        match &self.heights {
+            Some(axis) => axis.value_at(rows, c, distance, beta),
+            None => self.kernel.value_at(&rows[0], distance, beta),
+        }
+    }
+
     /// Member `c`'s unit city (output 1, azimuth 0), at its own height above its ground.
     fn member_unit(&self, c: usize) -> PreparedCity {
         match &self.heights {
@@ -1263,12 +1430,12 @@ impl TownField {
     fn row_sum(
         kernel: &Kernel,
         per_ring: &[Vec<(f64, f64)>],
-        row: usize,
+        rows: &RowStencil,
         n: usize,
         window: Option<f64>,
     ) -> Vec<f64> {
-        let columns = kernel.columns;
-        let row_ln = |ring: &RingValues, column: usize| ring.values[row * columns + column];
+        let rows = Rows::few(*rows);
+        let row_ln = |ring: usize, column: usize| kernel.ring_ln(ring, column, &rows);
         convolve_rings(kernel, per_ring, row_ln, n, window)
     }
 }
@@ -1291,7 +1458,7 @@ fn ring_sources(kernel: &Kernel, sources: &[(f64, f64, f64)]) -> Vec<Vec<(f64, f
 fn convolve_rings(
     kernel: &Kernel,
     per_ring: &[Vec<(f64, f64)>],
-    row_ln: impl Fn(&RingValues, usize) -> f64,
+    row_ln: impl Fn(usize, usize) -> f64,
     n: usize,
     window: Option<f64>,
 ) -> Vec<f64> {
@@ -1307,7 +1474,7 @@ fn convolve_rings(
     let beyond_window: Vec<f64> = (0..n)
         .map(|m| window.map_or(1.0, |w| 1.0 - window_weight(m as f64 * step, w)))
         .collect();
-    for (ring, sources) in kernel.rings.iter().zip(per_ring) {
+    for (k, (ring, sources)) in kernel.rings.iter().zip(per_ring).enumerate() {
         if sources.is_empty() {
             continue;
         }
@@ -1321,11 +1488,11 @@ fn convolve_rings(
                 bins[j].re += weight * wa;
             }
         }
+        // The row's ln T at each column, once (a column above an edge interpolates its own rows).
+        let row: Vec<f64> = (0..kernel.columns).map(|c| row_ln(k, c)).collect();
         let mut response: Vec<Complex<f64>> = (stencils.iter().zip(&beyond_window))
             .map(|((columns, w), share)| {
-                let ln: f64 = (0..4)
-                    .map(|a| w[a] * row_ln(&ring.values, columns[a]))
-                    .sum();
+                let ln: f64 = (0..4).map(|a| w[a] * row[columns[a]]).sum();
                 Complex::new(share * (ln.exp() - ring.values.floor).max(0.0), 0.0)
             })
             .collect();
@@ -1353,7 +1520,7 @@ impl TownField {
         if elevation >= HORIZON_BAND_RAD || self.band == BandRule::Rows {
             return (self.value(dir), 0);
         }
-        let rows = self.kernel.row_stencil(elevation);
+        let rows = self.kernel.rows_for_many(elevation);
         // (light, bound, town, its weight): each town's share of the pixel summed one by one.
         let town = |c: usize, weight: f64| {
             let (scale, azimuth, _) = self.sources[c];
@@ -1365,7 +1532,7 @@ impl TownField {
         // The towns beyond the window come from its rows, bounded by their estimated error.
         let (mut towns, beyond): (Vec<_>, f64) = match &self.window {
             Some(window) => {
-                let beyond = window.value(&rows, dir.azimuth_rad, self.floor);
+                let beyond = window.value(&rows.shared, dir.azimuth_rad, self.floor);
                 let towns = (window.members_near(dir.azimuth_rad))
                     .map(|c| {
                         let beta = dir.azimuth_rad - self.sources[c].1;
@@ -1410,13 +1577,34 @@ impl TownField {
         }
         let elevation = FRAC_PI_2 - dir.zenith_rad;
         if elevation < HORIZON_BAND_RAD && self.band == BandRule::PerTown {
-            return (0..self.sources.len())
-                .map(|c| self.sources[c].0 * self.member_kernel_value(c, dir))
+            let rows = self.rows_for_members(elevation);
+            return (self.sources.iter().enumerate())
+                .map(|(c, &(scale, azimuth, _))| {
+                    scale * self.member_value_at(&rows, c, dir.azimuth_rad - azimuth)
+                })
                 .sum();
         }
-        // The rows are index-aligned with the kernel's.
-        let stencil = self.kernel.row_stencil(elevation);
+        let stencil = self.field_row_stencil(elevation);
         rows_value(&self.rows, &stencil, dir.azimuth_rad, self.floor)
+    }
+
+    /// The elevation of field row `row` (row 1 the horizon; past π/2 beyond the zenith).
+    fn field_row_elevation(&self, row: usize) -> f64 {
+        let k = &self.kernel;
+        let position = (row as f64 - 1.0) / self.row_factor as f64;
+        k.elevation_warp.inverse(position * k.step_elevation)
+    }
+
+    /// The field's rows around an elevation and their Catmull-Rom weights.
+    fn field_row_stencil(&self, elevation: f64) -> RowStencil {
+        let f = (self.kernel.row_position(elevation) - 1.0) * self.row_factor as f64 + 1.0;
+        let last = (self.kernel.rows - 2) * self.row_factor + 1;
+        let i = (f.floor() as isize).clamp(1, last as isize - 2) as usize;
+        RowStencil {
+            elevation,
+            rows: [i - 1, i, i + 1, i + 2],
+            weights: catmull_rom((f - i as f64).clamp(0.0, 1.0)),
+        }
     }
 
     /// The check points: quarter points between the rows and azimuth samples, spread by fixed
@@ -1433,7 +1621,10 @@ impl TownField {
                 let elevation = self
                     .kernel
                     .elevation_warp
-                    .inverse((row as f64 - 1.0 + fy) * self.kernel.step_elevation)
+                    .inverse(
+                        (row as f64 - 1.0 + fy) / self.row_factor as f64
+                            * self.kernel.step_elevation,
+                    )
                     .min(FRAC_PI_2);
                 // A row below the band's stencil has no samples: its towns' own spacing.
                 let n = match self.rows[row].samples.len() {
@@ -1461,9 +1652,10 @@ impl TownField {
             .enumerate()
             .map(|(m, &dir)| {
                 let elevation = FRAC_PI_2 - dir.zenith_rad;
+                let member_rows = self.rows_for_members(elevation);
                 let light: Vec<f64> = (self.sources.iter().enumerate())
                     .map(|(c, &(scale, azimuth, _))| {
-                        scale * self.member_value(c, elevation, dir.azimuth_rad - azimuth)
+                        scale * self.member_value_at(&member_rows, c, dir.azimuth_rad - azimuth)
                     })
                     .collect();
                 let sum: f64 = light.iter().sum();
@@ -1571,6 +1763,7 @@ impl TownField {
             band_share: self.band_share,
             band_floor: FIELD_FLOOR_CD_KM2,
             rows: self.rows.iter().map(|r| r.samples.as_slice()).collect(),
+            row_factor: self.row_factor,
             floor: self.floor,
             kernel: KernelData {
                 ln_distance0: k.ln_distance0,
@@ -1578,7 +1771,12 @@ impl TownField {
                 rings: k
                     .rings
                     .iter()
-                    .map(|r| (r.distance_km, r.values.floor, r.values.values.as_slice()))
+                    .map(|r| RingData {
+                        distance_km: r.distance_km,
+                        floor: r.values.floor,
+                        values: &r.values.values,
+                        edges: &r.edges,
+                    })
                     .collect(),
                 elevation_warp: k.elevation_warp,
                 azimuth_warp: k.azimuth_warp,
@@ -1674,9 +1872,11 @@ pub struct TownFieldData<'a> {
     pub band_share: f64,
     /// Below this sky the band's towns are held to an absolute error (share × it), cd km⁻².
     pub band_floor: f64,
-    /// ln(S + floor) on periodic azimuth grids, one per kernel row (row 0 a ghost below the
-    /// horizon).
+    /// ln(S + floor) on periodic azimuth grids, `row_factor` rows to a kernel row (row 0 a ghost
+    /// below the horizon): field row j is at the kernel's fractional row 1 + (j − 1) / row_factor.
     pub rows: Vec<&'a [f64]>,
+    /// Field rows to a kernel row.
+    pub row_factor: usize,
     /// The floor under ln S, cd km⁻².
     pub floor: f64,
     /// The response kernel.
@@ -1690,8 +1890,8 @@ pub struct KernelData<'a> {
     pub ln_distance0: f64,
     /// Step of the rings in ln d.
     pub ring_step: f64,
-    /// Each ring's distance (km), floor (cd km⁻²) and ln(T + floor) at its nodes, row-major.
-    pub rings: Vec<(f64, f64, &'a [f64])>,
+    /// Each ring's grid.
+    pub rings: Vec<RingData<'a>>,
     /// The warp of the elevation.
     pub elevation_warp: Warp,
     /// The warp of the relative azimuth.
@@ -1704,6 +1904,20 @@ pub struct KernelData<'a> {
     pub columns: usize,
     /// Warped step of the columns.
     pub step_azimuth: f64,
+}
+
+/// One ring of a [`KernelData`].
+#[derive(Debug, Clone, Copy)]
+pub struct RingData<'a> {
+    /// The ring's distance, km.
+    pub distance_km: f64,
+    /// The floor under ln T, cd km⁻².
+    pub floor: f64,
+    /// ln(T + floor) at its nodes, row-major: column c's row r at elevation
+    /// (the kernel's row r) + `edges[c]`.
+    pub values: &'a [f64],
+    /// Where each column's rows start above the horizon (the ring's horizon edge), rad.
+    pub edges: &'a [f64],
 }
 
 /// The worst errors a field's check found (relative to its sky).
@@ -1819,13 +2033,8 @@ pub fn convolved_probe_sums(
         let per_ring = ring_sources(&kernel, &sources);
         let rows: Vec<(Vec<f64>, &Vec<usize>)> = (by_elevation.par_iter())
             .map(|&(elevation, ref at)| {
-                let rows = kernel.row_stencil(elevation);
-                let columns = kernel.columns;
-                let row_ln = |ring: &RingValues, column: usize| {
-                    (0..4)
-                        .map(|r| rows.1[r] * ring.values[rows.0[r] * columns + column])
-                        .sum()
-                };
+                let rows = kernel.rows_for_many(elevation);
+                let row_ln = |ring: usize, column: usize| kernel.ring_ln(ring, column, &rows);
                 let n = TownField::azimuth_samples(elevation, 1);
                 (convolve_rings(&kernel, &per_ring, row_ln, n, None), at)
             })
@@ -1925,9 +2134,9 @@ fn map_probes<T: Send>(
                         let elevation = FRAC_PI_2 - dir.zenith_rad;
                         for ((towns, kernel), columns) in kernels.iter().zip(columns) {
                             // One elevation a probe: its rows are every town's.
-                            let rows = kernel.row_stencil(elevation);
+                            let rows = kernel.rows_for_many(elevation);
                             for (&(i, scale, _, rings), column) in towns.iter().zip(columns) {
-                                values[i] = scale * kernel.value_on(&(rows, *column), &rings);
+                                values[i] = scale * kernel.value_on(&rows, column, &rings);
                             }
                         }
                     }
@@ -2001,15 +2210,9 @@ fn periodic(samples: &[f64], phi: f64) -> f64 {
 
 /// S at `azimuth` from rows of ln(S + `floor`) index-aligned with a kernel's, on the kernel's row
 /// `stencil` of an elevation, cd km⁻².
-fn rows_value(
-    rows: &[FieldRow],
-    stencil: &([usize; 4], [f64; 4]),
-    azimuth: f64,
-    floor: f64,
-) -> f64 {
-    let (rows_at, w) = stencil;
+fn rows_value(rows: &[FieldRow], stencil: &RowStencil, azimuth: f64, floor: f64) -> f64 {
     let ln: f64 = (0..4)
-        .map(|a| w[a] * periodic(&rows[rows_at[a]].samples, azimuth))
+        .map(|a| stencil.weights[a] * periodic(&rows[stencil.rows[a]].samples, azimuth))
         .sum();
     (ln.exp() - floor).max(0.0)
 }
@@ -2067,7 +2270,7 @@ impl BandWindow {
         order.sort_by(|&a, &b| azimuth(a).total_cmp(&azimuth(b)));
         let azimuths = order.iter().map(|&c| azimuth(c)).collect();
         let per_ring = field.ring_sources();
-        let top = kernel.row_stencil(HORIZON_BAND_RAD).0[3];
+        let top = kernel.row_stencil(HORIZON_BAND_RAD).rows[3];
         let n = ((BAND_WINDOW_SAMPLES_PER_WIDTH * TAU / width_rad).ceil() as usize)
             .next_power_of_two()
             .saturating_mul(factor)
@@ -2081,7 +2284,7 @@ impl BandWindow {
                 ln(TownField::row_sum(
                     kernel,
                     &per_ring,
-                    row,
+                    &kernel.exact_row(row),
                     n,
                     Some(width_rad),
                 ))
@@ -2116,7 +2319,7 @@ impl BandWindow {
     }
 
     /// The towns' light beyond the window at an elevation's row stencil and `azimuth`, cd km⁻².
-    fn value(&self, rows: &([usize; 4], [f64; 4]), azimuth: f64, floor: f64) -> f64 {
+    fn value(&self, rows: &RowStencil, azimuth: f64, floor: f64) -> f64 {
         rows_value(&self.rows, rows, azimuth, floor)
     }
 }

@@ -1398,6 +1398,22 @@ impl Scene {
         Scene::of_towns(cities)
     }
 
+    /// `count` point towns within `spread_km` of a point `centre_km` away at azimuth `azimuth_deg`
+    /// (degrees east of north), area-uniform about it at golden-angle bearings, their populations
+    /// log-uniform from 500 to 500,000: a town region seen from outside, nothing else in the sky.
+    pub fn town_cluster(count: usize, centre_km: f64, azimuth_deg: f64, spread_km: f64) -> Scene {
+        let (sin, cos) = azimuth_deg.to_radians().sin_cos();
+        let towns = (0..count).map(move |i| {
+            let k = i as f64 + 0.5;
+            let r = spread_km * (k / count as f64).sqrt();
+            let a = std::f64::consts::TAU * (k * 0.618_033_988_749_895).fract();
+            let (east, north) = (centre_km * sin + r * a.sin(), centre_km * cos + r * a.cos());
+            let population = 500.0 * 1000f64.powf((k * 0.754_877_666_246_693).fract());
+            (east.hypot(north), east.atan2(north), population)
+        });
+        Scene::of_towns(towns)
+    }
+
     /// Point towns "town 0", "town 1", ... at (distance km, azimuth rad, population) around the
     /// observer, in the default atmosphere.
     pub fn of_towns(towns: impl Iterator<Item = (f64, f64, f64)>) -> Scene {

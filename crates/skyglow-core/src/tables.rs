@@ -248,7 +248,7 @@ type Checked = (f64, f64, f64, Option<f64>);
 /// The elevation of a city's horizon edge at relative azimuth β (0 where there is none): below
 /// it there is no light at all.
 #[inline]
-fn edge_elevation(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
+pub(crate) fn edge_elevation(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
     match edge_tan_chi {
         Some(t) => (-beta.cos() * t).max(0.0).atan(),
         None => 0.0,
@@ -265,7 +265,7 @@ pub const EDGE_ROUNDING: f64 = 0.15;
 /// step and its table was bypassed. Never above the true edge, so every lit direction is in the
 /// table; between the two the table holds the zeros of the unlit sky.
 #[inline]
-fn table_edge(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
+pub(crate) fn table_edge(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
     let Some(t) = edge_tan_chi else {
         return 0.0;
     };
@@ -278,6 +278,20 @@ fn table_edge(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
         x - EDGE_ROUNDING
     };
     (ramp * t).atan()
+}
+
+/// tan χ of a point city's horizon edge (see `CityTable::edge_tan_chi`) on a sphere of radius
+/// `sphere_radius_km`, the city `distance_km` away (χ = d / R) with the observer
+/// `observer_height_km` above its ground: `None` where the observer is above the city's horizon
+/// plane (model.md §4: u0's numerator ≤ 0), so that no line of sight has an edge.
+pub(crate) fn horizon_edge_tan_chi(
+    sphere_radius_km: f64,
+    distance_km: f64,
+    observer_height_km: f64,
+) -> Option<f64> {
+    let (r, chi) = (sphere_radius_km, distance_km / sphere_radius_km);
+    let plane_height = observer_height_km * chi.cos() - 2.0 * r * (0.5 * chi).sin().powi(2);
+    (plane_height < 0.0 && chi < FRAC_PI_2).then(|| chi.tan())
 }
 
 /// Where a direction falls in a table's grid.
@@ -647,10 +661,7 @@ impl CityTable {
         if city.disk_radius_km.is_some() {
             return None;
         }
-        let chi = city.distance_km / r;
-        let plane_height =
-            city.observer_height_km * chi.cos() - 2.0 * r * (0.5 * chi).sin().powi(2);
-        (plane_height < 0.0 && chi < FRAC_PI_2).then(|| chi.tan())
+        horizon_edge_tan_chi(r, city.distance_km, city.observer_height_km)
     }
 
     /// Where (β ≥ 0, elevation above the edge), radians, falls in the grid: the Catmull–Rom

@@ -123,21 +123,6 @@ fn grid(elevations_deg: &[f64], azimuths_deg: &[f64]) -> Vec<Direction> {
         .collect()
 }
 
-/// `count` towns within `spread_km` of a point `centre_km` away at azimuth `azimuth_deg`: a town
-/// region seen from outside, with nothing else in the sky.
-fn cluster(count: usize, centre_km: f64, azimuth_deg: f64, spread_km: f64) -> Scene {
-    let (sin, cos) = azimuth_deg.to_radians().sin_cos();
-    let towns = (0..count).map(|i| {
-        let k = i as f64 + 0.5;
-        let r = spread_km * (k / count as f64).sqrt();
-        let a = std::f64::consts::TAU * (k * 0.618_033_988_749_895).fract();
-        let (east, north) = (centre_km * sin + r * a.sin(), centre_km * cos + r * a.cos());
-        let population = 500.0 * 1000f64.powf((k * 0.754_877_666_246_693).fract());
-        (east.hypot(north), east.atan2(north), population)
-    });
-    Scene::of_towns(towns)
-}
-
 #[test]
 fn a_lone_cluster_of_towns_keeps_its_tolerance_all_round() {
     // Away from a cluster, low in the sky, its light comes through the Earth's shadow (1e-12
@@ -145,7 +130,7 @@ fn a_lone_cluster_of_towns_keeps_its_tolerance_all_round() {
     let tolerance = 0.01;
     let direct = Method::Fast(FastParams { tolerance });
     for (centre_km, spread_km) in [(150.0, 25.0), (600.0, 60.0)] {
-        let scene = cluster(300, centre_km, 60.0, spread_km);
+        let scene = Scene::town_cluster(300, centre_km, 60.0, spread_km);
         let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
         let field = TownField::build(
             &sky.cities,
@@ -176,10 +161,10 @@ fn clustered_towns_keep_one_field_within_the_tolerance() {
     // for the 2,000-town scene); the aggregation and the window now refine on their own.
     let tolerance = 0.01;
     let direct = Method::Fast(FastParams { tolerance });
-    let mut scene = cluster(360, 20.0, 60.0, 10.0);
+    let mut scene = Scene::town_cluster(360, 20.0, 60.0, 10.0);
     for j in 1..5 {
         let centre_km = 20.0 * 1.6f64.powi(j);
-        let more = cluster(360, centre_km, 60.0 + 72.0 * j as f64, 10.0);
+        let more = Scene::town_cluster(360, centre_km, 60.0 + 72.0 * j as f64, 10.0);
         scene.cities.extend(more.cities);
     }
     let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
@@ -215,6 +200,41 @@ fn clustered_towns_keep_one_field_within_the_tolerance() {
         "five clusters: worst {worst:.2e}, estimate {:.2e}",
         field.estimated_error
     );
+}
+
+#[test]
+fn a_compact_cluster_near_the_observer_keeps_one_field_past_its_towns_horizon_edges() {
+    // 2,000 towns within 15 km of a point 40 km away. Away from them, low in the sky, each town's
+    // light rises from nothing at its horizon edge (0.2° to 0.45° here) by decades within a tenth
+    // of a degree. With the kernel's rows from the horizon and the field's rows on the kernel's,
+    // no field kept its tolerance and every town got a table (1,764 tables, 147 s).
+    let tolerance = 0.01;
+    let direct = Method::Fast(FastParams { tolerance });
+    let scene = Scene::town_cluster(2_000, 40.0, 60.0, 15.0);
+    let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
+    let all: Vec<usize> = (0..scene.cities.len()).collect();
+    let fields = town_fields(&sky.cities, all, tolerance, &direct);
+    let members: usize = fields.iter().map(|f| f.members.len()).sum();
+    assert!(
+        fields.iter().all(|f| f.estimated_error <= tolerance) && members == scene.cities.len(),
+        "{members} of {} towns in fields, estimates {:?}",
+        scene.cities.len(),
+        fields.iter().map(|f| f.estimated_error).collect::<Vec<_>>()
+    );
+    // Through the edges away from the cluster, and the hard directions of its towns.
+    let mut directions = grid(
+        &[0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.55, 0.7, 1.0],
+        &[180.0, 210.0, 240.0, 270.0, 300.0],
+    );
+    directions.extend(hard_directions(&scene, 30));
+    for field in &fields {
+        let worst = worst_field_error(field, &sky, &directions, &direct, tolerance);
+        println!(
+            "compact cluster: {} towns, worst {worst:.2e}, estimate {:.2e}",
+            field.members.len(),
+            field.estimated_error
+        );
+    }
 }
 
 #[test]

@@ -131,10 +131,28 @@ fn kernel_row_position(f: u32, elevation: f32) -> f32 {
         / tables_f32(f + FIELD_STEP_ELEVATION) + 1.0;
 }
 
-// Twin of twin::kernel_ring_row (core: Kernel::ring_row): ln(T + floor) of the ring whose values
-// start at word `values`, at `row`, interpolated along beta (even, period 2 pi).
-fn kernel_ring_row(f: u32, values: u32, row: u32, beta: f32) -> f32 {
+// Twin of twin::kernel_ring_column (core: Kernel::ring_ln): ln(T + floor) of the ring at
+// ring-table entry `entry` in column `column` at `elevation` (the column's rows start at its edge).
+fn kernel_ring_column(f: u32, entry: u32, column: u32, elevation: f32) -> f32 {
+    let rows = tdata[f + FIELD_KERNEL_ROWS];
     let columns = tdata[f + FIELD_KERNEL_COLUMNS];
+    let values = tdata[entry + 2u];
+    let edge = tables_f32(tdata[entry + 3u] + column);
+    let y = kernel_row_position(f, elevation - edge);
+    let i = u32(clamp(floor(y), 1.0, f32(rows) - 3.0));
+    let w = catmull_rom(clamp(y - f32(i), 0.0, 1.0));
+    var sum = 0.0;
+    for (var a = 0u; a < 4u; a++) {
+        sum += w[a] * tables_f32(values + (i - 1u + a) * columns + column);
+    }
+    return sum;
+}
+
+// Twin of twin::kernel_ring_value (core: Kernel::ring_at): T of ring `ring` at (e, beta),
+// cd km^-2 (the columns mirrored at 0 and pi: T is even in beta with period 2 pi).
+fn kernel_ring_value(f: u32, ring: u32, elevation: f32, beta: f32) -> f32 {
+    let columns = tdata[f + FIELD_KERNEL_COLUMNS];
+    let entry = tdata[f + FIELD_RING_TABLE] + FIELD_RING_WORDS * ring;
     let b = abs(wrap_angle(beta));
     let x = warp_forward(tables_f32(f + FIELD_AZIMUTH_WARP_FINE),
                          tables_f32(f + FIELD_AZIMUTH_WARP_COARSE), b)
@@ -142,7 +160,7 @@ fn kernel_ring_row(f: u32, values: u32, row: u32, beta: f32) -> f32 {
     let i = i32(clamp(floor(x), 0.0, f32(columns) - 2.0));
     let w = catmull_rom(clamp(x - f32(i), 0.0, 1.0));
     let last = i32(columns) - 1;
-    var sum = 0.0;
+    var ln = 0.0;
     for (var a = 0; a < 4; a++) {
         var j = i - 1 + a;
         if j < 0 {
@@ -151,23 +169,7 @@ fn kernel_ring_row(f: u32, values: u32, row: u32, beta: f32) -> f32 {
         if j > last {
             j = 2 * last - j;
         }
-        sum += w[a] * tables_f32(values + row * columns + u32(j));
-    }
-    return sum;
-}
-
-// Twin of twin::kernel_ring_value (core: Kernel::ring_value): T of ring `ring` at (e, beta),
-// cd km^-2.
-fn kernel_ring_value(f: u32, ring: u32, elevation: f32, beta: f32) -> f32 {
-    let rows = tdata[f + FIELD_ROWS];
-    let entry = tdata[f + FIELD_RING_TABLE] + 3u * ring;
-    let values = tdata[entry + 2u];
-    let y = kernel_row_position(f, elevation);
-    let i = u32(clamp(floor(y), 1.0, f32(rows) - 3.0));
-    let w = catmull_rom(clamp(y - f32(i), 0.0, 1.0));
-    var ln = 0.0;
-    for (var a = 0u; a < 4u; a++) {
-        ln += w[a] * kernel_ring_row(f, values, i - 1u + a, beta);
+        ln += w[a] * kernel_ring_column(f, entry, u32(j), elevation);
     }
     return max(exp(ln) - tables_f32(entry + 1u), 0.0);
 }
@@ -185,31 +187,35 @@ fn kernel_value(f: u32, distance_km: f32, elevation: f32, beta: f32) -> f32 {
     var sum = 0.0;
     for (var a = 0u; a < 4u; a++) {
         let ring = k - 1u + a;
-        let ratio = tables_f32(table + 3u * ring) / distance_km;
+        let ratio = tables_f32(table + FIELD_RING_WORDS * ring) / distance_km;
         sum += l[a] * ratio * ratio * kernel_ring_value(f, ring, elevation, beta);
     }
     return max(sum, 0.0);
 }
 
 // Twin of twin::kernel_ring_linear (core: Kernel::ring_at_linear): T of ring `ring` at (e, beta)
-// by bilinear interpolation of ln(T + floor) on the cell around it, cd km^-2.
+// by bilinear interpolation of ln(T + floor) on the cell around it (each column's rows from its
+// edge), cd km^-2.
 fn kernel_ring_linear(f: u32, ring: u32, elevation: f32, beta: f32) -> f32 {
-    let rows = tdata[f + FIELD_ROWS];
+    let rows = tdata[f + FIELD_KERNEL_ROWS];
     let columns = tdata[f + FIELD_KERNEL_COLUMNS];
-    let entry = tdata[f + FIELD_RING_TABLE] + 3u * ring;
+    let entry = tdata[f + FIELD_RING_TABLE] + FIELD_RING_WORDS * ring;
     let values = tdata[entry + 2u];
-    let y = kernel_row_position(f, elevation);
-    let i = u32(clamp(floor(y), 1.0, f32(rows) - 3.0));
-    let ty = clamp(y - f32(i), 0.0, 1.0);
+    let edges = tdata[entry + 3u];
     let x = warp_forward(tables_f32(f + FIELD_AZIMUTH_WARP_FINE),
                          tables_f32(f + FIELD_AZIMUTH_WARP_COARSE), abs(wrap_angle(beta)))
         / tables_f32(f + FIELD_STEP_AZIMUTH);
     let j = u32(clamp(floor(x), 0.0, f32(columns) - 2.0));
     let tx = clamp(x - f32(j), 0.0, 1.0);
-    let r0 = values + i * columns + j;
-    let r1 = r0 + columns;
-    let ln = (1.0 - ty) * ((1.0 - tx) * tables_f32(r0) + tx * tables_f32(r0 + 1u))
-        + ty * ((1.0 - tx) * tables_f32(r1) + tx * tables_f32(r1 + 1u));
+    var along_rows = vec2<f32>(0.0, 0.0);
+    for (var c = 0u; c < 2u; c++) {
+        let y = kernel_row_position(f, elevation - tables_f32(edges + j + c));
+        let i = u32(clamp(floor(y), 1.0, f32(rows) - 3.0));
+        let ty = clamp(y - f32(i), 0.0, 1.0);
+        let r0 = values + i * columns + j + c;
+        along_rows[c] = (1.0 - ty) * tables_f32(r0) + ty * tables_f32(r0 + columns);
+    }
+    let ln = (1.0 - tx) * along_rows.x + tx * along_rows.y;
     return max(exp(ln) - tables_f32(entry + 1u), 0.0);
 }
 
@@ -222,8 +228,8 @@ fn kernel_value_and_spread(f: u32, distance_km: f32, elevation: f32, beta: f32) 
     let x = (log(distance_km) - tables_f32(f + FIELD_LN_DISTANCE0)) / tables_f32(f + FIELD_RING_STEP);
     let k = u32(clamp(floor(x), 1.0, f32(ring_count) - 3.0));
     let t = clamp(x - f32(k), 0.0, 1.0);
-    let r0 = tables_f32(table + 3u * k) / distance_km;
-    let r1 = tables_f32(table + 3u * (k + 1u)) / distance_km;
+    let r0 = tables_f32(table + FIELD_RING_WORDS * k) / distance_km;
+    let r1 = tables_f32(table + FIELD_RING_WORDS * (k + 1u)) / distance_km;
     let linear = (1.0 - t) * r0 * r0 * kernel_ring_linear(f, k, elevation, beta)
         + t * r1 * r1 * kernel_ring_linear(f, k + 1u, elevation, beta);
     return vec2<f32>(cubic, abs(cubic - linear));
@@ -250,7 +256,8 @@ fn field_periodic(f: u32, row: u32, phi: f32) -> f32 {
 // (above its horizon band, or in it where its band is by rows), cd km^-2.
 fn field_value(f: u32, zenith: f32, azimuth: f32) -> f32 {
     let rows = tdata[f + FIELD_ROWS];
-    let y = kernel_row_position(f, FRAC_PI_2 - zenith);
+    let factor = f32(tdata[f + FIELD_ROW_FACTOR]);
+    let y = (kernel_row_position(f, FRAC_PI_2 - zenith) - 1.0) * factor + 1.0;
     let i = u32(clamp(floor(y), 1.0, f32(rows) - 3.0));
     let w = catmull_rom(clamp(y - f32(i), 0.0, 1.0));
     var ln = 0.0;

@@ -73,7 +73,7 @@ pub mod table_word {
 
 /// The words of a field's header (core: `aggregate::TownField` and its kernel).
 pub mod field_word {
-    /// Rows of the field (and of its kernel), ghosts included.
+    /// Rows of the field, ghosts included.
     pub const ROWS: u32 = 0;
     /// The floor under ln S, cd km⁻².
     pub const FLOOR: u32 = 1;
@@ -101,7 +101,7 @@ pub mod field_word {
     pub const AZIMUTH_WARP_FINE: u32 = 12;
     /// See [`AZIMUTH_WARP_FINE`].
     pub const AZIMUTH_WARP_COARSE: u32 = 13;
-    /// Word offset of the ring table: (distance km, floor, values offset) per ring.
+    /// Word offset of the ring table: [`RING_WORDS`] per ring.
     pub const RING_TABLE: u32 = 14;
     /// The slot of the field's unit city (its template) in the cities buffer.
     pub const TEMPLATE: u32 = 15;
@@ -114,8 +114,16 @@ pub mod field_word {
     /// 1 when its horizon band comes from its rows (core: `BandRule::Rows`; its towns are then
     /// not among the members), 0 when from each town.
     pub const BAND_BY_ROWS: u32 = 19;
+    /// Rows of the kernel, ghosts included.
+    pub const KERNEL_ROWS: u32 = 20;
+    /// Field rows to a kernel row: field row j is at the kernel's fractional row
+    /// 1 + (j − 1) / ROW_FACTOR.
+    pub const ROW_FACTOR: u32 = 21;
     /// Words of a header.
-    pub const LEN: u32 = 20;
+    pub const LEN: u32 = 22;
+    /// Words of a ring in the ring table: distance (km), floor, values offset, edges offset (a
+    /// word a column: where its rows start above the horizon, rad).
+    pub const RING_WORDS: u32 = 4;
 }
 
 /// Bisections of the horizon band's threshold (the error bound above which a field's towns are
@@ -205,6 +213,9 @@ pub fn word_constants() -> Vec<(&'static str, &'static str, String)> {
             u(fw::AZIMUTH_WARP_COARSE),
         ),
         ("FIELD_RING_TABLE", "u32", u(fw::RING_TABLE)),
+        ("FIELD_KERNEL_ROWS", "u32", u(fw::KERNEL_ROWS)),
+        ("FIELD_ROW_FACTOR", "u32", u(fw::ROW_FACTOR)),
+        ("FIELD_RING_WORDS", "u32", u(fw::RING_WORDS)),
         ("FIELD_TEMPLATE", "u32", u(fw::TEMPLATE)),
         ("MEMBER_WORDS", "u32", u(MEMBER_WORDS)),
         ("BAND_BISECTIONS", "u32", u(BAND_BISECTIONS)),
@@ -406,17 +417,21 @@ fn push_field(words: &mut Vec<u32>, field: &TownFieldData, template: u32) {
     let row_table = words.len();
     words.resize(row_table + 2 * field.rows.len(), 0);
     let ring_table = words.len();
-    words.resize(ring_table + 3 * k.rings.len(), 0);
+    let stride = fw::RING_WORDS as usize;
+    words.resize(ring_table + stride * k.rings.len(), 0);
     for (r, samples) in field.rows.iter().enumerate() {
         words[row_table + 2 * r] = words.len() as u32;
         words[row_table + 2 * r + 1] = samples.len() as u32;
         words.extend(samples.iter().map(|&v| f(v)));
     }
-    for (r, &(distance, floor, values)) in k.rings.iter().enumerate() {
-        words[ring_table + 3 * r] = f(distance);
-        words[ring_table + 3 * r + 1] = f(floor);
-        words[ring_table + 3 * r + 2] = words.len() as u32;
-        words.extend(values.iter().map(|&v| f(v)));
+    for (r, ring) in k.rings.iter().enumerate() {
+        let entry = ring_table + stride * r;
+        words[entry] = f(ring.distance_km);
+        words[entry + 1] = f(ring.floor);
+        words[entry + 2] = words.len() as u32;
+        words.extend(ring.values.iter().map(|&v| f(v)));
+        words[entry + 3] = words.len() as u32;
+        words.extend(ring.edges.iter().map(|&v| f(v)));
     }
     for (word, value) in [
         (fw::ROWS, field.rows.len() as u32),
@@ -439,6 +454,8 @@ fn push_field(words: &mut Vec<u32>, field: &TownFieldData, template: u32) {
         (fw::TEMPLATE, template),
         (fw::BAND_FLOOR, f(field.band_floor)),
         (fw::BAND_BY_ROWS, u32::from(field.band_by_rows)),
+        (fw::KERNEL_ROWS, k.rows as u32),
+        (fw::ROW_FACTOR, field.row_factor as u32),
     ] {
         words[start + word as usize] = value;
     }

@@ -1834,41 +1834,53 @@ pub fn kernel_row_position(data: &[u32], f: u32, elevation: f32) -> f32 {
         + 1.0
 }
 
-/// Core: `Kernel::ring_row`: ln(T + floor) of the ring whose values start at word `values`.
-pub fn kernel_ring_row(data: &[u32], f: u32, values: u32, row: u32, beta: f32) -> f32 {
+/// Core: `Kernel::row_stencil`: the first row of the kernel's stencil at `elevation` and its
+/// weights, of the field at header `f`.
+fn kernel_rows(data: &[u32], f: u32, elevation: f32) -> (u32, [f32; 4]) {
+    let rows = data[(f + fw::KERNEL_ROWS) as usize];
+    let y = kernel_row_position(data, f, elevation);
+    let i = y.floor().clamp(1.0, rows as f32 - 3.0) as u32;
+    (i, catmull_rom((y - i as f32).clamp(0.0, 1.0)))
+}
+
+/// Core: `Kernel::column_stencil`: the four columns (mirrored at 0 and π) around β and their
+/// weights, of the field at header `f`.
+fn kernel_columns(data: &[u32], f: u32, beta: f32) -> ([u32; 4], [f32; 4]) {
     let g = |w: u32| tables_f32(data, f + w);
     let columns = data[(f + fw::KERNEL_COLUMNS) as usize];
     let b = wrap_angle(beta).abs();
     let x =
         warp_forward(g(fw::AZIMUTH_WARP_FINE), g(fw::AZIMUTH_WARP_COARSE), b) / g(fw::STEP_AZIMUTH);
     let i = x.floor().clamp(0.0, columns as f32 - 2.0) as i32;
-    let w = catmull_rom((x - i as f32).clamp(0.0, 1.0));
     let last = columns as i32 - 1;
+    let j = [0, 1, 2, 3].map(|a| {
+        let j = (i - 1 + a).abs();
+        (if j > last { 2 * last - j } else { j }) as u32
+    });
+    (j, catmull_rom((x - i as f32).clamp(0.0, 1.0)))
+}
+
+/// Core: `Kernel::ring_ln`: ln(T + floor) of the ring at ring-table entry `entry` in column
+/// `column` at `elevation` (the column's rows start at its edge).
+pub fn kernel_ring_column(data: &[u32], f: u32, entry: u32, column: u32, elevation: f32) -> f32 {
+    let columns = data[(f + fw::KERNEL_COLUMNS) as usize];
+    let values = data[(entry + 2) as usize];
+    let edge = tables_f32(data, data[(entry + 3) as usize] + column);
+    let (i, w) = kernel_rows(data, f, elevation - edge);
     let mut sum = 0.0;
     for (a, wa) in w.iter().enumerate() {
-        let mut j = i - 1 + a as i32;
-        if j < 0 {
-            j = -j;
-        }
-        if j > last {
-            j = 2 * last - j;
-        }
-        sum += wa * tables_f32(data, values + row * columns + j as u32);
+        sum += wa * tables_f32(data, values + (i - 1 + a as u32) * columns + column);
     }
     sum
 }
 
-/// Core: `Kernel::ring_value`: T of ring `ring` at (e, β), cd km⁻².
+/// Core: `Kernel::ring_at`: T of ring `ring` at (e, β), cd km⁻².
 pub fn kernel_ring_value(data: &[u32], f: u32, ring: u32, elevation: f32, beta: f32) -> f32 {
-    let rows = data[(f + fw::ROWS) as usize];
-    let entry = data[(f + fw::RING_TABLE) as usize] + 3 * ring;
-    let values = data[(entry + 2) as usize];
-    let y = kernel_row_position(data, f, elevation);
-    let i = y.floor().clamp(1.0, rows as f32 - 3.0) as u32;
-    let w = catmull_rom((y - i as f32).clamp(0.0, 1.0));
+    let entry = data[(f + fw::RING_TABLE) as usize] + fw::RING_WORDS * ring;
+    let (columns, w) = kernel_columns(data, f, beta);
     let mut ln = 0.0;
     for (a, wa) in w.iter().enumerate() {
-        ln += wa * kernel_ring_row(data, f, values, i - 1 + a as u32, beta);
+        ln += wa * kernel_ring_column(data, f, entry, columns[a], elevation);
     }
     (ln.exp() - tables_f32(data, entry + 1)).max(0.0)
 }
@@ -1890,7 +1902,7 @@ pub fn kernel_value(data: &[u32], f: u32, distance_km: f32, elevation: f32, beta
     let mut sum = 0.0;
     for (a, la) in l.iter().enumerate() {
         let ring = k - 1 + a as u32;
-        let ratio = tables_f32(data, table + 3 * ring) / distance_km;
+        let ratio = tables_f32(data, table + fw::RING_WORDS * ring) / distance_km;
         sum += la * ratio * ratio * kernel_ring_value(data, f, ring, elevation, beta);
     }
     sum.max(0.0)
@@ -1916,7 +1928,8 @@ pub fn field_periodic(data: &[u32], f: u32, row: u32, phi: f32) -> f32 {
 /// in it where its band is by rows), cd km⁻².
 pub fn field_value(data: &[u32], f: u32, zenith: f32, azimuth: f32) -> f32 {
     let rows = data[(f + fw::ROWS) as usize];
-    let y = kernel_row_position(data, f, FRAC_PI_2 - zenith);
+    let factor = data[(f + fw::ROW_FACTOR) as usize] as f32;
+    let y = (kernel_row_position(data, f, FRAC_PI_2 - zenith) - 1.0) * factor + 1.0;
     let i = y.floor().clamp(1.0, rows as f32 - 3.0) as u32;
     let w = catmull_rom((y - i as f32).clamp(0.0, 1.0));
     let mut ln = 0.0;
@@ -2015,16 +2028,14 @@ pub fn tile_pixel_direction(params: &crate::layout::RenderParams, pixel: u32) ->
 }
 
 /// Core: `Kernel::ring_at_linear`: T of ring `ring` at (e, β) by bilinear interpolation of
-/// ln(T + floor) on the cell around it, cd km⁻².
+/// ln(T + floor) on the cell around it (each column's rows from its edge), cd km⁻².
 pub fn kernel_ring_linear(data: &[u32], f: u32, ring: u32, elevation: f32, beta: f32) -> f32 {
     let g = |w: u32| tables_f32(data, f + w);
-    let rows = data[(f + fw::ROWS) as usize];
+    let rows = data[(f + fw::KERNEL_ROWS) as usize];
     let columns = data[(f + fw::KERNEL_COLUMNS) as usize];
-    let entry = data[(f + fw::RING_TABLE) as usize] + 3 * ring;
+    let entry = data[(f + fw::RING_TABLE) as usize] + fw::RING_WORDS * ring;
     let values = data[(entry + 2) as usize];
-    let y = kernel_row_position(data, f, elevation);
-    let i = y.floor().clamp(1.0, rows as f32 - 3.0) as u32;
-    let ty = (y - i as f32).clamp(0.0, 1.0);
+    let edges = data[(entry + 3) as usize];
     let x = warp_forward(
         g(fw::AZIMUTH_WARP_FINE),
         g(fw::AZIMUTH_WARP_COARSE),
@@ -2032,9 +2043,14 @@ pub fn kernel_ring_linear(data: &[u32], f: u32, ring: u32, elevation: f32, beta:
     ) / g(fw::STEP_AZIMUTH);
     let j = x.floor().clamp(0.0, columns as f32 - 2.0) as u32;
     let tx = (x - j as f32).clamp(0.0, 1.0);
-    let v = |r: u32, c: u32| tables_f32(data, values + r * columns + c);
-    let ln = (1.0 - ty) * ((1.0 - tx) * v(i, j) + tx * v(i, j + 1))
-        + ty * ((1.0 - tx) * v(i + 1, j) + tx * v(i + 1, j + 1));
+    let along_rows = |c: u32| {
+        let y = kernel_row_position(data, f, elevation - tables_f32(data, edges + c));
+        let i = y.floor().clamp(1.0, rows as f32 - 3.0) as u32;
+        let ty = (y - i as f32).clamp(0.0, 1.0);
+        let v = |r: u32| tables_f32(data, values + r * columns + c);
+        (1.0 - ty) * v(i) + ty * v(i + 1)
+    };
+    let ln = (1.0 - tx) * along_rows(j) + tx * along_rows(j + 1);
     (ln.exp() - tables_f32(data, entry + 1)).max(0.0)
 }
 
@@ -2055,7 +2071,7 @@ pub fn kernel_value_and_spread(
     let k = x.floor().clamp(1.0, ring_count as f32 - 3.0) as u32;
     let t = (x - k as f32).clamp(0.0, 1.0);
     let ring = |r: u32| {
-        let ratio = tables_f32(data, table + 3 * r) / distance_km;
+        let ratio = tables_f32(data, table + fw::RING_WORDS * r) / distance_km;
         ratio * ratio * kernel_ring_linear(data, f, r, elevation, beta)
     };
     let linear = (1.0 - t) * ring(k) + t * ring(k + 1);

@@ -100,7 +100,27 @@ fn cases() -> Vec<Case> {
             },
             size: (96, 24),
         },
+        Case {
+            // 600 towns within 15 km of a point 40 km away: one field whose rows are finer than
+            // its kernel's (its light rises from the towns' horizon edges, 0.2° to 0.45° away
+            // from them) and whose kernel's rings start each column at the ring's edge.
+            name: "cluster-600",
+            scene: Scene::town_cluster(600, 40.0, 60.0, 15.0),
+            camera: Camera::Panorama {
+                top_zenith_deg: 89.0,
+            },
+            size: (96, 24),
+        },
     ]
+}
+
+/// The largest floor under ln T of the four rings a town `distance_km` away is interpolated from.
+fn rings_floor(kernel: &skyglow_core::aggregate::KernelData, distance_km: f64) -> f64 {
+    let x = (distance_km.ln() - kernel.ln_distance0) / kernel.ring_step;
+    let k = (x.floor() as usize).clamp(1, kernel.rings.len() - 3);
+    (k - 1..=k + 2)
+        .map(|r| kernel.rings[r].floor)
+        .fold(0.0, f64::max)
 }
 
 /// The CPU's and the GPU's images of one case from the same tables, and the tables.
@@ -126,6 +146,13 @@ fn render_both(
         assert!(
             fast.fields().iter().any(|f| f.height_nodes() > 1),
             "{}: no field over heights",
+            case.name
+        );
+    }
+    if case.name.starts_with("cluster") {
+        assert!(
+            fast.fields().iter().any(|f| f.export().row_factor > 1),
+            "{}: no field with rows finer than its kernel's",
             case.name
         );
     }
@@ -324,9 +351,13 @@ fn the_twin_lookups_read_the_uploaded_tables_as_the_core_does() {
                                 azimuth as f32,
                             );
                             // Relative to what the town adds to its field there, at least a
-                            // millionth of the field (a town at its kernel's floor is nothing);
-                            // the bound likewise (a difference of two f32 values).
-                            let seen = want.max(1e-6 * field.value(dir));
+                            // millionth of the field and the town's share of its rings' floor (a
+                            // town at its kernel's floor is nothing: below a lone cluster's
+                            // horizon edges f32's exp(ln floor) − floor is all there is); the
+                            // bound likewise (a difference of two f32 values).
+                            let seen = want
+                                .max(1e-6 * field.value(dir))
+                                .max(source.0 * rings_floor(&data.kernel, source.2));
                             worst = worst.max((f64::from(got) - want).abs() / seen);
                             worst = worst.max((f64::from(got_bound) - want_bound).abs() / seen);
                             compared += 2;
@@ -338,7 +369,10 @@ fn the_twin_lookups_read_the_uploaded_tables_as_the_core_does() {
                     {
                         let want = field.value(dir);
                         let got = twin::field_value(&up.words, f, zenith as f32, azimuth as f32);
-                        worst = worst.max((f64::from(got) - want).abs() / want);
+                        // At least the field's floor under ln S (f32's ln S is that floor's
+                        // rounding where the sky is dark: below a lone cluster's edges).
+                        let seen = want.max(field.export().floor);
+                        worst = worst.max((f64::from(got) - want).abs() / seen);
                         compared += 1;
                     }
                 }
