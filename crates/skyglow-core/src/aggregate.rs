@@ -74,9 +74,9 @@ const AZIMUTH_STEP_OF_ELEVATION: f64 = 0.125;
 const PEAK_FLOOR_RAD: f64 = 0.000_872_664_6; // 0.05°
 /// Azimuth samples of a row, at least and at most (powers of two, for the FFT).
 const MIN_AZIMUTH_SAMPLES: usize = 256;
-/// The most rows a field has between two of its kernel's.
-const MAX_ROW_FACTOR: usize = 8;
 const MAX_AZIMUTH_SAMPLES: usize = 1 << 16;
+/// The most rows a field has to one of its kernel's.
+const MAX_ROW_FACTOR: usize = 8;
 
 /// Below this elevation a field's rows are not used: there the kernel's interpolation misses by
 /// several % for the nearest towns (the sky changes by a factor of a few within a cell, as for the
