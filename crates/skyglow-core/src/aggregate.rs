@@ -661,7 +661,7 @@ impl Kernel {
         }
     }
 
-    /// The stencil of kernel row `row` itself.
+    /// The stencil of kernel row `row` itself (for a column from the horizon: its own value).
     fn exact_row(&self, row: usize) -> RowStencil {
         let last = self.rows - 1;
         RowStencil {
@@ -735,7 +735,8 @@ impl Kernel {
         out
     }
 
-    /// T of ring `ring` by bilinear interpolation on the inner 2x2 of `stencil`, cd km⁻².
+    /// T of ring `k` by bilinear interpolation on the inner two rows (each column's own) and the
+    /// inner two columns of the stencils, cd km⁻².
     fn ring_at_linear(&self, k: usize, rows: &Rows, (columns, column_w): &ColumnStencil) -> f64 {
         let ring = &self.rings[k];
         // Catmull-Rom reproduces linear functions: the weights' first moment is the fraction t.
@@ -760,7 +761,7 @@ impl Kernel {
         self.value_and_spread_on(&Rows::few(self.row_stencil(elevation)), beta, &rings)
     }
 
-    /// [`Kernel::value_and_spread`] from the row stencil of an elevation and a town's rings.
+    /// [`Kernel::value_and_spread`] at the elevation of `rows`, from a town's rings.
     fn value_and_spread_on(&self, rows: &Rows, beta: f64, rings: &TownRings) -> (f64, f64) {
         let columns = self.column_stencil(beta);
         let cubic = self.value_on(rows, &columns, &rings.cubic);
@@ -783,7 +784,7 @@ impl Kernel {
         }
     }
 
-    /// T of a unit city at `distance_km`, (e, β), from the rings (one stencil for all four).
+    /// T of a unit city at `distance_km`, (e, β), from the four rings around it at elevation e.
     fn value(&self, distance_km: f64, elevation: f64, beta: f64) -> f64 {
         self.value_at(&Rows::few(self.row_stencil(elevation)), distance_km, beta)
     }
