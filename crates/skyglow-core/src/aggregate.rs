@@ -399,6 +399,19 @@ struct Rows {
     own: Option<Vec<RowStencil>>,
 }
 
+impl RowStencil {
+    /// The stencil of `elevation` at fractional row `position` on a grid of `rows` rows (ghosts
+    /// included: the stencil stays within them).
+    fn at(elevation: f64, position: f64, rows: usize) -> RowStencil {
+        let i = (position.floor() as isize).clamp(1, rows as isize - 3) as usize;
+        RowStencil {
+            elevation,
+            rows: [i - 1, i, i + 1, i + 2],
+            weights: catmull_rom((position - i as f64).clamp(0.0, 1.0)),
+        }
+    }
+}
+
 impl Rows {
     /// The rows for a few lookups (each column's own made on demand).
     fn few(shared: RowStencil) -> Rows {
@@ -652,13 +665,7 @@ impl Kernel {
 
     /// The four rows around elevation e and their Catmull-Rom weights.
     fn row_stencil(&self, elevation: f64) -> RowStencil {
-        let f = self.row_position(elevation);
-        let i = (f.floor() as isize).clamp(1, self.rows as isize - 3) as usize;
-        RowStencil {
-            elevation,
-            rows: [i - 1, i, i + 1, i + 2],
-            weights: catmull_rom((f - i as f64).clamp(0.0, 1.0)),
-        }
+        RowStencil::at(elevation, self.row_position(elevation), self.rows)
     }
 
     /// The stencil of kernel row `row` itself (for a column from the horizon: its own value).
@@ -1301,7 +1308,6 @@ impl TownField {
         self.town_rings = (self.sources.iter())
             .map(|s| self.kernel.town_rings(s.2))
             .collect();
-        let kernel = &self.kernel;
         let per_node = self.node_sources();
         // Rows below the horizon band's stencil are never looked up (the band takes each town
         // from the kernel) and are left empty: they are the finest in azimuth, most of the FFTs.
@@ -1313,7 +1319,7 @@ impl TownField {
                 .max(1),
             BandRule::Rows => 1,
         };
-        let field_rows = (kernel.rows - 2) * m + 2;
+        let field_rows = self.field_row_count();
         let rows: Vec<Vec<f64>> = (1..field_rows)
             .into_par_iter()
             .map(|row| {
@@ -1599,13 +1605,12 @@ impl TownField {
     /// The field's rows around an elevation and their Catmull-Rom weights.
     fn field_row_stencil(&self, elevation: f64) -> RowStencil {
         let f = (self.kernel.row_position(elevation) - 1.0) * self.row_factor as f64 + 1.0;
-        let last = (self.kernel.rows - 2) * self.row_factor + 1;
-        let i = (f.floor() as isize).clamp(1, last as isize - 2) as usize;
-        RowStencil {
-            elevation,
-            rows: [i - 1, i, i + 1, i + 2],
-            weights: catmull_rom((f - i as f64).clamp(0.0, 1.0)),
-        }
+        RowStencil::at(elevation, f, self.field_row_count())
+    }
+
+    /// The field's rows, ghosts included, on its kernel and row factor (those it is assembling).
+    fn field_row_count(&self) -> usize {
+        (self.kernel.rows - 2) * self.row_factor + 2
     }
 
     /// The check points: quarter points between the rows and azimuth samples, spread by fixed
