@@ -1186,6 +1186,12 @@ impl TownField {
                 (kernel, None, usage)
             }
         };
+        let record_key = Self::record_key(template, &sources, &heights, tolerance, method, band);
+        let finished =
+            kernel_cache::field_record(&record_key).and_then(|r| FinishedRound::decode(&r));
+        if let Some(finished) = finished {
+            resolution = finished.resolution;
+        }
         let (kernel, heights, mut kernel_rings) = kernels(&resolution);
         let mut field = TownField {
             members,
@@ -1205,6 +1211,13 @@ impl TownField {
             build_evaluations: 0,
             kernel_rings: CacheUse::default(),
         };
+        if let Some(finished) = finished {
+            // The same field was built before: its last round again, with that round's check.
+            field.row_factor = finished.row_factor;
+            field.finish_round(&finished, resolution.azimuth_factor);
+            field.kernel_rings = kernel_rings;
+            return field;
+        }
         let mut window_width = (band == BandRule::PerTown
             && field.sources.len() >= BAND_WINDOW_MIN_TOWNS)
             .then_some(BAND_WINDOW_RAD);
@@ -1230,17 +1243,14 @@ impl TownField {
             field.window =
                 window_width.map(|w| BandWindow::build(&field, w, resolution.azimuth_factor));
             let check = field.self_check(method, &evaluations);
-            field.estimated_error = check.kernel.max(check.faint_band) + check.aggregation;
-            // Twice the worst seen (the check samples the band), and at least the kernel's error
-            // above the band: where every band check is darker than the floor (a lone cluster away
-            // from its azimuth) none measures it.
-            field.band_noise = (2.0 * check.band_noise).max(check.kernel).min(1.0);
-            let band_share = field.band_share;
-            let window_fails = field.window.as_mut().is_some_and(|w| {
-                // Twice the worst seen, as for the band noise.
-                w.error = (2.0 * check.window).max(check.kernel).min(1.0);
-                w.error > BAND_WINDOW_SHARE * band_share
-            });
+            let window_fails = field.take_check(&check);
+            let this_round = FinishedRound {
+                resolution,
+                row_factor: field.row_factor,
+                window_width,
+                window_dropped: window_fails,
+                check,
+            };
             if window_fails {
                 window_width = window_width.map(|w| 2.0 * w).filter(|&w| w < FRAC_PI_2);
             }
@@ -1267,6 +1277,7 @@ impl TownField {
                     // Its rows still miss: the band town by town, which holds to its share.
                     field.window = None;
                 }
+                kernel_cache::remember_field(&record_key, &this_round.encode());
                 break;
             }
             if refine_kernel {
@@ -1292,6 +1303,61 @@ impl TownField {
         field.build_evaluations = evaluations.into_inner();
         field.kernel_rings = kernel_rings;
         field
+    }
+
+    /// Take `check`'s results into the field: its estimated error, the band's noise and the
+    /// window's error; whether the window misses its share of the band's allowance.
+    fn take_check(&mut self, check: &FieldCheck) -> bool {
+        self.estimated_error = check.kernel.max(check.faint_band) + check.aggregation;
+        // Twice the worst seen (the check samples the band), and at least the kernel's error
+        // above the band: where every band check is darker than the floor (a lone cluster away
+        // from its azimuth) none measures it.
+        self.band_noise = (2.0 * check.band_noise).max(check.kernel).min(1.0);
+        let band_share = self.band_share;
+        self.window.as_mut().is_some_and(|w| {
+            // Twice the worst seen, as for the band noise.
+            w.error = (2.0 * check.window).max(check.kernel).min(1.0);
+            w.error > BAND_WINDOW_SHARE * band_share
+        })
+    }
+
+    /// The field as a build's last round left it (`finished`), its kernel already that round's:
+    /// its rows, its band's window and that round's check, with no integrand evaluated.
+    fn finish_round(&mut self, finished: &FinishedRound, azimuth_factor: usize) {
+        self.assemble(azimuth_factor);
+        self.window = (finished.window_width).map(|w| BandWindow::build(self, w, azimuth_factor));
+        self.take_check(&finished.check);
+        if finished.window_dropped {
+            self.window = None;
+        }
+    }
+
+    /// What a field's build depends on, for its [`FinishedRound`] in the cache: its towns' kind
+    /// (the unit city, but its name), each town's output, azimuth, distance and height (hashed),
+    /// the tolerance, the direct rule and the band's rule.
+    fn record_key(
+        template: &PreparedCity,
+        sources: &[(f64, f64, f64)],
+        heights: &[f64],
+        tolerance: f64,
+        method: &Method,
+        band: BandRule,
+    ) -> String {
+        let unit = PreparedCity {
+            name: String::new(),
+            ..template.clone()
+        };
+        let towns: Vec<u8> = (sources.iter())
+            .flat_map(|&(scale, azimuth, distance)| [scale, azimuth, distance])
+            .chain(heights.iter().copied())
+            .flat_map(f64::to_le_bytes)
+            .collect();
+        format!(
+            "town field|{unit:?}|{band:?}|tolerance {:?}|{method:?}|{} towns {:016x}",
+            tolerance.to_bits(),
+            sources.len(),
+            kernel_cache::hash(&towns)
+        )
     }
 
     /// Azimuth samples of the row at `elevation`.
@@ -1924,6 +1990,82 @@ pub struct RingData<'a> {
     pub values: &'a [f64],
     /// Where each column's rows start above the horizon (the ring's horizon edge), rad.
     pub edges: &'a [f64],
+}
+
+/// A field build's last round: its resolutions, its band's window and its check; kept in the
+/// cache ([`kernel_cache::field_record`]) so that the next build of the same field is that round
+/// alone and gives the same field.
+#[derive(Debug, Clone, Copy)]
+struct FinishedRound {
+    resolution: Resolution,
+    row_factor: usize,
+    /// The band's window the round was checked with.
+    window_width: Option<f64>,
+    /// Whether its window missed and was dropped for the band town by town.
+    window_dropped: bool,
+    check: FieldCheck,
+}
+
+impl FinishedRound {
+    fn encode(&self) -> Vec<f64> {
+        let r = &self.resolution;
+        let c = &self.check;
+        vec![
+            r.ring_step,
+            r.grid_step,
+            r.azimuth_factor as f64,
+            r.height_step_km,
+            self.row_factor as f64,
+            self.window_width.unwrap_or(f64::NAN),
+            f64::from(u8::from(self.window_dropped)),
+            c.kernel,
+            c.aggregation,
+            c.band_noise,
+            c.faint_band,
+            c.window,
+        ]
+    }
+
+    /// The round `encode` wrote, if `values` are one (anything else: None, and the build runs).
+    fn decode(values: &[f64]) -> Option<FinishedRound> {
+        let &[
+            ring_step,
+            grid_step,
+            azimuth_factor,
+            height_step_km,
+            row_factor,
+            window_width,
+            window_dropped,
+            kernel,
+            aggregation,
+            band_noise,
+            faint_band,
+            window,
+        ] = values
+        else {
+            return None;
+        };
+        let count = |v: f64| ((1.0..=1e6).contains(&v) && v.fract() == 0.0).then_some(v as usize);
+        let step = |v: f64| (v > 0.0 && v.is_finite()).then_some(v);
+        Some(FinishedRound {
+            resolution: Resolution {
+                ring_step: step(ring_step)?,
+                grid_step: step(grid_step)?,
+                azimuth_factor: count(azimuth_factor)?,
+                height_step_km: step(height_step_km)?,
+            },
+            row_factor: count(row_factor)?,
+            window_width: step(window_width),
+            window_dropped: window_dropped == 1.0,
+            check: FieldCheck {
+                kernel,
+                aggregation,
+                band_noise,
+                faint_band,
+                window,
+            },
+        })
+    }
 }
 
 /// The worst errors a field's check found (relative to its sky).

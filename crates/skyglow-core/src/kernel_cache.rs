@@ -7,6 +7,11 @@
 //! different K, tolerance or model version misses and builds anew; no stale ring is ever reused.
 //! A file that cannot be read, is cut short or holds another key is ignored and rewritten.
 //!
+//! Beside the rings, a field of towns leaves a record of where its build ended (its last round's
+//! resolutions and the result of its self-check: [`field_record`]), keyed by everything the field
+//! depends on, its towns included, so that the next build of the same field (the next render of
+//! the same scene) is that last round alone, with no integrand evaluated.
+//!
 //! The directory is `$SKYGLOW_CACHE_DIR`, else `$XDG_CACHE_HOME/skyglow`, else
 //! `$HOME/.cache/skyglow`; `SKYGLOW_CACHE_DIR=off` keeps the cache in memory only.
 
@@ -31,13 +36,21 @@ type Rings = BTreeMap<i64, Arc<RingValues>>;
 /// at 1 % is about 100,000) before it starts afresh.
 const MEMORY_LIMIT_VALUES: usize = 8 << 20;
 
-/// The first line of a cache file: its format.
+/// The first line of a rings file: its format.
 const MAGIC: &[u8] = b"skyglow kernel rings v1\n";
+
+/// The first line of a field's file ([`field_record`]): its format.
+const FIELD_MAGIC: &[u8] = b"skyglow field record v1\n";
+
+const RINGS_EXTENSION: &str = "rings";
+const FIELD_EXTENSION: &str = "field";
 
 #[derive(Default)]
 struct Memory {
     kernels: HashMap<String, Rings>,
     values: usize,
+    /// Field records ([`field_record`]): a few numbers each.
+    fields: HashMap<String, Vec<f64>>,
 }
 
 fn memory() -> &'static Mutex<Memory> {
@@ -109,7 +122,10 @@ fn cache_files(dir: &Path) -> Vec<PathBuf> {
         .map(|entries| {
             entries
                 .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.extension().is_some_and(|x| x == "rings"))
+                .filter(|p| {
+                    p.extension()
+                        .is_some_and(|x| x == RINGS_EXTENSION || x == FIELD_EXTENSION)
+                })
                 .collect()
         })
         .unwrap_or_default()
@@ -200,6 +216,43 @@ pub fn rings(
     (out, usage)
 }
 
+/// The numbers a field's build left under `description` (what they depend on: its towns, its
+/// kind, its tolerance), from memory or disk, if a build of the same version of the model did.
+/// What they are is the caller's ([`crate::aggregate`]: where its refinement ended, and its check).
+pub fn field_record(description: &str) -> Option<Vec<f64>> {
+    let key = full_key(description);
+    let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(record) = memory.fields.get(&key) {
+        return Some(record.clone());
+    }
+    let dir = directory()?;
+    let bytes = read_record(&record_file(&dir, &key, FIELD_EXTENSION), FIELD_MAGIC, &key)?;
+    if bytes.len() % 8 != 0 {
+        return None;
+    }
+    let mut reader = Reader { bytes: &bytes };
+    let record: Vec<f64> = (0..bytes.len() / 8).filter_map(|_| reader.f64()).collect();
+    memory.fields.insert(key, record.clone());
+    Some(record)
+}
+
+/// Keep `record` under `description` ([`field_record`]), in memory and on disk.
+pub fn remember_field(description: &str, record: &[f64]) {
+    let key = full_key(description);
+    if let Some(dir) = directory() {
+        let payload: Vec<u8> = record.iter().flat_map(|v| v.to_le_bytes()).collect();
+        // A record that cannot be written costs the next build its rounds, nothing more.
+        let _ = write_record(
+            &record_file(&dir, &key, FIELD_EXTENSION),
+            FIELD_MAGIC,
+            &key,
+            &payload,
+        );
+    }
+    let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
+    memory.fields.insert(key, record.to_vec());
+}
+
 /// The rings known for `key`: memory first, then the disk file.
 fn lookup(key: &str) -> Rings {
     if let Some(rings) = memory()
@@ -233,52 +286,49 @@ fn remember(key: &str, rings: &Rings) {
     memory.kernels.insert(key.to_string(), rings.clone());
 }
 
-/// The file of `key` in `dir`: named by a hash of the key, which the file also holds in full.
+/// The rings' file of `key` in `dir`.
 fn file_for(dir: &Path, key: &str) -> PathBuf {
-    let mut hasher = fnv::FnvHasher::default();
-    std::hash::Hasher::write(&mut hasher, key.as_bytes());
-    dir.join("kernels")
-        .join(format!("{:016x}.rings", std::hash::Hasher::finish(&hasher)))
+    record_file(dir, key, RINGS_EXTENSION)
 }
 
-/// Write `rings` whole or not at all: a temporary file in the same directory, renamed over the old.
+/// The cache file of `key` with `extension` in `dir`'s `kernels`: named by a hash of the key,
+/// which the file also holds in full.
+fn record_file(dir: &Path, key: &str, extension: &str) -> PathBuf {
+    dir.join("kernels")
+        .join(format!("{:016x}.{extension}", hash(key.as_bytes())))
+}
+
+/// FNV-1a of `bytes`.
+pub fn hash(bytes: &[u8]) -> u64 {
+    let mut hasher = fnv::FnvHasher::default();
+    std::hash::Hasher::write(&mut hasher, bytes);
+    std::hash::Hasher::finish(&hasher)
+}
+
+/// Write `rings` whole or not at all.
 fn write_file(path: &Path, key: &str, rings: &Rings) -> std::io::Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
-    let mut bytes = Vec::new();
-    bytes.extend_from_slice(MAGIC);
-    bytes.extend_from_slice(&(key.len() as u64).to_le_bytes());
-    bytes.extend_from_slice(key.as_bytes());
-    bytes.extend_from_slice(&(rings.len() as u64).to_le_bytes());
+    let mut payload = Vec::new();
+    payload.extend_from_slice(&(rings.len() as u64).to_le_bytes());
     for (j, ring) in rings {
-        bytes.extend_from_slice(&j.to_le_bytes());
-        bytes.extend_from_slice(&ring.floor.to_le_bytes());
-        bytes.extend_from_slice(&(ring.values.len() as u64).to_le_bytes());
+        payload.extend_from_slice(&j.to_le_bytes());
+        payload.extend_from_slice(&ring.floor.to_le_bytes());
+        payload.extend_from_slice(&(ring.values.len() as u64).to_le_bytes());
         for v in &ring.values {
-            bytes.extend_from_slice(&v.to_le_bytes());
+            payload.extend_from_slice(&v.to_le_bytes());
         }
     }
-    let mut file = tempfile::NamedTempFile::new_in(dir)?;
-    file.write_all(&bytes)?;
-    file.persist(path).map_err(|e| e.error)?;
-    Ok(())
+    write_record(path, MAGIC, key, &payload)
 }
 
 /// The rings in the file at `path`, if it is a whole cache file of `key`.
 fn read_file(path: &Path, key: &str) -> Option<Rings> {
-    let bytes = std::fs::read(path).ok()?;
-    let mut reader = Reader {
-        bytes: bytes.strip_prefix(MAGIC)?,
-    };
-    let key_len = reader.u64()? as usize;
-    if reader.take(key_len)? != key.as_bytes() {
-        return None;
-    }
+    let bytes = read_record(path, MAGIC, key)?;
+    let mut reader = Reader { bytes: &bytes };
     let count = reader.u64()?;
     let mut rings = Rings::new();
     for _ in 0..count {
         let j = i64::from_le_bytes(reader.take(8)?.try_into().ok()?);
-        let floor = f64::from_le_bytes(reader.take(8)?.try_into().ok()?);
+        let floor = reader.f64()?;
         let n = reader.u64()? as usize;
         let raw = reader.take(n.checked_mul(8)?)?;
         let values = raw
@@ -288,6 +338,35 @@ fn read_file(path: &Path, key: &str) -> Option<Rings> {
         rings.insert(j, Arc::new(RingValues { floor, values }));
     }
     reader.bytes.is_empty().then_some(rings)
+}
+
+/// Write a cache file whole or not at all: `magic`, `key` in full, then `payload`, to a temporary
+/// file in the same directory, renamed over the old.
+fn write_record(path: &Path, magic: &[u8], key: &str, payload: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let mut bytes = Vec::with_capacity(magic.len() + 8 + key.len() + payload.len());
+    bytes.extend_from_slice(magic);
+    bytes.extend_from_slice(&(key.len() as u64).to_le_bytes());
+    bytes.extend_from_slice(key.as_bytes());
+    bytes.extend_from_slice(payload);
+    let mut file = tempfile::NamedTempFile::new_in(dir)?;
+    file.write_all(&bytes)?;
+    file.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// The payload of the cache file at `path`, if it is one of `magic` for `key`.
+fn read_record(path: &Path, magic: &[u8], key: &str) -> Option<Vec<u8>> {
+    let bytes = std::fs::read(path).ok()?;
+    let mut reader = Reader {
+        bytes: bytes.strip_prefix(magic)?,
+    };
+    let key_len = reader.u64()? as usize;
+    if reader.take(key_len)? != key.as_bytes() {
+        return None;
+    }
+    Some(reader.bytes.to_vec())
 }
 
 struct Reader<'a> {
@@ -306,6 +385,10 @@ impl<'a> Reader<'a> {
 
     fn u64(&mut self) -> Option<u64> {
         Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+
+    fn f64(&mut self) -> Option<f64> {
+        Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
     }
 }
 

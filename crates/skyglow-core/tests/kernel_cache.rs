@@ -1,6 +1,7 @@
 //! The kernel cache (`kernel_cache`): a second field of the same kind of towns builds no ring and
-//! gives the same sky, from memory and from disk; any change to what a ring depends on (here K,
-//! the tolerance) builds new rings. One test: the cache is the process's, shared by its tests.
+//! gives the same sky, from memory and from disk; the same towns again evaluate nothing (the
+//! field's record); any change to what a ring depends on (here K, the tolerance) builds new rings.
+//! One test: the cache is the process's, shared by its tests.
 
 use skyglow_core::aggregate::TownField;
 use skyglow_core::kernel_cache;
@@ -45,20 +46,26 @@ fn the_kernel_cache_reuses_rings_only_for_the_same_kernel() {
     assert_eq!(again.kernel_rings.built, 0);
     assert_eq!(again.kernel_rings.found, first.kernel_rings.built);
     assert_eq!(values(&again), values(&first));
-    assert!(again.build_evaluations < first.build_evaluations);
+    // The same towns: the field's last round from its record, its check included.
+    assert_eq!(again.build_evaluations, 0);
+    assert_eq!(again.estimated_error, first.estimated_error);
 
     // As a new process would: from the disk.
     kernel_cache::clear_memory();
     let from_disk = field(&scene, tolerance);
     assert_eq!(from_disk.kernel_rings.built, 0);
     assert_eq!(values(&from_disk), values(&first));
+    assert_eq!(from_disk.build_evaluations, 0);
 
     // One town moved inside the towns' range: the same rings.
     let mut moved = scene.clone();
     if let CityPosition::Local { east_km, .. } = &mut moved.cities[5].position {
         *east_km += 1.0;
     }
-    assert_eq!(field(&moved, tolerance).kernel_rings.built, 0);
+    // Its field is checked again (its record is another town's).
+    let moved_field = field(&moved, tolerance);
+    assert_eq!(moved_field.kernel_rings.built, 0);
+    assert!(moved_field.build_evaluations > 0);
 
     // Another K is another kernel, and so is another tolerance.
     let mut hazy = scene.clone();
