@@ -12,14 +12,14 @@ pub fn run(args: CacheArgs) -> Result<()> {
         return Ok(());
     };
     let mut out = format!(
-        "kernel cache: {} ({files} kernel files, {:.1} MB)\n",
+        "kernel cache: {} ({files} files of kernel rings and field records, {:.1} MB)\n",
         dir.display(),
         bytes as f64 / 1e6
     );
     if args.clear {
         let removed = kernel_cache::clear_disk()
             .with_context(|| format!("clearing the kernel cache in {}", dir.display()))?;
-        out.push_str(&format!("removed {removed} kernel files\n"));
+        out.push_str(&format!("removed {removed} files\n"));
     }
     crate::out::stdout(&out)?;
     Ok(())

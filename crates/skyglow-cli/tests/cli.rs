@@ -483,6 +483,7 @@ fn cache_shows_the_kernel_files_and_clear_removes_only_them() {
     let kernels = dir.path().join("kernels");
     std::fs::create_dir_all(&kernels).expect("kernels dir");
     std::fs::write(kernels.join("0123456789abcdef.rings"), [0u8; 100]).expect("a ring file");
+    std::fs::write(kernels.join("0123456789abcdef.field"), [0u8; 40]).expect("a field record");
     std::fs::write(kernels.join("notes.txt"), "not the cache's").expect("another file");
     let run = |args: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_skyglow"))
@@ -494,11 +495,15 @@ fn cache_shows_the_kernel_files_and_clear_removes_only_them() {
     let o = run(&["cache"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
-    assert!(out.contains("1 kernel files"), "{out}");
+    assert!(
+        out.contains("2 files of kernel rings and field records"),
+        "{out}"
+    );
     let o = run(&["cache", "--clear"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("removed 1 kernel files"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("removed 2 files"));
     assert!(!kernels.join("0123456789abcdef.rings").exists());
+    assert!(!kernels.join("0123456789abcdef.field").exists());
     assert!(kernels.join("notes.txt").exists(), "other files stay");
     let o = Command::new(env!("CARGO_BIN_EXE_skyglow"))
         .arg("cache")

@@ -2487,3 +2487,44 @@ fn kernel_direction(elevation: f64, beta: f64) -> Direction {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_finished_round_round_trips_and_a_damaged_record_is_refused() {
+        let round = FinishedRound {
+            resolution: Resolution {
+                azimuth_factor: 4,
+                ..Resolution::for_tolerance(0.003)
+            },
+            row_factor: 2,
+            window_width: Some(BAND_WINDOW_RAD),
+            window_dropped: true,
+            check: FieldCheck {
+                kernel: 1.5e-3,
+                aggregation: 2.5e-4,
+                band_noise: 3e-4,
+                faint_band: 0.0,
+                window: 7e-4,
+            },
+        };
+        let again = FinishedRound::decode(&round.encode()).expect("a whole record");
+        assert_eq!(format!("{again:?}"), format!("{round:?}"));
+        let no_window = FinishedRound {
+            window_width: None,
+            ..round
+        };
+        let decoded = FinishedRound::decode(&no_window.encode()).expect("a whole record");
+        assert_eq!(decoded.window_width, None);
+
+        let mut record = round.encode();
+        assert!(FinishedRound::decode(&record[..record.len() - 1]).is_none());
+        record[2] = 2.5; // an azimuth factor that no build wrote
+        assert!(FinishedRound::decode(&record).is_none());
+        record[2] = 4.0;
+        record[0] = f64::NAN; // a ring step
+        assert!(FinishedRound::decode(&record).is_none());
+    }
+}
