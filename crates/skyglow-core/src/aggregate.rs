@@ -59,6 +59,14 @@ const MAX_REFINEMENTS: u32 = 2;
 /// 10 km, 20 to 131 km away, at 1 %: every field missed by a little after two refinements, and the
 /// 8,630 simulated towns' tables took 795 s.
 const KERNEL_SHARE_OF_TABLES: f64 = 0.25;
+/// ... or this share while the field misses its tolerance (else every town gets a table).
+/// Measured on a compact cluster (towns within 15 km of a point 40 km away, this 2-core machine,
+/// kernel cache off): 1,000 towns at 1 % missed with a quarter (1.8e-2 after three refinements)
+/// and got tables; with half, one field in 31 s (estimate 3.0e-3). 2,000 towns at 0.3 %: 693 s of
+/// tables, now one field in 66 s (estimate 2.3e-3, worst 2.1e-3 against the towns' direct sum).
+/// A field that keeps its tolerance stays at a quarter: half took the 2,000 towns at 1 % from 34 s
+/// to 65 s for an estimate of 1.7e-3 instead of 5.2e-3.
+const MISSING_KERNEL_SHARE_OF_TABLES: f64 = 0.5;
 /// A city's table, in kernel line integrals (about 1.5e5 evaluations, a line integral of the
 /// kernel about 80).
 const TABLE_LINE_INTEGRALS: f64 = 1_800.0;
@@ -1254,9 +1262,13 @@ impl TownField {
             if window_fails {
                 window_width = window_width.map(|w| 2.0 * w).filter(|&w| w < FRAC_PI_2);
             }
+            let kernel_budget = match field.estimated_error > tolerance {
+                true => MISSING_KERNEL_SHARE_OF_TABLES,
+                false => KERNEL_SHARE_OF_TABLES,
+            };
             let refine_kernel = check.kernel > REFINE_ABOVE * share
                 && (kernel_refinements < MAX_REFINEMENTS
-                    || field.refined_kernel_cost() <= KERNEL_SHARE_OF_TABLES * tables_cost);
+                    || field.refined_kernel_cost() <= kernel_budget * tables_cost);
             let aggregation_misses = check.aggregation > REFINE_ABOVE * share;
             if aggregation_misses && check.aggregation >= 0.9 * aggregation_before {
                 refine_rows = !refine_rows;

@@ -204,13 +204,15 @@ fn clustered_towns_keep_one_field_within_the_tolerance() {
 
 #[test]
 fn a_compact_cluster_near_the_observer_keeps_one_field_past_its_towns_horizon_edges() {
-    // 2,000 towns within 15 km of a point 40 km away. Away from them, low in the sky, each town's
+    // 1,000 towns within 15 km of a point 40 km away. Away from them, low in the sky, each town's
     // light rises from nothing at its horizon edge (0.2° to 0.45° here) by decades within a tenth
     // of a degree. With the kernel's rows from the horizon and the field's rows on the kernel's,
-    // no field kept its tolerance and every town got a table (1,764 tables, 147 s).
+    // no field kept its tolerance and every town got a table (2,000 such towns: 1,764 tables,
+    // 147 s); with the edges, these 1,000 still missed until a missing field could spend half its
+    // towns' tables on its kernel (MISSING_KERNEL_SHARE_OF_TABLES), not a quarter.
     let tolerance = 0.01;
     let direct = Method::Fast(FastParams { tolerance });
-    let scene = Scene::town_cluster(2_000, 40.0, 60.0, 15.0);
+    let scene = Scene::town_cluster(1_000, 40.0, 60.0, 15.0);
     let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
     let all: Vec<usize> = (0..scene.cities.len()).collect();
     let fields = town_fields(&sky.cities, all, tolerance, &direct);
