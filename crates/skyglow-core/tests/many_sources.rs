@@ -10,6 +10,7 @@ use skyglow_core::methods::FastParams;
 use skyglow_core::scene::{RANDOM_TOWNS_FARTHEST_KM, RANDOM_TOWNS_NEAREST_KM};
 use skyglow_core::units::CD_M2_PER_CD_KM2;
 use skyglow_core::{Direction, Method, RenderPlan, Scene, Sky};
+use std::f64::consts::{FRAC_PI_2, TAU};
 
 /// Directions that stress a field: low over the horizon (0.05 to 3 degrees), towards towns'
 /// azimuths (within a fraction of a degree), and the open sky.
@@ -229,14 +230,41 @@ fn a_compact_cluster_near_the_observer_keeps_one_field_past_its_towns_horizon_ed
         &[180.0, 210.0, 240.0, 270.0, 300.0],
     );
     directions.extend(hard_directions(&scene, 30));
+    // Across drawn towns' own edges: the worst of all is there (5.6e-3 at stop 36, underestimates
+    // where the sky is near the floor), above the field's estimate (2.3e-3), whose check points
+    // fall there seldom.
+    directions.extend(edge_directions(&scene, &sky, 96));
     for field in &fields {
         let worst = worst_field_error(field, &sky, &directions, &direct, tolerance);
         println!(
-            "compact cluster: {} towns, worst {worst:.2e}, estimate {:.2e}",
+            "compact cluster: {} towns, worst {worst:.2e} over {} directions, estimate {:.2e}",
             field.members.len(),
+            directions.len(),
             field.estimated_error
         );
     }
+}
+
+/// `count` directions across the horizon edges of towns drawn from `scene` (0.05° below to 0.1°
+/// above), on their far side (relative azimuth 110° to 250°), where a town's light rises from
+/// nothing: tan e = −cos β tan(d/R), the observer at the towns' ground.
+fn edge_directions(scene: &Scene, sky: &Sky, count: usize) -> Vec<Direction> {
+    let n = sky.cities.len();
+    (0..count)
+        .filter_map(|m| {
+            let k = ((m as f64 + 0.5) * 0.618_033_988_749_895).fract() * n as f64;
+            let town = &sky.cities[(k as usize).min(n - 1)];
+            let tan_chi = (town.distance_km / scene.atmosphere.earth_radius_km).tan();
+            let beta =
+                (110.0 + 140.0 * ((m as f64 + 0.5) * 0.754_877_666_246_693).fract()).to_radians();
+            let from_edge_deg: f64 = [-0.05, -0.03, -0.01, 0.0, 0.01, 0.03, 0.06, 0.1][m % 8];
+            let elevation = (-beta.cos() * tan_chi).atan() + from_edge_deg.to_radians();
+            (elevation > 0.0).then(|| Direction {
+                zenith_rad: FRAC_PI_2 - elevation,
+                azimuth_rad: (town.azimuth_rad + beta).rem_euclid(TAU),
+            })
+        })
+        .collect()
 }
 
 #[test]
