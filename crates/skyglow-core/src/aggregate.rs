@@ -2208,6 +2208,89 @@ pub fn convolved_probe_sums(
     sums
 }
 
+/// The light of a scene's grouped towns (see [`kernel_groups`]) along the lowest row of a view,
+/// from each group's probe kernel by one convolution per ring. A point town's own light peaks
+/// there, towards its azimuth, within a degree or less for a far town: between the plan's probes
+/// of a scene of many towns, which are 30° apart. The plan bounds the light of the towns it culls
+/// on it as well as on its probes.
+pub struct LowestRow {
+    elevation: f64,
+    groups: Vec<RowGroup>,
+    /// Every grouped town's light along the row, cd km⁻², at least the comparisons' floor. The
+    /// other cities are left out: a share of it is at least that share of the whole sky.
+    totals: Vec<f64>,
+}
+
+/// A group's probe kernel, its members (scene indices) and their sources (output scale, azimuth,
+/// distance).
+type RowGroup = (Kernel, Vec<usize>, Vec<(f64, f64, f64)>);
+
+impl LowestRow {
+    /// The row at `elevation` (radians) of the towns among `cities`.
+    pub fn new(cities: &[PreparedCity], elevation: f64, method: &Method) -> LowestRow {
+        let evaluations = AtomicU64::new(0);
+        let groups: Vec<_> = (kernel_groups(cities, |_| true).into_iter())
+            .map(|group| {
+                let (kernel, sources) = probe_kernel(cities, &group, method, &evaluations);
+                (kernel, group, sources)
+            })
+            .collect();
+        let mut row = LowestRow {
+            elevation,
+            groups,
+            totals: Vec::new(),
+        };
+        row.totals = (row.light_of(|_| true).into_iter())
+            .map(|t| t.max(FIELD_FLOOR_CD_KM2))
+            .collect();
+        row
+    }
+
+    /// Along the row, the light of the grouped towns for which `include` (of a scene index) holds,
+    /// cd km⁻².
+    fn light_of(&self, include: impl Fn(usize) -> bool + Sync) -> Vec<f64> {
+        let n = TownField::azimuth_samples(self.elevation, 1);
+        let per_group: Vec<Vec<f64>> = (self.groups.par_iter())
+            .map(|(kernel, members, sources)| {
+                let chosen: Vec<(f64, f64, f64)> = (members.iter().zip(sources))
+                    .filter(|(i, _)| include(**i))
+                    .map(|(_, &s)| s)
+                    .collect();
+                let rows = kernel.rows_for_many(self.elevation);
+                let row_ln = |ring: usize, column: usize| kernel.ring_ln(ring, column, &rows);
+                convolve_rings(kernel, &ring_sources(kernel, &chosen), row_ln, n, None)
+            })
+            .collect();
+        (0..n)
+            .map(|m| per_group.iter().map(|row| row[m]).sum::<f64>().max(0.0))
+            .collect()
+    }
+
+    /// Each of the `count` cities' own light at its own azimuth on the row, as a share of the
+    /// row's there; 0 for a city in no group (the probes alone bound it).
+    pub fn own_shares(&self, count: usize) -> Vec<f64> {
+        let mut shares = vec![0.0; count];
+        for (kernel, members, sources) in &self.groups {
+            let rows = kernel.rows_for_many(self.elevation);
+            let column = kernel.column_stencil(0.0);
+            for (&i, &(scale, azimuth, distance)) in members.iter().zip(sources) {
+                let own = scale * kernel.value_on(&rows, &column, &kernel.ring_weights(distance));
+                let total = periodic(&self.totals, azimuth);
+                shares[i] = (own.max(0.0) / total.max(own).max(FIELD_FLOOR_CD_KM2)).min(1.0);
+            }
+        }
+        shares
+    }
+
+    /// The largest share of the row, anywhere along it, of the grouped towns for which `culled`
+    /// (of a scene index) holds.
+    pub fn share_of(&self, culled: impl Fn(usize) -> bool + Sync) -> f64 {
+        (self.light_of(culled).iter().zip(&self.totals))
+            .map(|(c, t)| c / t)
+            .fold(0.0, f64::max)
+    }
+}
+
 /// The coarse probe kernel of a group of towns (scene indices into `cities`) and their sources
 /// (output scale, azimuth, distance).
 fn probe_kernel(

@@ -152,6 +152,16 @@ impl Views {
         Views::Directions(on_zenith_rows(directions))
     }
 
+    /// The elevation of the views' lowest row, radians, where they are the whole sky down to it
+    /// (the directions of a perspective camera have no one lowest row: their probes take every
+    /// pixel of its rim and each column's lowest).
+    fn lowest_elevation(&self) -> Option<f64> {
+        match self {
+            Views::Hemisphere { max_zenith_rad } => Some(FRAC_PI_2 - max_zenith_rad),
+            Views::Directions(_) => None,
+        }
+    }
+
     /// The probe directions for a scene: a grid over the views, and each city's direction at the
     /// lowest elevations rendered (where a city's own light peaks).
     fn probes(&self, scene: &Scene) -> Vec<Direction> {
@@ -310,6 +320,39 @@ impl<'a> JointChange<'a> {
         }
         self.count += 1;
     }
+}
+
+/// How many of the cities culled in `order` (city, own share, joint share on the probes) of the
+/// scene's `n` stay culled, and their joint share along `row`: the first ones whose joint share
+/// there fits `share` (where culled towns crowd in azimuth, as a far cluster's do, their peaks
+/// add up between the probes; the towns culled last, the brightest, are kept).
+fn culled_along_row(
+    row: &crate::aggregate::LowestRow,
+    order: &[(usize, f64, f64)],
+    n: usize,
+    share: f64,
+) -> (usize, f64) {
+    let joint_of_first = |count: usize| {
+        let mut culled = vec![false; n];
+        order[..count]
+            .iter()
+            .for_each(|&(i, _, _)| culled[i] = true);
+        row.share_of(|i| culled[i])
+    };
+    let all = joint_of_first(order.len());
+    if all <= share {
+        return (order.len(), all);
+    }
+    // The joint share grows with the count: the largest count that fits, by bisection.
+    let (mut fits, mut misses, mut joint) = (0, order.len(), 0.0);
+    while misses - fits > 1 {
+        let mid = (fits + misses) / 2;
+        match joint_of_first(mid) {
+            j if j <= share => (fits, joint) = (mid, j),
+            _ => misses = mid,
+        }
+    }
+    (fits, joint)
 }
 
 fn forced(setting: EffectSetting, estimated_error: f64) -> Option<EffectDecision> {
@@ -583,26 +626,47 @@ impl RenderPlan {
                 },
             };
 
-        // Cull the faintest cities while their summed share of the total fits the share.
+        // Cull the faintest cities while their summed share of the total fits the share, on the
+        // probes and along the view's lowest row.
+        let lowest_row = views
+            .lowest_elevation()
+            .map(|elevation| crate::aggregate::LowestRow::new(&full_cities, elevation, &method));
+        let row_shares = match &lowest_row {
+            Some(row) => row.own_shares(n),
+            None => vec![0.0; n],
+        };
         let mut culled = JointChange::new(&full, None);
-        let mut culled_joint = 0.0;
-        let mut by_share: Vec<(f64, usize)> = (0..n).map(|i| (culled.with(i), i)).collect();
+        let mut by_share: Vec<(f64, usize)> = (0..n)
+            .map(|i| (culled.with(i).max(row_shares[i]), i))
+            .collect();
         by_share.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // The cities culled in order: (city, own share, the probes' joint share with it).
+        let mut order: Vec<(usize, f64, f64)> = Vec::new();
         for (own, i) in by_share {
             let joint = culled.with(i);
-            if joint <= share && culled.count + 1 < n {
+            if joint.max(own) <= share && culled.count + 1 < n {
                 culled.add(i);
-                culled_joint = joint;
-                models[i] = CityModel::Culled;
-                errors[i] = own;
-                reasons[i] = format!(
-                    "culled: at most {:.4} % of the sky's light anywhere probed",
-                    100.0 * own
-                );
+                order.push((i, own, joint));
             } else {
                 break;
             }
         }
+        let (count, row_joint) = match &lowest_row {
+            Some(row) => culled_along_row(row, &order, n, share),
+            None => (order.len(), 0.0),
+        };
+        for &(i, own, _) in &order[..count] {
+            models[i] = CityModel::Culled;
+            errors[i] = own;
+            reasons[i] = format!(
+                "culled: at most {:.4} % of the sky's light anywhere probed",
+                100.0 * own
+            );
+        }
+        let culled_joint = match count {
+            0 => 0.0,
+            _ => order[count - 1].2.max(row_joint),
+        };
         for reason in reasons.iter_mut().filter(|r| r.is_empty()) {
             *reason = "integrated as a disk".into();
         }

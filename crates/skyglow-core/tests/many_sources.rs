@@ -562,6 +562,67 @@ fn the_plans_estimate_is_the_joint_change_of_its_culled_towns() {
 }
 
 #[test]
+fn the_towns_culled_keep_their_share_along_the_views_lowest_row() {
+    // Low over the horizon a town's own light peaks towards its azimuth, within a degree or less
+    // for a far one; a plan of over 200 towns probes the horizon every 30°. Judged on its probes
+    // alone, the plan of these 2,030 towns culled 1,155, and towards some of them at 0.025°
+    // elevation they made 1.0e-2 of the sky, the whole tolerance (their share is 1.25e-3); held
+    // to it along the view's lowest row too, 1,096 culled make at most 5.2e-4 there.
+    use skyglow_core::plan::{CityModel, PLAN_SHARE};
+    let tolerance = 0.01;
+    let mut scene = Scene::random_towns(2_000, 5);
+    for k in 0..30 {
+        let distance_km = 200.0 + 800.0 * ((k as f64 + 0.5) * 0.618_034).fract();
+        let azimuth = (k as f64 * 0.754_877 * 360.0).to_radians();
+        let population = 1e5 * 50f64.powf(((k as f64 + 0.3) * 0.5698).fract());
+        scene.cities.push(skyglow_core::City::point(
+            &format!("city {k}"),
+            distance_km * azimuth.sin(),
+            distance_km * azimuth.cos(),
+            population.round(),
+        ));
+    }
+    let camera = skyglow_core::Camera::Panorama {
+        top_zenith_deg: 86.0,
+    };
+    let views = skyglow_core::plan::Views::of_camera(&camera, 360, 80);
+    let fast = Method::Fast(FastParams { tolerance });
+    let plan = RenderPlan::for_method(&scene, &views, &fast);
+    let culled: Vec<usize> = (0..scene.cities.len())
+        .filter(|&i| plan.cities[i].model == CityModel::Culled)
+        .collect();
+    assert!(culled.len() > 100, "{} culled", culled.len());
+    let share = 0.25 * PLAN_SHARE * tolerance;
+    assert!(plan.cities_error <= share * (1.0 + 1e-12));
+    // Along the lowest row of pixels: towards culled towns (their peaks) and every 3°.
+    let lowest_zenith_deg = 86.0 + 4.0 * 79.5 / 80.0;
+    let mut azimuths_deg: Vec<f64> = (culled.iter().step_by(culled.len().div_ceil(200)))
+        .map(|&i| scene.bearing(&scene.cities[i]).azimuth_rad.to_degrees())
+        .collect();
+    azimuths_deg.extend((0..120).map(|k| 3.0 * k as f64 + 1.5));
+    let sky = Sky::prepare(&scene, &RenderPlan::fixed(&scene));
+    let worst = azimuths_deg
+        .iter()
+        .map(|&a| {
+            let e = sky.eval(Direction::from_degrees(lowest_zenith_deg, a), &fast);
+            let of_culled: f64 = culled.iter().map(|&i| e.per_city_cd_m2[i]).sum();
+            of_culled / e.luminance_cd_m2.max(ERROR_FLOOR_CD_M2)
+        })
+        .fold(0.0, f64::max);
+    println!(
+        "{} of {} culled: worst share of the lowest row {worst:.2e}, the plan's estimate {:.2e}",
+        culled.len(),
+        scene.cities.len(),
+        plan.cities_error
+    );
+    // The plan's coarse probe kernel is within a few per cent of the direct rule.
+    assert!(
+        worst <= 1.1 * share,
+        "{worst:.2e} above the share {share:.2e}"
+    );
+}
+
+#[test]
 fn a_field_around_the_observer_with_towns_metres_away_keeps_its_tolerance() {
     // The observer among towns (1,200 within 10 km, at its own ground level), three of them
     // within 200 m. Before the field's aggregation and band window could be refined past the
