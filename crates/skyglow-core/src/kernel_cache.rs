@@ -230,8 +230,7 @@ pub fn field_record(description: &str) -> Option<Vec<f64>> {
     if bytes.len() % 8 != 0 {
         return None;
     }
-    let mut reader = Reader { bytes: &bytes };
-    let record: Vec<f64> = (0..bytes.len() / 8).filter_map(|_| reader.f64()).collect();
+    let record = f64s(&bytes);
     memory.fields.insert(key, record.clone());
     Some(record)
 }
@@ -330,11 +329,7 @@ fn read_file(path: &Path, key: &str) -> Option<Rings> {
         let j = i64::from_le_bytes(reader.take(8)?.try_into().ok()?);
         let floor = reader.f64()?;
         let n = reader.u64()? as usize;
-        let raw = reader.take(n.checked_mul(8)?)?;
-        let values = raw
-            .chunks_exact(8)
-            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-            .collect();
+        let values = f64s(reader.take(n.checked_mul(8)?)?);
         rings.insert(j, Arc::new(RingValues { floor, values }));
     }
     reader.bytes.is_empty().then_some(rings)
@@ -367,6 +362,13 @@ fn read_record(path: &Path, magic: &[u8], key: &str) -> Option<Vec<u8>> {
         return None;
     }
     Some(reader.bytes.to_vec())
+}
+
+/// The little-endian f64s of `raw` (a whole number of them: a trailing part is left out).
+fn f64s(raw: &[u8]) -> Vec<f64> {
+    raw.chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect()
 }
 
 struct Reader<'a> {
