@@ -7,10 +7,10 @@
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
 use rayon::prelude::*;
-use skyglow_core::methods::{DiskRule, FastParams, PaperParams, ReferenceParams, UniformParams};
 use skyglow_core::plan::Views;
 use skyglow_core::scene::builtin_scenes;
 use skyglow_core::{Direction, Method, RenderPlan, Scene, Sky};
+use skyglow_model::methods::{DiskRule, FastParams, PaperParams, ReferenceParams, UniformParams};
 
 /// The file name the fuzzed text is parsed under; every error must name it.
 const SOURCE: &str = "fuzz.toml";

@@ -4,18 +4,18 @@
 
 use proptest::prelude::*;
 use rayon::prelude::*;
-use skyglow_core::methods::{FastParams, ReferenceParams};
 use skyglow_core::plan::Views;
 use skyglow_core::render::{
     CpuRenderer, Evaluator, PreparedRenderer, never_cancelled, no_progress,
 };
 use skyglow_core::scene::{City, EffectSetting, Scene};
 use skyglow_core::{Camera, Direction, Frame, Method, RenderPlan, Sky};
+use skyglow_model::methods::{FastParams, ReferenceParams};
 use skyglow_tests::{literal_sky, luminance, replay};
 use std::sync::Arc;
 
 /// Pixels dimmer than this are not held to relative tolerances, cd/m² (as in the bench).
-const FLOOR: f64 = skyglow_core::compare::ERROR_FLOOR_CD_M2;
+const FLOOR: f64 = skyglow_core::render::compare::ERROR_FLOOR_CD_M2;
 
 fn reference() -> Method {
     Method::Reference(ReferenceParams { rel_tol: 1e-6 })

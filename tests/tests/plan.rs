@@ -3,11 +3,11 @@
 //! documented ones, a forced effect is honoured, and what it drops is not computed.
 
 use rayon::prelude::*;
-use skyglow_core::compare::{ERROR_FLOOR_CD_M2, ErrorStats};
-use skyglow_core::methods::FastParams;
 use skyglow_core::plan::{CityModel, Views};
+use skyglow_core::render::compare::{ERROR_FLOOR_CD_M2, ErrorStats};
 use skyglow_core::scene::{City, EffectSetting, Scene};
 use skyglow_core::{Camera, Evaluation, Method, RenderPlan, Sky};
+use skyglow_model::methods::FastParams;
 
 const SIZE: usize = 32;
 

@@ -9,11 +9,11 @@ use crate::render::parse_size;
 use crate::scene_arg;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use skyglow_core::compare::{ERROR_FLOOR_CD_M2, ErrorStats};
-use skyglow_core::methods::{FastParams, ReferenceParams, UniformParams, UpperEnd};
 use skyglow_core::plan::{CityModel, Views};
+use skyglow_core::render::compare::{ERROR_FLOOR_CD_M2, ErrorStats};
 use skyglow_core::render::no_progress;
 use skyglow_core::{Camera, Frame, Method, RenderPlan, Sky};
+use skyglow_model::methods::{FastParams, ReferenceParams, UniformParams, UpperEnd};
 use std::fmt::Write as _;
 use std::sync::Arc;
 use std::time::Instant;
@@ -156,7 +156,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let plan_error = ErrorStats::compare(&reference, &reference_all_on, ERROR_FLOOR_CD_M2);
     let csv = results_csv(&rows, &named.name, width, height, &reference_method);
     let csv_path = out_dir.join("results.csv");
-    skyglow_core::output::write_atomically(&csv_path, |w| {
+    skyglow_core::render::output::write_atomically(&csv_path, |w| {
         use std::io::Write;
         w.write_all(csv.as_bytes()).map_err(|e| e.to_string())
     })?;

@@ -1,13 +1,13 @@
-//! Colour renders and evaluations (`--colour`): the scene's node skies (skyglow_core::colour)
+//! Colour renders and evaluations (`--colour`): the scene's node skies (skyglow_core::products::colour)
 //! rendered one after the other on the chosen backend, combined pixel by pixel into the bands.
 
 use anyhow::{Result, bail};
 use serde_json::{Value, json};
-use skyglow_core::colour::{
+use skyglow_core::plan::Views;
+use skyglow_core::products::colour::{
     BandValues, ColourImage, ColourPlan, Nodes, node_method, node_values, render_bands,
     render_bands_cpu,
 };
-use skyglow_core::plan::Views;
 use skyglow_core::render::{Progress, never_cancelled};
 use skyglow_core::{Direction, Frame, Method, RenderPlan, Scene, Sky};
 use skyglow_gpu::{Backend, Decision, Work, render_with_backend};
@@ -81,15 +81,15 @@ pub fn channels(c: &ColourImage) -> Vec<(&'static str, Vec<f32>)> {
         ("scotopic.Y", channel(&|b| b.scotopic_cd_m2())),
         (
             "johnson.B",
-            channel(&|b| b.get(skyglow_core::colour::Band::JohnsonB)),
+            channel(&|b| b.get(skyglow_core::products::colour::Band::JohnsonB)),
         ),
         (
             "johnson.V",
-            channel(&|b| b.get(skyglow_core::colour::Band::JohnsonV)),
+            channel(&|b| b.get(skyglow_core::products::colour::Band::JohnsonV)),
         ),
         (
             "johnson.R",
-            channel(&|b| b.get(skyglow_core::colour::Band::JohnsonR)),
+            channel(&|b| b.get(skyglow_core::products::colour::Band::JohnsonR)),
         ),
     ]
 }
@@ -182,8 +182,8 @@ pub fn report(scene: &Scene, method: &Method) -> Value {
         "zenith": json(&zenith),
         "horizon": h,
         "lamps": lamps(scene),
-        "wavelength_nodes_nm": skyglow_core::colour::DEFAULT_NODES_NM,
-        "node_error_bound": skyglow_core::colour::NODE_ERROR_BOUND,
+        "wavelength_nodes_nm": skyglow_core::products::colour::DEFAULT_NODES_NM,
+        "node_error_bound": skyglow_core::products::colour::NODE_ERROR_BOUND,
         "zero_points": "Johnson B, V, R: Bessell 1990 passbands, Bessell, Castelli & Plez 1998 zero points (Vega-based), energy integration",
     })
 }

@@ -12,10 +12,10 @@ use good_lp::{
     Expression, ProblemVariables, ResolutionError, Solution, SolverModel, microlp, variable,
 };
 use serde_json::{Value, json};
-use skyglow_core::indicators::{GridSpec, Linear};
+use skyglow_core::products::indicators::{GridSpec, Linear};
 use skyglow_core::scene::CityOutput;
-use skyglow_core::units::mag_arcsec2_to_cd_m2;
 use skyglow_core::{Method, Scene};
+use skyglow_model::units::mag_arcsec2_to_cd_m2;
 use std::fmt::Write as _;
 
 /// Which indicator a target bounds.

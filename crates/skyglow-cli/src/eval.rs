@@ -4,10 +4,10 @@ use crate::args::EvalArgs;
 use crate::scene_arg;
 use anyhow::{Result, bail};
 use serde_json::json;
-use skyglow_core::natural::NaturalSky;
 use skyglow_core::plan::Views;
-use skyglow_core::units::{cd_m2_to_mag_arcsec2, cd_m2_to_nanolamberts};
+use skyglow_core::products::natural::NaturalSky;
 use skyglow_core::{Direction, RenderPlan, Sky};
+use skyglow_model::units::{cd_m2_to_mag_arcsec2, cd_m2_to_nanolamberts};
 use std::fmt::Write as _;
 
 pub fn run(args: EvalArgs) -> Result<()> {
@@ -82,8 +82,8 @@ pub fn run(args: EvalArgs) -> Result<()> {
         if let Some(c) = &colour {
             let mut j = crate::colour::json(c);
             j["lamps"] = json!(crate::colour::lamps(&named.scene));
-            j["wavelength_nodes_nm"] = json!(skyglow_core::colour::DEFAULT_NODES_NM);
-            j["node_error_bound"] = json!(skyglow_core::colour::NODE_ERROR_BOUND);
+            j["wavelength_nodes_nm"] = json!(skyglow_core::products::colour::DEFAULT_NODES_NM);
+            j["node_error_bound"] = json!(skyglow_core::products::colour::NODE_ERROR_BOUND);
             out["colour"] = j;
         }
         writeln!(text, "{}", serde_json::to_string_pretty(&out)?)?;

@@ -6,10 +6,10 @@
 use crate::out::say;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
-use skyglow_core::methods::{FastParams, PaperParams, ReferenceParams};
 use skyglow_core::render::Evaluator;
 use skyglow_core::scene::{City, EffectSetting};
 use skyglow_core::{Direction, Method, RenderPlan, Scene, Sky};
+use skyglow_model::methods::{FastParams, PaperParams, ReferenceParams};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
@@ -175,7 +175,7 @@ pub fn run(output: &Path) -> Result<()> {
         )?;
     }
     for (name, text) in [("far_sites.csv", &csv), ("far_sites.md", &md)] {
-        skyglow_core::output::write_atomically(&output.join(name), |w| {
+        skyglow_core::render::output::write_atomically(&output.join(name), |w| {
             std::io::Write::write_all(w, text.as_bytes()).map_err(|e| e.to_string())
         })?;
     }

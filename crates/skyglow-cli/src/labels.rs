@@ -64,7 +64,7 @@ pub fn city_labels(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use skyglow_core::geo::{GeoPoint, initial_bearing_rad};
+    use skyglow_model::geo::{GeoPoint, initial_bearing_rad};
 
     #[test]
     fn each_label_points_at_its_citys_bearing_and_the_brightest_come_first() {

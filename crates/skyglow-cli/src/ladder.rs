@@ -2,12 +2,12 @@
 //! compared with a tight-tolerance reference render, pixel by pixel.
 
 use rayon::prelude::*;
-use skyglow_core::compare::{ERROR_FLOOR_CD_M2, ErrorStats};
-use skyglow_core::methods::{
-    FastParams, Method, PaperParams, ReferenceParams, UniformParams, UpperEnd,
-};
+use skyglow_core::render::compare::{ERROR_FLOOR_CD_M2, ErrorStats};
 use skyglow_core::render::{Image, no_progress, render_frame};
 use skyglow_core::{Camera, Frame, Sky};
+use skyglow_model::methods::{
+    FastParams, Method, PaperParams, ReferenceParams, UniformParams, UpperEnd,
+};
 use std::sync::Arc;
 use std::time::Instant;
 

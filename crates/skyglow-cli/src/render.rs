@@ -5,8 +5,8 @@ use crate::out::say;
 use crate::scene_arg;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use skyglow_core::output::write_exr_with_channels;
 use skyglow_core::plan::Views;
+use skyglow_core::render::output::write_exr_with_channels;
 use skyglow_core::{Camera, Frame, RenderPlan, Sky};
 use skyglow_gpu::{UsedBackend, render_with_backend};
 use skyglow_output::{MagnitudeRange, write_colour_png, write_false_colour_png_labelled};
@@ -148,7 +148,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             attributes.push(("lamps", lamps.join(", ")));
             attributes.push((
                 "wavelength_nodes_nm",
-                format!("{:?}", skyglow_core::colour::DEFAULT_NODES_NM),
+                format!("{:?}", skyglow_core::products::colour::DEFAULT_NODES_NM),
             ));
         }
     }

@@ -6,13 +6,13 @@ use crate::args::ReportArgs;
 use crate::scene_arg;
 use anyhow::Result;
 use serde_json::{Value, json};
-use skyglow_core::indicators::GridSpec;
-use skyglow_core::methods::Method;
-use skyglow_core::natural::NaturalSky;
+use skyglow_core::products::indicators::GridSpec;
+use skyglow_core::products::natural::NaturalSky;
+use skyglow_core::products::report::{LUMINANCE_LABELS, NATURAL_SKY_MODEL, Report, SQM_MODEL};
 use skyglow_core::render::Image;
-use skyglow_core::report::{LUMINANCE_LABELS, NATURAL_SKY_MODEL, Report, SQM_MODEL};
-use skyglow_core::units::cd_m2_to_mag_arcsec2;
 use skyglow_core::{Camera, Scene};
+use skyglow_model::methods::Method;
+use skyglow_model::units::cd_m2_to_mag_arcsec2;
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -48,11 +48,11 @@ pub fn units_attribute(scene: &Scene) -> String {
     }
 }
 
-pub use skyglow_core::report::Measurement;
+pub use skyglow_core::products::report::Measurement;
 
-/// Measure `scene` with `method` (core's [`skyglow_core::report::measure`]).
+/// Measure `scene` with `method` (core's [`skyglow_core::products::report::measure`]).
 pub fn measure(scene: &Scene, method: &Method, spec: GridSpec) -> Result<Measurement> {
-    skyglow_core::report::measure(scene, method, spec).map_err(anyhow::Error::msg)
+    skyglow_core::products::report::measure(scene, method, spec).map_err(anyhow::Error::msg)
 }
 
 pub fn run(args: ReportArgs) -> Result<()> {

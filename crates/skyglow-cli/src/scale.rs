@@ -8,10 +8,10 @@ use crate::out::say;
 use crate::plot::time_vs_count;
 use anyhow::Result;
 use rayon::prelude::*;
-use skyglow_core::camera::Camera;
-use skyglow_core::methods::{FastParams, ReferenceParams};
 use skyglow_core::plan::Views;
+use skyglow_core::render::camera::Camera;
 use skyglow_core::{Direction, Method, RenderPlan, Scene, Sky};
+use skyglow_model::methods::{FastParams, ReferenceParams};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -174,7 +174,7 @@ pub fn run(output: &Path, size: usize, max_towns: usize, region: bool) -> Result
         )?;
     }
     for (name, text) in [("scale.csv", &csv), ("scale.md", &md)] {
-        skyglow_core::output::write_atomically(&output.join(name), |w| {
+        skyglow_core::render::output::write_atomically(&output.join(name), |w| {
             std::io::Write::write_all(w, text.as_bytes()).map_err(|e| e.to_string())
         })?;
     }

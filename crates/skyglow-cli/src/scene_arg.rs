@@ -4,8 +4,8 @@ use crate::args::{MethodArgs, SiteArgs};
 use crate::out::say;
 use anyhow::{Context, Result, bail};
 use skyglow_core::Scene;
-use skyglow_core::methods::Method;
 use skyglow_core::scene::builtin_scenes;
+use skyglow_model::methods::Method;
 use std::path::Path;
 
 /// A scene and the name it is reported under.
@@ -53,18 +53,18 @@ pub fn resolve_with_site(arg: Option<&str>, site: &SiteArgs) -> Result<NamedScen
     let Some(text) = site.site.as_deref() else {
         return resolve(arg);
     };
-    let position = skyglow_core::sites::parse_site(text).map_err(anyhow::Error::msg)?;
+    let position = skyglow_core::world::sites::parse_site(text).map_err(anyhow::Error::msg)?;
     let base = resolve(arg)?;
     let radius_km = site
         .radius_km
-        .unwrap_or(skyglow_core::sites::DEFAULT_SITE_RADIUS_KM);
-    if let Some(why) = skyglow_core::sites::check_site_radius(radius_km) {
+        .unwrap_or(skyglow_core::world::sites::DEFAULT_SITE_RADIUS_KM);
+    if let Some(why) = skyglow_core::world::sites::check_site_radius(radius_km) {
         bail!("--radius-km: {why}");
     }
-    let law = skyglow_core::cities_file::RadiusLaw {
+    let law = skyglow_core::world::cities_file::RadiusLaw {
         people_per_km2: site
             .people_per_km2
-            .unwrap_or(skyglow_core::cities_file::DEFAULT_PEOPLE_PER_KM2),
+            .unwrap_or(skyglow_core::world::cities_file::DEFAULT_PEOPLE_PER_KM2),
     };
     if !(law.people_per_km2 > 0.0 && law.people_per_km2 <= 1.0e6) {
         bail!(
@@ -72,10 +72,10 @@ pub fn resolve_with_site(arg: Option<&str>, site: &SiteArgs) -> Result<NamedScen
             law.people_per_km2
         );
     }
-    let at = skyglow_core::sites::site_scene(&position, radius_km, law, &base.scene)
+    let at = skyglow_core::world::sites::site_scene(&position, radius_km, law, &base.scene)
         .map_err(anyhow::Error::new)?;
     say!("{}", at.describe(&position));
-    say!("{}", skyglow_core::dataset::ATTRIBUTION);
+    say!("{}", skyglow_core::world::dataset::ATTRIBUTION);
     let name = format!(
         "site {} ({} GeoNames cities within {radius_km} km; settings of {})",
         position.name,
@@ -96,7 +96,7 @@ pub fn method(args: &MethodArgs, scene: &mut Scene) -> Result<Method> {
         format!(
             "unknown method `{}` (methods: {})",
             args.method,
-            skyglow_core::methods::METHOD_NAMES.join(", ")
+            skyglow_model::methods::METHOD_NAMES.join(", ")
         )
     })?;
     let name = method.name();

@@ -1,7 +1,7 @@
 //! `skyglow sites`: the built-in observatory sites, one a line.
 
 use anyhow::Result;
-use skyglow_core::sites::SITES;
+use skyglow_core::world::sites::SITES;
 use std::fmt::Write as _;
 
 pub fn run() -> Result<()> {

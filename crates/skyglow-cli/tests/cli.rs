@@ -348,10 +348,10 @@ fn the_backends_follow_the_policy_and_say_why() {
     );
     assert_eq!(c.len(), g.len());
     let wide = |v: &[f32]| v.iter().map(|&x| f64::from(x)).collect::<Vec<f64>>();
-    let worst = skyglow_core::compare::ErrorStats::compare(
+    let worst = skyglow_core::render::compare::ErrorStats::compare(
         &wide(&g),
         &wide(&c),
-        skyglow_core::compare::ERROR_FLOOR_CD_M2,
+        skyglow_core::render::compare::ERROR_FLOOR_CD_M2,
     )
     .max;
     println!("gpu against cpu, paper at 40x40: max relative difference {worst:.2e}");

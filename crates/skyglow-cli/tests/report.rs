@@ -31,7 +31,7 @@ fn eval_json_adds_natural_and_total_when_the_scene_asks() {
     assert!(a > 0.0 && n > 0.0);
     assert!((t - (a + n)).abs() <= 1e-15 * t);
     // The natural zenith is the configured magnitude.
-    let nat_mag = skyglow_core::units::cd_m2_to_mag_arcsec2(n).unwrap_or(0.0);
+    let nat_mag = skyglow_model::units::cd_m2_to_mag_arcsec2(n).unwrap_or(0.0);
     assert!((nat_mag - 21.8).abs() < 1e-9, "{nat_mag}");
     assert!((v["ratio_to_natural"].as_f64().unwrap_or(0.0) - a / n).abs() < 1e-12);
     // Without [natural], no natural fields: today's JSON.

@@ -3,8 +3,8 @@
 //! on the CPU), then each wavelength node's sky on its own:
 //! `cargo run --release -p skyglow-core --example colour_cost -- [SIZE] [TOLERANCE]`.
 
-use skyglow_core::colour::{ColourPlan, Nodes, node_tolerance};
 use skyglow_core::plan::Views;
+use skyglow_core::products::colour::{ColourPlan, Nodes, node_tolerance};
 use skyglow_core::render::{no_progress, render_frame};
 use skyglow_core::{Camera, Frame, Method, RenderPlan, Scene, Sky};
 use std::sync::Arc;
@@ -15,7 +15,7 @@ fn at_tolerance(scene: &Scene, t: f64) -> (Scene, Method) {
     s.render.tolerance = t;
     (
         s,
-        Method::Fast(skyglow_core::methods::FastParams { tolerance: t }),
+        Method::Fast(skyglow_model::methods::FastParams { tolerance: t }),
     )
 }
 
@@ -40,7 +40,7 @@ fn main() {
     println!("V band at {tolerance}: {v_s:.3} s, {v_e} evaluations");
     let (s, method) = at_tolerance(&scene, tolerance);
     let start = std::time::Instant::now();
-    let together = skyglow_core::colour::render_bands_cpu(
+    let together = skyglow_core::products::colour::render_bands_cpu(
         &s,
         &frame,
         &method,

@@ -2,10 +2,10 @@
 //! test scenes, for each lamp and band: `cargo run --release -p skyglow-core --example colour_nodes`.
 
 use skyglow_core::Method;
-use skyglow_core::colour::{
+use skyglow_core::products::colour::{
     ALL_BANDS, ColourPlan, Nodes, node_errors, node_test_directions, node_test_scenes,
 };
-use skyglow_core::spectrum::{BUILTIN_LAMPS, Lamp};
+use skyglow_model::spectrum::{BUILTIN_LAMPS, Lamp};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

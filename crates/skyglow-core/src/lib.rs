@@ -15,47 +15,27 @@
 //! println!("zenith: {:.3e} cd/m2 from {} integrand evaluations", zenith.luminance_cd_m2, zenith.evaluations);
 //! ```
 
-pub mod aggregate;
-pub mod atmosphere;
-pub mod camera;
-pub mod cities_file;
-pub mod colour;
-pub mod colour_tables;
-pub mod compare;
-pub mod dataset;
-pub mod disk;
-pub mod edit;
-pub mod emission;
+// The layers, lowest first: each imports only the layers above it in this list (and the model
+// crate); ARCHITECTURE.md draws them and the `layers` test holds the code to it.
 pub mod error;
-pub mod extinction;
-pub mod geo;
-pub mod geometry;
-pub mod indicators;
-pub mod integrand;
-pub mod kernel;
-pub mod kernel_cache;
-pub mod methods;
-pub mod natural;
-pub mod output;
+pub mod fast;
+pub mod load;
 pub mod plan;
-pub mod prepared;
-pub mod quadrature;
+pub mod planner;
+pub mod products;
 pub mod render;
-pub mod report;
 pub mod scene;
-pub mod sites;
 pub mod sky;
-pub mod spectrum;
-pub mod tables;
-pub mod units;
+pub mod world;
 
-pub use atmosphere::{AerosolPhase, Atmosphere, KReference};
-pub use camera::{Camera, Frame};
 pub use error::{OutputError, Problem, SceneError};
-pub use methods::Method;
 pub use plan::RenderPlan;
+pub use render::camera::{Camera, Frame};
 pub use render::{
     Cancel, CpuRenderer, Image, PreparedRenderer, Progress, RenderError, Rendered, render,
 };
 pub use scene::{City, EffectSetting, Scene};
 pub use sky::{Direction, Evaluation, Sky};
+pub use skyglow_model as model;
+pub use skyglow_model::atmosphere::{AerosolPhase, Atmosphere, KReference};
+pub use skyglow_model::methods::Method;

@@ -1,11 +1,11 @@
 //! City lists from files (`[cities] file`), the built-in dataset and the built-in sites: formats,
 //! the radius law, and every bad input an error that names the file, the line and the column.
 
-use skyglow_core::cities_file::{RadiusLaw, read_csv, read_geojson};
-use skyglow_core::geo::GeoPoint;
 use skyglow_core::scene::{CityOutput, CityPosition};
-use skyglow_core::sites::{SITES, find_site, parse_site, site_scene};
+use skyglow_core::world::cities_file::{RadiusLaw, read_csv, read_geojson};
+use skyglow_core::world::sites::{SITES, find_site, parse_site, site_scene};
 use skyglow_core::{Direction, Method, RenderPlan, Scene, SceneError, Sky};
+use skyglow_model::geo::GeoPoint;
 use std::fmt::Write as _;
 
 fn all(_: GeoPoint) -> bool {

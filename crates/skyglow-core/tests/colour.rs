@@ -2,11 +2,13 @@
 //! are normalised to photopic lumens, and the few wavelength nodes of a colour render agree with
 //! the dense spectral reference (a node every 5 nm) in every band.
 
-use skyglow_core::colour::{self, ALL_BANDS, BANDS, ColourPlan, NODE_ERROR_BOUND, Nodes, evaluate};
 use skyglow_core::plan::Views;
+use skyglow_core::products::colour::{
+    self, ALL_BANDS, BANDS, ColourPlan, NODE_ERROR_BOUND, Nodes, evaluate,
+};
 use skyglow_core::scene::Scene;
-use skyglow_core::spectrum::{BUILTIN_LAMPS, Lamp};
 use skyglow_core::{Direction, Method, RenderPlan, Sky};
+use skyglow_model::spectrum::{BUILTIN_LAMPS, Lamp};
 
 fn directions() -> Vec<Direction> {
     colour::node_test_directions()
@@ -170,7 +172,7 @@ fn fewer_nodes_are_not_enough() {
 /// (`render_bands_cpu`).
 #[test]
 fn a_fast_colour_render_keeps_its_tolerance_in_every_band() {
-    use skyglow_core::colour::{node_tolerance, render_bands, render_bands_cpu};
+    use skyglow_core::products::colour::{node_tolerance, render_bands, render_bands_cpu};
     use skyglow_core::render::{never_cancelled, no_progress, render_frame};
     use skyglow_core::{Camera, Frame};
     let mut mixed = Scene::default();
@@ -278,7 +280,7 @@ fn together_cases() -> Vec<(&'static str, Scene, Vec<Direction>)> {
 
 /// The node skies of `scene`'s first lamp group, at the fast method's node tolerance, prepared
 /// under one plan (the union of theirs), as a CPU colour render prepares them.
-fn node_skies(scene: &Scene) -> (Vec<Sky>, skyglow_core::methods::FastParams) {
+fn node_skies(scene: &Scene) -> (Vec<Sky>, skyglow_model::methods::FastParams) {
     let plan = ColourPlan::new(scene, Nodes::default());
     let fast = colour::node_method(
         &Method::from_name("fast").expect("fast"),
@@ -350,7 +352,7 @@ fn the_nodes_walked_together_equal_each_node_walked_alone() {
 /// tables do.
 #[test]
 fn the_nodes_tabulated_together_keep_the_tolerance_at_every_node() {
-    use skyglow_core::colour_tables::ColourFastSky;
+    use skyglow_core::products::colour_tables::ColourFastSky;
     let reference = reference();
     for (name, scene, dirs) in together_cases() {
         let (skies, params) = node_skies(&scene);

@@ -3,12 +3,12 @@
 //! built from keeps its tolerance at the horizon itself.
 
 use rayon::prelude::*;
-use skyglow_core::methods::FastParams;
+use skyglow_core::fast::sky::FastSky;
 use skyglow_core::plan::Views;
-use skyglow_core::prepared::wrap_angle;
 use skyglow_core::scene::{City, Scene};
-use skyglow_core::tables::FastSky;
 use skyglow_core::{Direction, Method, RenderPlan, Sky};
+use skyglow_model::methods::FastParams;
+use skyglow_model::wrap_angle;
 
 /// The observer 1 km from the centre of a town of 3 km radius (the hard scene's home town), planned
 /// as a render plans it.
@@ -136,7 +136,7 @@ fn a_disks_horizon_sky_from_inside_does_not_depend_on_its_elements_miss_distance
     let town = &sky.cities[0];
     assert_eq!(
         town.optics.min_miss_distance_km,
-        skyglow_core::integrand::DISK_ELEMENT_MIN_MISS_DISTANCE_KM
+        skyglow_model::integrand::DISK_ELEMENT_MIN_MISS_DISTANCE_KM
     );
     let method = Method::Fast(FastParams { tolerance: 1e-4 });
     let horizon = Direction::from_degrees(90.0, town.azimuth_rad.to_degrees() + 20.0);
@@ -145,9 +145,9 @@ fn a_disks_horizon_sky_from_inside_does_not_depend_on_its_elements_miss_distance
         city.optics.min_miss_distance_km = floor_km;
         city.integral(horizon, &method).value
     };
-    let ours = with_floor(skyglow_core::integrand::DISK_ELEMENT_MIN_MISS_DISTANCE_KM);
-    let lower = with_floor(1e-3 * skyglow_core::integrand::DISK_ELEMENT_MIN_MISS_DISTANCE_KM);
-    let point_floor = with_floor(skyglow_core::integrand::MIN_MISS_DISTANCE_KM);
+    let ours = with_floor(skyglow_model::integrand::DISK_ELEMENT_MIN_MISS_DISTANCE_KM);
+    let lower = with_floor(1e-3 * skyglow_model::integrand::DISK_ELEMENT_MIN_MISS_DISTANCE_KM);
+    let point_floor = with_floor(skyglow_model::integrand::MIN_MISS_DISTANCE_KM);
     assert!(
         (ours - lower).abs() < 3e-5 * lower,
         "{ours} against {lower}"
@@ -167,7 +167,7 @@ fn a_disks_horizon_sky_from_inside_does_not_depend_on_its_elements_miss_distance
 #[test]
 fn the_direct_disk_rule_follows_a_line_of_sight_through_the_ground_of_a_city_above() {
     use skyglow_core::AerosolPhase;
-    use skyglow_core::methods::ReferenceParams;
+    use skyglow_model::methods::ReferenceParams;
     let scene = |k: f64, town: City| {
         let mut scene = Scene {
             cities: vec![town],

@@ -1,10 +1,10 @@
 //! An edit of a few cities rendered from the old tables (`edit::EditedSky`): against the edited
 //! scene's own direct sum, and refused where the edit is more than a few cities.
 
-use skyglow_core::edit::{EditedSky, MAX_EDITED_CITIES};
-use skyglow_core::methods::FastParams;
-use skyglow_core::tables::FastSky;
+use skyglow_core::fast::edit::{EditedSky, MAX_EDITED_CITIES};
+use skyglow_core::fast::sky::FastSky;
 use skyglow_core::{City, Direction, Method, RenderPlan, Scene, Sky};
+use skyglow_model::methods::FastParams;
 use std::sync::Arc;
 
 const TOLERANCE: f64 = 0.01;

@@ -2,9 +2,9 @@
 
 mod common;
 
-use skyglow_core::methods::{FastParams, ReferenceParams};
 use skyglow_core::scene::{City, EffectSetting, Scene};
 use skyglow_core::{Direction, Method, RenderPlan, Sky};
+use skyglow_model::methods::{FastParams, ReferenceParams};
 
 fn far_scene(distance_km: f64, population: f64, k: f64, curved: bool) -> Scene {
     let mut scene = Scene {
@@ -207,7 +207,7 @@ fn sky_directions() -> Vec<(f64, f64)> {
 #[test]
 fn far_city_tables_keep_the_tolerance() {
     use rayon::prelude::*;
-    use skyglow_core::tables::FastSky;
+    use skyglow_core::fast::sky::FastSky;
     let mut failures = Vec::new();
     for &d in &[100.0, 300.0, 600.0, 1000.0] {
         let sky = fixed_sky(&far_scene(d, 1e7, 1.0, true));
@@ -290,8 +290,8 @@ fn random_scene(seed: u64, tolerance: f64) -> Scene {
 #[test]
 fn random_scenes_keep_the_tolerance_through_the_plan_and_the_tables() {
     use rayon::prelude::*;
+    use skyglow_core::fast::sky::FastSky;
     use skyglow_core::plan::Views;
-    use skyglow_core::tables::FastSky;
     let mut failures = Vec::new();
     for seed in 0..16u64 {
         let started = std::time::Instant::now();
@@ -360,7 +360,7 @@ fn random_scenes_keep_the_tolerance_through_the_plan_and_the_tables() {
 #[test]
 fn a_tables_faint_band_keeps_its_measured_bound() {
     use rayon::prelude::*;
-    use skyglow_core::tables::FastSky;
+    use skyglow_core::fast::sky::FastSky;
     let cases: Vec<(&str, Scene)> = vec![
         ("50 km", far_scene(50.0, 1e5, 1.0, true)),
         ("300 km", far_scene(300.0, 1e6, 1.0, true)),

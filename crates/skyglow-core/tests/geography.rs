@@ -4,8 +4,8 @@
 
 use geographiclib_rs::{Geodesic, InverseGeodesic};
 use skyglow_core::Scene;
-use skyglow_core::geo::{GeoPoint, central_angle_rad, great_circle_km, initial_bearing_rad};
 use skyglow_core::scene::{City, CityOutput, CityPosition, Observer};
+use skyglow_model::geo::{GeoPoint, central_angle_rad, great_circle_km, initial_bearing_rad};
 
 const EARTH_RADIUS_KM: f64 = 6371.0;
 

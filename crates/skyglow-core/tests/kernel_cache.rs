@@ -3,11 +3,11 @@
 //! field's record); any change to what a ring depends on (here K, the tolerance) builds new rings.
 //! One test: the cache is the process's, shared by its tests.
 
-use skyglow_core::aggregate::TownField;
-use skyglow_core::kernel_cache;
-use skyglow_core::methods::FastParams;
+use skyglow_core::fast::cache;
+use skyglow_core::fast::field::TownField;
 use skyglow_core::scene::CityPosition;
 use skyglow_core::{Direction, Method, RenderPlan, Scene, Sky};
+use skyglow_model::methods::FastParams;
 
 fn field(scene: &Scene, tolerance: f64) -> TownField {
     let sky = Sky::prepare(scene, &RenderPlan::fixed(scene));
@@ -30,7 +30,7 @@ fn values(field: &TownField) -> Vec<u64> {
 #[test]
 fn the_kernel_cache_reuses_rings_only_for_the_same_kernel() {
     let dir = tempfile::tempdir().expect("a temporary directory");
-    kernel_cache::set_directory(Some(dir.path().to_path_buf()));
+    cache::set_directory(Some(dir.path().to_path_buf()));
     let tolerance = 0.02;
     let scene = Scene::random_towns(120, 4);
 
@@ -51,7 +51,7 @@ fn the_kernel_cache_reuses_rings_only_for_the_same_kernel() {
     assert_eq!(again.estimated_error, first.estimated_error);
 
     // As a new process would: from the disk.
-    kernel_cache::clear_memory();
+    cache::clear_memory();
     let from_disk = field(&scene, tolerance);
     assert_eq!(from_disk.kernel_rings.built, 0);
     assert_eq!(values(&from_disk), values(&first));
@@ -77,8 +77,8 @@ fn the_kernel_cache_reuses_rings_only_for_the_same_kernel() {
     assert!(finer.kernel_rings.built > 0);
 
     // Memory only: nothing more on disk.
-    kernel_cache::set_directory(None);
-    kernel_cache::clear_memory();
+    cache::set_directory(None);
+    cache::clear_memory();
     let before = std::fs::read_dir(dir.path().join("kernels"))
         .expect("the cache's directory")
         .count();

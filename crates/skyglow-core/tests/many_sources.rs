@@ -1,15 +1,15 @@
 //! Many point towns as one field (`aggregate`): the field against the sum of the towns' direct
 //! rule, the plan's shared-kernel probes against direct probes, and the towns generator.
 
-use skyglow_core::aggregate::{
+use skyglow_core::fast::field::{
     BandRule, TownField, convolved_probe_sums, height_fields, kernel_groups, kernel_key,
     probe_values, town_fields,
 };
-use skyglow_core::compare::ERROR_FLOOR_CD_M2;
-use skyglow_core::methods::FastParams;
+use skyglow_core::render::compare::ERROR_FLOOR_CD_M2;
 use skyglow_core::scene::{RANDOM_TOWNS_FARTHEST_KM, RANDOM_TOWNS_NEAREST_KM};
-use skyglow_core::units::CD_M2_PER_CD_KM2;
 use skyglow_core::{Direction, Method, RenderPlan, Scene, Sky};
+use skyglow_model::methods::FastParams;
+use skyglow_model::units::CD_M2_PER_CD_KM2;
 use std::f64::consts::{FRAC_PI_2, TAU};
 
 /// Directions that stress a field: low over the horizon (0.05 to 3 degrees), towards towns'
@@ -661,7 +661,7 @@ fn a_field_around_the_observer_with_towns_metres_away_keeps_its_tolerance() {
     let left_out = scene.cities.len() - field.members.len();
     assert!(field.members.iter().all(|&i| i >= left_out));
     // The render's sky: the field and the left-out towns' tables, against every town's direct rule.
-    let tables = skyglow_core::tables::FastSky::build(&sky, &FastParams { tolerance });
+    let tables = skyglow_core::fast::sky::FastSky::build(&sky, &FastParams { tolerance });
     assert_eq!(tables.tables().iter().flatten().count(), left_out);
     let mut directions = hard_directions(&scene, 40);
     for &(_, azimuth, _) in &nearest {

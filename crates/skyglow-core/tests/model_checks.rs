@@ -4,13 +4,13 @@
 mod common;
 use common::*;
 use skyglow_core::Method;
-use skyglow_core::atmosphere::{AerosolPhase, Atmosphere, KReference, rayleigh_phase};
-use skyglow_core::emission::{Emission, PSI4_NORMALISATION};
-use skyglow_core::geometry::{Earth, ElementPosition, SightLine};
-use skyglow_core::integrand::LineFunction;
-use skyglow_core::methods::{FastParams, ReferenceParams, fast, reference};
-use skyglow_core::quadrature::integrate_adaptive;
 use skyglow_core::scene::{CityOutput, EffectSetting};
+use skyglow_model::atmosphere::{AerosolPhase, Atmosphere, KReference, rayleigh_phase};
+use skyglow_model::emission::{Emission, PSI4_NORMALISATION};
+use skyglow_model::geometry::{Earth, ElementPosition, SightLine};
+use skyglow_model::integrand::LineFunction;
+use skyglow_model::methods::{FastParams, ReferenceParams, fast, reference};
+use skyglow_model::quadrature::integrate_adaptive;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// ∫ over the sphere of a function of the polar angle, 2π ∫ f(ω) sin ω dω.

@@ -2,8 +2,8 @@
 //! with the file, the line and the key, every problem at once, never clamped.
 
 use skyglow_core::scene::{City, CityOutput, CityPosition, EffectSetting, Scene};
-use skyglow_core::spectrum::Lamp;
 use skyglow_core::{AerosolPhase, KReference, SceneError};
+use skyglow_model::spectrum::Lamp;
 
 const DESIGN_EXAMPLE: &str = r#"
 [observer]

@@ -9,16 +9,16 @@
 //! 64x64; towns time only `fast`). `--tables-only` times only fast from its tables on the GPU
 //! (for frames whose CPU and direct-rule renders would take minutes: 1920x1080 of 10,000 towns).
 
-use skyglow_core::compare::compare_images;
-use skyglow_core::methods::FastParams;
+use skyglow_core::fast::sky::FastSky;
 use skyglow_core::plan::RenderPlan;
+use skyglow_core::render::compare::compare_images;
 use skyglow_core::render::{
     CpuRenderer, Evaluator, PreparedRenderer, never_cancelled, no_progress,
 };
-use skyglow_core::tables::FastSky;
 use skyglow_core::{Camera, Frame, Method, Scene, Sky};
 use skyglow_gpu::scenes::{hard_flat_scene, hard_method, hard_scene, horizon_camera};
 use skyglow_gpu::{GpuContext, GpuRenderer, GpuTiming};
+use skyglow_model::methods::FastParams;
 use std::sync::Arc;
 use std::time::Instant;
 

@@ -6,12 +6,12 @@
 //! The conversion of each core type from f64 to f32 happens here, in exactly one place per type.
 
 use bytemuck::{Pod, Zeroable};
-use skyglow_core::atmosphere::AerosolPhase;
-use skyglow_core::geometry::Earth;
-use skyglow_core::integrand::Optics;
-use skyglow_core::methods::{DiskRule, FastParams, PaperParams, UniformParams, UpperEnd};
 use skyglow_core::sky::PreparedCity;
 use skyglow_core::{Camera, Method};
+use skyglow_model::atmosphere::AerosolPhase;
+use skyglow_model::geometry::Earth;
+use skyglow_model::integrand::Optics;
+use skyglow_model::methods::{DiskRule, FastParams, PaperParams, UniformParams, UpperEnd};
 
 /// Invocations per workgroup of every compute entry point (one invocation per pixel or case).
 pub const WORKGROUP_SIZE: u32 = 64;
@@ -27,17 +27,17 @@ pub const PAPER_STACK_SIZE: u32 = 16;
 /// kinks, two scale heights and the end of a flat atmosphere.
 pub const MAX_BREAKPOINTS: u32 = 8;
 /// Core's `disk::RIDGE_MAX_HALF_WIDTH`: ridges wider than this get no pieces of their own.
-pub const DISK_RIDGE_MAX_HALF_WIDTH: f32 = skyglow_core::disk::RIDGE_MAX_HALF_WIDTH as f32;
+pub const DISK_RIDGE_MAX_HALF_WIDTH: f32 = skyglow_model::disk::RIDGE_MAX_HALF_WIDTH as f32;
 /// Core's `disk::RIDGE_LADDER_RATIO`: the ladder of pieces beside a narrow ridge.
-pub const DISK_RIDGE_LADDER_RATIO: f32 = skyglow_core::disk::RIDGE_LADDER_RATIO as f32;
+pub const DISK_RIDGE_LADDER_RATIO: f32 = skyglow_model::disk::RIDGE_LADDER_RATIO as f32;
 /// Core's `disk::RIDGE_LADDER_STEPS`.
-pub const DISK_RIDGE_LADDER_STEPS: u32 = skyglow_core::disk::RIDGE_LADDER_STEPS as u32;
+pub const DISK_RIDGE_LADDER_STEPS: u32 = skyglow_model::disk::RIDGE_LADDER_STEPS as u32;
 /// Most breakpoints of a disk city's outer variable (the observer inside: −π, −π/2, 0, π/2, π, β
 /// and both sides of the ridge and of each ladder step, core: `Disk::outer`).
 pub const DISK_MAX_BREAKPOINTS: u32 = 6 + 2 * (1 + DISK_RIDGE_LADDER_STEPS);
 /// Core's `disk::CROSSING_NEAR_RADII`: a ground crossing this many radii or less from a disk's
 /// centre gets the crossing's pieces.
-pub const DISK_CROSSING_NEAR_RADII: f32 = skyglow_core::disk::CROSSING_NEAR_RADII as f32;
+pub const DISK_CROSSING_NEAR_RADII: f32 = skyglow_model::disk::CROSSING_NEAR_RADII as f32;
 /// Most pieces of a disk city's outer variable.
 pub const DISK_MAX_PIECES: u32 = DISK_MAX_BREAKPOINTS - 1;
 /// Most doublings of the far range in the fast method's tail (core: `fast::MAX_DOUBLINGS`).
@@ -142,12 +142,12 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         (
             "MIN_MISS_DISTANCE_KM",
             "f32",
-            f(skyglow_core::integrand::MIN_MISS_DISTANCE_KM),
+            f(skyglow_model::integrand::MIN_MISS_DISTANCE_KM),
         ),
         (
             "RAYLEIGH_PHASE_MAX",
             "f32",
-            f(skyglow_core::atmosphere::RAYLEIGH_PHASE_MAX),
+            f(skyglow_model::atmosphere::RAYLEIGH_PHASE_MAX),
         ),
         (
             "RAYLEIGH_PHASE_SCALE",
@@ -157,12 +157,12 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         (
             "DOUBLE_SCATTERING_MOLECULAR_WEIGHT",
             "f32",
-            f(skyglow_core::atmosphere::DOUBLE_SCATTERING_MOLECULAR_WEIGHT),
+            f(skyglow_model::atmosphere::DOUBLE_SCATTERING_MOLECULAR_WEIGHT),
         ),
         (
             "CD_M2_PER_CD_KM2",
             "f32",
-            f(skyglow_core::units::CD_M2_PER_CD_KM2),
+            f(skyglow_model::units::CD_M2_PER_CD_KM2),
         ),
         ("KINK1_COT_1986", "f32", f(k86[0])),
         ("KINK2_COT_1986", "f32", f(k86[1])),
@@ -183,7 +183,7 @@ pub fn column_overrides(nodes: u32) -> [(&'static str, f64); 1] {
 
 /// The override declarations of the prelude, with their defaults (core's reference column rule).
 pub fn shader_overrides() -> Vec<(&'static str, &'static str, String)> {
-    let rule = skyglow_core::extinction::ColumnRule::REFERENCE;
+    let rule = skyglow_model::extinction::ColumnRule::REFERENCE;
     column_overrides(rule.nodes as u32)
         .into_iter()
         .map(|(name, value)| (name, "u32", format!("{}u", value as u32)))
@@ -201,16 +201,16 @@ pub mod consts {
     /// 180/π as f32.
     pub const DEGREES_PER_RADIAN: f32 = (180.0 / std::f64::consts::PI) as f32;
     /// core `MIN_MISS_DISTANCE_KM` as f32.
-    pub const MIN_MISS_DISTANCE_KM: f32 = skyglow_core::integrand::MIN_MISS_DISTANCE_KM as f32;
+    pub const MIN_MISS_DISTANCE_KM: f32 = skyglow_model::integrand::MIN_MISS_DISTANCE_KM as f32;
     /// core `RAYLEIGH_PHASE_MAX` as f32.
-    pub const RAYLEIGH_PHASE_MAX: f32 = skyglow_core::atmosphere::RAYLEIGH_PHASE_MAX as f32;
+    pub const RAYLEIGH_PHASE_MAX: f32 = skyglow_model::atmosphere::RAYLEIGH_PHASE_MAX as f32;
     /// 3/(16π) as f32.
     pub const RAYLEIGH_PHASE_SCALE: f32 = (3.0 / (16.0 * std::f64::consts::PI)) as f32;
     /// core `DOUBLE_SCATTERING_MOLECULAR_WEIGHT` as f32.
     pub const DOUBLE_SCATTERING_MOLECULAR_WEIGHT: f32 =
-        skyglow_core::atmosphere::DOUBLE_SCATTERING_MOLECULAR_WEIGHT as f32;
+        skyglow_model::atmosphere::DOUBLE_SCATTERING_MOLECULAR_WEIGHT as f32;
     /// core `CD_M2_PER_CD_KM2` as f32.
-    pub const CD_M2_PER_CD_KM2: f32 = skyglow_core::units::CD_M2_PER_CD_KM2 as f32;
+    pub const CD_M2_PER_CD_KM2: f32 = skyglow_model::units::CD_M2_PER_CD_KM2 as f32;
 }
 
 /// cot of the two phase-function kinks of `phase` in f64 (so that cot 90° is ~0, as in the core),
@@ -658,7 +658,7 @@ pub struct LeafParams {
 pub fn gauss_legendre_table() -> Vec<[f32; 2]> {
     let mut table = Vec::with_capacity(GAUSS_LEGENDRE_TABLE_LEN as usize);
     for n in 1..=GAUSS_LEGENDRE_MAX_ORDER as usize {
-        let rule = skyglow_core::quadrature::GaussLegendre::of_order(n);
+        let rule = skyglow_model::quadrature::GaussLegendre::of_order(n);
         for (x, w) in rule.nodes.iter().zip(&rule.weights) {
             table.push([*x as f32, *w as f32]);
         }

@@ -11,7 +11,7 @@
 //!   [`skyglow_core::Image`] like `skyglow_core::render::render`'s, tiled to the adapter's limits,
 //!   equal to it within the f32 parity tolerances of `tests/render_parity.rs` (`fast` there is
 //!   its direct rule). [`GpuRenderer::prepare_tables`] renders `fast` from the tables and town
-//!   fields the CPU built (`skyglow_core::tables::FastSky`, uploaded by [`tables`]), the CPU's
+//!   fields the CPU built (`skyglow_core::fast::sky::FastSky`, uploaded by [`tables`]), the CPU's
 //!   lookups and fallbacks in WGSL (`tests/fast_tables.rs`). [`GpuPrepared`], a sky on a shared
 //!   renderer, is the GPU's `skyglow_core::render::PreparedRenderer`, the render API every front
 //!   end calls.

@@ -19,11 +19,11 @@ use crate::shader::{
 };
 use crate::tables::TablesUpload;
 use bytemuck::Zeroable;
+use skyglow_core::fast::sky::FastSky;
 use skyglow_core::render::{
     Cancel, Evaluator, Image, PreparedRenderer, Progress, RenderError, Rendered, never_cancelled,
     no_progress,
 };
-use skyglow_core::tables::FastSky;
 use skyglow_core::{Camera, Method, Sky};
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -375,7 +375,7 @@ impl GpuRenderer {
             members: upload.members,
             member_count: upload.member_count,
             band_count: 0,
-            faint_of_peak: skyglow_core::tables::FAINT_OF_PEAK as f32,
+            faint_of_peak: skyglow_core::fast::tables::FAINT_OF_PEAK as f32,
             share: upload.share,
             pad0: 0,
         };
@@ -434,7 +434,7 @@ impl GpuRenderer {
                 Some(_) => {}
             }
         }
-        let reference = skyglow_core::extinction::ColumnRule::REFERENCE;
+        let reference = skyglow_model::extinction::ColumnRule::REFERENCE;
         let (nodes, max_efolds) =
             rule.unwrap_or((reference.nodes as u32, reference.max_efolds as f32));
         if !(1..=crate::layout::GAUSS_LEGENDRE_MAX_ORDER).contains(&nodes) {
@@ -874,7 +874,7 @@ impl GpuRenderer {
                 (0..frame.width).filter_map(move |x| {
                     let dir = frame.direction(x, y)?;
                     let elevation = std::f64::consts::FRAC_PI_2 - dir.zenith_rad;
-                    (elevation < skyglow_core::aggregate::HORIZON_BAND_RAD)
+                    (elevation < skyglow_core::fast::field::HORIZON_BAND_RAD)
                         .then_some((y * frame.width + x) as u32)
                 })
             })

@@ -1,8 +1,8 @@
 //! The scenes the GPU is tested and timed on: the core's default scene, and a hard one.
 
-use skyglow_core::methods::{DiskRule, FastParams, PaperParams, UniformParams};
 use skyglow_core::scene::City;
 use skyglow_core::{Camera, Method, Scene};
+use skyglow_model::methods::{DiskRule, FastParams, PaperParams, UniformParams};
 
 /// The hard scene: cities low over the horizon (one 150 km away, beyond 100 km; one 40 km away),
 /// one point city 1.5 km from the observer (within 2 km), and the observer inside a 3 km disk

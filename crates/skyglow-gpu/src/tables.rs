@@ -1,4 +1,4 @@
-//! The `fast` method's tables and fields for the GPU: what `skyglow_core::tables::FastSky` built
+//! The `fast` method's tables and fields for the GPU: what `skyglow_core::fast::sky::FastSky` built
 //! on the CPU (one definition: the GPU never builds a table), flattened into one buffer of 32-bit
 //! words that the shaders read (`shaders/fast_tables.wgsl`) with the CPU's warps, Catmull-Rom
 //! weights and fallbacks.
@@ -19,8 +19,9 @@
 use crate::error::GpuError;
 use crate::layout::{GpuCity, GpuMethod, UnsupportedMethod};
 use skyglow_core::Sky;
-use skyglow_core::aggregate::TownFieldData;
-use skyglow_core::tables::{CityTableData, FastSky};
+use skyglow_core::fast::field::TownFieldData;
+use skyglow_core::fast::sky::FastSky;
+use skyglow_core::fast::tables::CityTableData;
 
 /// A directory entry of a city slot without a table: the city is evaluated directly.
 pub const NO_TABLE: u32 = u32::MAX;
@@ -226,12 +227,12 @@ pub fn word_constants() -> Vec<(&'static str, &'static str, String)> {
         (
             "EDGE_ROUNDING",
             "f32",
-            crate::layout::wgsl_f32(skyglow_core::tables::EDGE_ROUNDING as f32),
+            crate::layout::wgsl_f32(skyglow_core::fast::horizon::EDGE_ROUNDING as f32),
         ),
         (
             "HORIZON_BAND_RAD",
             "f32",
-            crate::layout::wgsl_f32(skyglow_core::aggregate::HORIZON_BAND_RAD as f32),
+            crate::layout::wgsl_f32(skyglow_core::fast::field::HORIZON_BAND_RAD as f32),
         ),
     ]
 }

@@ -17,7 +17,7 @@ use crate::layout::{
     GpuMethod, GpuOptics, GpuPixel, HUGE_BOUND, MAX_BREAKPOINTS, PAPER_STACK_SIZE, UNBOUNDED_KM,
     kink_cotangents_f64, tag,
 };
-use skyglow_core::atmosphere::AerosolPhase;
+use skyglow_model::atmosphere::AerosolPhase;
 
 /// The Gauss–Legendre rules the shaders read (see [`crate::layout::gauss_legendre_table`]).
 fn gl_table() -> &'static [[f32; 2]] {
@@ -1714,13 +1714,13 @@ pub fn tables_f32(data: &[u32], i: u32) -> f32 {
     f32::from_bits(data[i as usize])
 }
 
-/// Core: `tables::Warp::forward`.
+/// Core: `fast::interp::Warp::forward`.
 #[inline]
 pub fn warp_forward(fine_rad: f32, coarse_rad: f32, angle: f32) -> f32 {
     asinh_f32(angle / fine_rad) + angle / coarse_rad
 }
 
-/// Core: `tables::catmull_rom`.
+/// Core: `fast::interp::catmull_rom`.
 #[inline]
 pub fn catmull_rom(t: f32) -> [f32; 4] {
     let t2 = t * t;
@@ -1733,7 +1733,7 @@ pub fn catmull_rom(t: f32) -> [f32; 4] {
     ]
 }
 
-/// Core: `tables::edge_elevation`; `tan_chi < 0`: no edge.
+/// Core: `fast::horizon::edge_elevation`; `tan_chi < 0`: no edge.
 pub fn edge_elevation(tan_chi: f32, beta: f32) -> f32 {
     if tan_chi < 0.0 {
         return 0.0;
@@ -1741,12 +1741,12 @@ pub fn edge_elevation(tan_chi: f32, beta: f32) -> f32 {
     (-beta.cos() * tan_chi).max(0.0).atan()
 }
 
-/// Core: `tables::table_edge`.
+/// Core: `fast::horizon::table_edge`.
 pub fn table_edge(tan_chi: f32, beta: f32) -> f32 {
     if tan_chi < 0.0 {
         return 0.0;
     }
-    let rounding = skyglow_core::tables::EDGE_ROUNDING as f32;
+    let rounding = skyglow_core::fast::horizon::EDGE_ROUNDING as f32;
     let x = -beta.cos();
     let ramp = if x <= 0.0 {
         0.0

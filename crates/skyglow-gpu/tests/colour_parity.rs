@@ -6,9 +6,9 @@
 mod common;
 
 use common::{core_render_right_limit, gpu};
-use skyglow_core::colour::DEFAULT_NODES_NM;
-use skyglow_core::compare::compare_images;
 use skyglow_core::plan::RenderPlan;
+use skyglow_core::products::colour::DEFAULT_NODES_NM;
+use skyglow_core::render::compare::compare_images;
 use skyglow_core::scene::City;
 use skyglow_core::{Camera, EffectSetting, Method, Scene, Sky};
 use skyglow_gpu::GpuRenderer;

@@ -87,8 +87,11 @@ fn the_backend_call_gives_the_same_image_on_both_backends() {
     assert_eq!(done.into_inner(), 12, "progress reaches the last row");
     assert!(matches!(on_gpu.decision.backend, UsedBackend::Gpu(_)));
     assert_eq!(on_gpu.rendered.image.in_sky, cpu.rendered.image.in_sky);
-    let stats =
-        skyglow_core::compare::compare_images(&on_gpu.rendered.image, &cpu.rendered.image, 1e-6);
+    let stats = skyglow_core::render::compare::compare_images(
+        &on_gpu.rendered.image,
+        &cpu.rendered.image,
+        1e-6,
+    );
     assert!(stats.max < 1e-3, "{}", stats.describe());
     let timing = on_gpu.timing.expect("a GPU render is timed");
     assert!(timing.gpu_seconds > 0.0);

@@ -16,18 +16,18 @@
 mod common;
 
 use common::gpu;
-use skyglow_core::aggregate::BandRule;
-use skyglow_core::compare::{ImageErrors, compare_images};
-use skyglow_core::methods::FastParams;
+use skyglow_core::fast::field::BandRule;
+use skyglow_core::fast::sky::FastSky;
 use skyglow_core::plan::RenderPlan;
+use skyglow_core::render::compare::{ImageErrors, compare_images};
 use skyglow_core::render::{
     CpuRenderer, Evaluator, PreparedRenderer, never_cancelled, no_progress,
 };
 use skyglow_core::scene::City;
-use skyglow_core::tables::FastSky;
 use skyglow_core::{Camera, EffectSetting, Frame, Method, Scene, Sky};
 use skyglow_gpu::GpuRenderer;
 use skyglow_gpu::scenes::horizon_camera;
+use skyglow_model::methods::FastParams;
 use std::sync::Arc;
 
 /// Pixels below this fraction of the image's brightest are not compared (as render_parity.rs).
@@ -115,7 +115,7 @@ fn cases() -> Vec<Case> {
 }
 
 /// The largest floor under ln T of the four rings a town `distance_km` away is interpolated from.
-fn rings_floor(kernel: &skyglow_core::aggregate::KernelData, distance_km: f64) -> f64 {
+fn rings_floor(kernel: &skyglow_core::fast::field::KernelData, distance_km: f64) -> f64 {
     let x = (distance_km.ln() - kernel.ln_distance0) / kernel.ring_step;
     let k = (x.floor() as usize).clamp(1, kernel.rings.len() - 3);
     (k - 1..=k + 2)
@@ -365,7 +365,8 @@ fn the_twin_lookups_read_the_uploaded_tables_as_the_core_does() {
                     }
                     member += band_sources;
                     if !per_town
-                        || 90f64.to_radians() - zenith >= skyglow_core::aggregate::HORIZON_BAND_RAD
+                        || 90f64.to_radians() - zenith
+                            >= skyglow_core::fast::field::HORIZON_BAND_RAD
                     {
                         let want = field.value(dir);
                         let got = twin::field_value(&up.words, f, zenith as f32, azimuth as f32);

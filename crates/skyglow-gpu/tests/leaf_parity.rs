@@ -7,11 +7,11 @@ mod common;
 
 use bytemuck::Zeroable;
 use common::{TABLE_HEADER, Table, gpu, rel};
-use skyglow_core::methods::FastParams;
 use skyglow_core::{Camera, Method, Scene, Sky};
 use skyglow_gpu::harness::{Leaf, LeafHarness, LeafInput, twin_leaf};
 use skyglow_gpu::layout::{GpuCamera, GpuCity, GpuMethod, tag};
 use skyglow_gpu::scenes::{hard_flat_scene, hard_method, hard_scene};
+use skyglow_model::methods::FastParams;
 
 struct Case<'a> {
     leaf: Leaf,

@@ -10,8 +10,8 @@
 mod common;
 
 use common::{core_render_right_limit, gpu};
-use skyglow_core::compare::{ImageErrors, compare_images};
 use skyglow_core::plan::RenderPlan;
+use skyglow_core::render::compare::{ImageErrors, compare_images};
 use skyglow_core::render::{
     CpuRenderer, Evaluator, PreparedRenderer, never_cancelled, no_progress,
 };

@@ -6,15 +6,17 @@
 mod common;
 
 use common::{TABLE_HEADER, Table, rel};
-use skyglow_core::atmosphere::{AerosolPhase, rayleigh_phase};
-use skyglow_core::extinction::{ColumnRule, curved_column_km, flat_column_km, one_minus_exp_ratio};
-use skyglow_core::geometry::{Earth, ElementPosition};
-use skyglow_core::integrand::LineIntegrand;
-use skyglow_core::methods::{LineContext, line_integral};
 use skyglow_core::scene::City;
 use skyglow_core::{EffectSetting, Method, Scene, Sky};
 use skyglow_gpu::layout::{GpuCity, GpuMethod, tag};
 use skyglow_gpu::twin;
+use skyglow_model::atmosphere::{AerosolPhase, rayleigh_phase};
+use skyglow_model::extinction::{
+    ColumnRule, curved_column_km, flat_column_km, one_minus_exp_ratio,
+};
+use skyglow_model::geometry::{Earth, ElementPosition};
+use skyglow_model::integrand::LineIntegrand;
+use skyglow_model::methods::{LineContext, line_integral};
 
 /// One city `d` km due north of an observer at `a` km, K = `k`, on a flat or curved Earth.
 fn sky(d: f64, a: f64, k: f64, curved: bool, phase: AerosolPhase) -> Sky {
@@ -403,7 +405,7 @@ fn curved_geometry_in_f32_matches_the_core_sight_line() {
                     distance_km: d,
                     observer_height_km: 0.3,
                 };
-                let line = skyglow_core::geometry::SightLine::new(
+                let line = skyglow_model::geometry::SightLine::new(
                     zr,
                     br,
                     pos,

@@ -2,8 +2,8 @@
 //!
 //!     cargo run --release -p skyglow-output --example render_from_code -- /tmp/sky
 
-use skyglow_core::output::write_exr;
 use skyglow_core::render::no_progress;
+use skyglow_core::render::output::write_exr;
 use skyglow_core::{Camera, City, Direction, Method, Scene, Sky, render};
 use skyglow_output::{MagnitudeRange, write_false_colour_png};
 

@@ -3,12 +3,12 @@
 //! skyglow's pictures, apart from the model: the false-colour map of mag/arcsec² (public, so that
 //! the viewer's window and the exported PNG draw the same colours), the false-colour PNG with its
 //! legend, PNG writing and the font that legends and plots are drawn with. The luminance itself
-//! (OpenEXR) is written by `skyglow_core::output`.
+//! (OpenEXR) is written by `skyglow_core::render::output`.
 
 use skyglow_core::OutputError;
-use skyglow_core::output::{check_image, write_atomically};
 use skyglow_core::render::Image;
-use skyglow_core::units::cd_m2_to_mag_arcsec2;
+use skyglow_core::render::output::{check_image, write_atomically};
+use skyglow_model::units::cd_m2_to_mag_arcsec2;
 use std::path::Path;
 
 /// Matplotlib's "magma" colour map, sampled at 9 stops (dark to bright).

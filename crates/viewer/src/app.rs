@@ -16,13 +16,13 @@ use eframe::egui::{
     TextureOptions, Vec2,
 };
 use skyglow_core::Frame;
-use skyglow_core::methods::METHOD_NAMES;
 use skyglow_core::plan::CityModel;
 use skyglow_core::scene::CityPosition;
 use skyglow_core::sky::Direction;
-use skyglow_core::spectrum::BUILTIN_LAMPS;
-use skyglow_core::units::cd_m2_to_mag_arcsec2;
 use skyglow_core::{AerosolPhase, EffectSetting, KReference, Scene};
+use skyglow_model::methods::METHOD_NAMES;
+use skyglow_model::spectrum::BUILTIN_LAMPS;
+use skyglow_model::units::cd_m2_to_mag_arcsec2;
 use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
@@ -301,7 +301,7 @@ impl ViewerApp {
         if let Some(revision) = self.state.report_due() {
             let scene = self.state.scene().clone();
             let method = report_method(&self.state.method(), &scene);
-            let grid = skyglow_core::indicators::GridSpec::REPORT;
+            let grid = skyglow_core::products::indicators::GridSpec::REPORT;
             match ReportRun::start(scene, method, grid, revision) {
                 Ok(run) => {
                     self.state.report_started(revision);
@@ -1788,7 +1788,7 @@ mod tests {
         }
         assert!(h.app.site_load.is_none(), "the load finished");
         let scene = h.app.state().scene();
-        let kitt_peak = &skyglow_core::sites::SITES[0];
+        let kitt_peak = &skyglow_core::world::sites::SITES[0];
         assert_eq!(scene.observer.latitude_deg, Some(kitt_peak.latitude_deg));
         // The README's 50 km row: three cities, Valencia West the largest.
         assert_eq!(scene.cities.len(), 3, "{:?}", scene.cities);

@@ -5,8 +5,8 @@
 //! renderer of `skyglow-gpu` plugs in as another [`Backend`] on eframe's wgpu device, where
 //! skyglow-gpu's backend policy picks it (see [`select_backend`]).
 
+use skyglow_core::fast::sky::FastSky;
 use skyglow_core::render::{CpuRenderer, Evaluator, PreparedRenderer};
-use skyglow_core::tables::FastSky;
 use skyglow_core::{Method, Sky};
 use skyglow_gpu::Decision;
 use std::sync::Arc;
@@ -197,8 +197,8 @@ fn gpu_backend(
 #[cfg(feature = "gpu")]
 pub mod gpu {
     use super::{Backend, CpuBackend, Preparation};
+    use skyglow_core::fast::sky::FastSky;
     use skyglow_core::render::PreparedRenderer;
-    use skyglow_core::tables::FastSky;
     use skyglow_core::{Method, Sky};
     use skyglow_gpu::{GpuContext, GpuPrepared, GpuRenderer};
     use std::sync::{Arc, Mutex};
@@ -261,8 +261,8 @@ pub mod gpu {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use skyglow_core::methods::FastParams;
     use skyglow_core::{Camera, Frame, Scene};
+    use skyglow_model::methods::FastParams;
 
     fn sky() -> Arc<Sky> {
         Arc::new(Sky::prepare(

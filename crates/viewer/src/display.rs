@@ -3,8 +3,8 @@
 //! colour from the lamp spectra (skyglow-output's `colour_tone_map`, the `--colour-png` one).
 
 use skyglow_core::Image;
-use skyglow_core::colour::BandValues;
-use skyglow_core::units::{cd_m2_to_mag_arcsec2, mag_arcsec2_to_cd_m2};
+use skyglow_core::products::colour::BandValues;
+use skyglow_model::units::{cd_m2_to_mag_arcsec2, mag_arcsec2_to_cd_m2};
 use skyglow_output::{MagnitudeRange, colour_tone_map, magma};
 
 /// The ways of showing the sky.
@@ -278,7 +278,7 @@ mod tests {
 
     #[test]
     fn the_colour_mode_shows_the_lights_hue_and_grey_while_the_bands_are_on_their_way() {
-        use skyglow_core::colour::BANDS;
+        use skyglow_core::products::colour::BANDS;
         let image = ramp_image();
         // A wide fixed range: no channel of these saturated colours is clipped at 1.
         let settings = DisplaySettings {

@@ -4,7 +4,7 @@
 use anyhow::{Context as _, anyhow};
 use clap::Parser;
 use eframe::egui;
-use skyglow_core::methods::METHOD_NAMES;
+use skyglow_model::methods::METHOD_NAMES;
 use skyglow_viewer::app::{AppOptions, Outcome, ViewerApp};
 use skyglow_viewer::backend::{CpuBackend, select_backend};
 use skyglow_viewer::display::DisplayMode;

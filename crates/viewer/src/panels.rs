@@ -5,7 +5,7 @@ use crate::report::{indicator_rows, share_rows, summary_lines};
 use crate::site::{SiteChoice, SitePicker};
 use crate::state::ViewerState;
 use eframe::egui::{self, RichText};
-use skyglow_core::sites::{MAX_SITE_RADIUS_KM, SITES};
+use skyglow_core::world::sites::{MAX_SITE_RADIUS_KM, SITES};
 use std::time::Duration;
 
 /// The site picker; whether "Load cities" was clicked. `loading`: the fraction read and the time

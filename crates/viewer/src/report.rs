@@ -3,9 +3,9 @@
 //! and laid out as rows with their units. Nothing here computes an indicator.
 
 use skyglow_core::Scene;
-use skyglow_core::indicators::GridSpec;
-use skyglow_core::methods::{FastParams, Method};
-use skyglow_core::report::{Report, Unit, measure};
+use skyglow_core::products::indicators::GridSpec;
+use skyglow_core::products::report::{Report, Unit, measure};
+use skyglow_model::methods::{FastParams, Method};
 use std::sync::mpsc::{Receiver, TryRecvError, channel};
 use std::time::{Duration, Instant};
 

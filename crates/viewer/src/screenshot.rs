@@ -6,9 +6,9 @@
 use crate::worker::FrameReport;
 use serde::{Deserialize, Serialize};
 use skyglow_core::Scene;
-use skyglow_core::output::write_atomically;
+use skyglow_core::render::output::write_atomically;
 use skyglow_core::sky::Direction;
-use skyglow_core::units::cd_m2_to_mag_arcsec2;
+use skyglow_model::units::cd_m2_to_mag_arcsec2;
 use skyglow_output::write_png_rgb;
 use std::path::{Path, PathBuf};
 

@@ -1,12 +1,12 @@
 //! Picking a site: a built-in observatory by name, or a latitude and longitude, with a radius;
 //! the dataset's cities within it become the scene, through the same core function as the
-//! command line's `--site` ([`skyglow_core::sites::site_scene_reporting`]). Reading the dataset
+//! command line's `--site` ([`skyglow_core::world::sites::site_scene_reporting`]). Reading the dataset
 //! takes 0.1 s of CPU and longer on a busy machine, so it runs on a thread of its own and reports
 //! how far it is.
 
 use skyglow_core::Scene;
-use skyglow_core::cities_file::RadiusLaw;
-use skyglow_core::sites::{
+use skyglow_core::world::cities_file::RadiusLaw;
+use skyglow_core::world::sites::{
     DEFAULT_SITE_RADIUS_KM, SITES, SitePosition, SiteScene, check_site_radius, parse_site,
     site_scene_reporting,
 };

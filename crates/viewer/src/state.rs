@@ -8,14 +8,14 @@ use crate::worker::{
     ColourFrame, FrameReport, PreparedReport, ProbeReport, RenderRequest, WorkerEvent,
 };
 use skyglow_core::Frame;
-use skyglow_core::methods::{FastParams, PaperParams, ReferenceParams, UniformParams};
-use skyglow_core::output::write_exr;
-use skyglow_core::report::Report;
+use skyglow_core::products::report::Report;
+use skyglow_core::render::output::write_exr;
 use skyglow_core::scene::{CityOutput, CityPosition};
-use skyglow_core::sites::{SitePosition, SiteScene};
-use skyglow_core::spectrum::{Lamp, builtin_lamp_names};
+use skyglow_core::world::sites::{SitePosition, SiteScene};
 use skyglow_core::{AerosolPhase, City, EffectSetting, KReference, Method, RenderPlan, Scene};
 use skyglow_core::{Problem, SceneError};
+use skyglow_model::methods::{FastParams, PaperParams, ReferenceParams, UniformParams};
+use skyglow_model::spectrum::{Lamp, builtin_lamp_names};
 use skyglow_output::{MagnitudeRange, write_colour_png, write_false_colour_png};
 use std::path::{Path, PathBuf};
 
@@ -742,7 +742,7 @@ impl ViewerState {
     /// Write the scene to `path` as TOML (whole or not at all).
     pub fn save(&mut self, path: &Path) -> Result<(), String> {
         let text = self.scene.to_toml();
-        let outcome = skyglow_core::output::write_atomically(path, |w| {
+        let outcome = skyglow_core::render::output::write_atomically(path, |w| {
             std::io::Write::write_all(w, text.as_bytes()).map_err(|e| e.to_string())
         });
         match outcome {
@@ -1349,7 +1349,7 @@ mod tests {
     #[test]
     fn a_site_becomes_the_scene_of_its_dataset_cities_as_the_cli_makes_it_and_they_are_editable() {
         use crate::site::{SiteChoice, SiteLoad, SitePicker};
-        use skyglow_core::sites::site_scene;
+        use skyglow_core::world::sites::site_scene;
         let picker = SitePicker {
             radius_km: 120.0,
             ..SitePicker::default()
@@ -1494,7 +1494,7 @@ mod tests {
                 scale: if is_final { 1 } else { 16 },
                 ..*report
             },
-            bands: vec![skyglow_core::colour::BandValues::default()],
+            bands: vec![skyglow_core::products::colour::BandValues::default()],
             skies: 5,
         }))
     }
@@ -1558,8 +1558,8 @@ mod tests {
     #[test]
     fn the_report_panel_shows_cores_report_of_the_converged_sky_with_units() {
         use crate::report::{ReportRun, indicator_rows, report_method, summary_lines};
-        use skyglow_core::indicators::GridSpec;
-        use skyglow_core::report::{Report, measure};
+        use skyglow_core::products::indicators::GridSpec;
+        use skyglow_core::products::report::{Report, measure};
         let grid = GridSpec {
             zenith_nodes_per_panel: 4,
             azimuth_steps: 72,

@@ -15,12 +15,12 @@
 
 use crate::backend::{Backend, Preparation};
 use skyglow_core::Frame;
-use skyglow_core::colour::{
+use skyglow_core::products::colour::{
     BandValues, ColourImage, ColourPlan, Nodes, render_bands, render_bands_cpu,
 };
-use skyglow_core::methods::ReferenceParams;
 use skyglow_core::render::{PreparedRenderer, RenderError, no_progress};
 use skyglow_core::{Image, Method, RenderPlan, Scene, Sky};
+use skyglow_model::methods::ReferenceParams;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
@@ -378,7 +378,7 @@ struct Worker {
 /// model does not read the lamps; only colour renders do).
 fn without_lamps(scene: &Scene) -> Scene {
     let mut s = scene.clone();
-    s.emission.lamp = skyglow_core::spectrum::Lamp::default();
+    s.emission.lamp = skyglow_model::spectrum::Lamp::default();
     s.cities.iter_mut().for_each(|c| c.lamp = None);
     s
 }
@@ -1012,7 +1012,7 @@ mod tests {
     use super::*;
     use crate::backend::CpuBackend;
     use skyglow_core::Camera;
-    use skyglow_core::methods::FastParams;
+    use skyglow_model::methods::FastParams;
 
     #[test]
     fn progressive_scales_start_coarse_and_end_at_full_resolution() {
@@ -1254,7 +1254,7 @@ mod tests {
         let mut r = request(Frame::whole(Camera::AllSky, 32, 32), 1, "fast");
         // A loose tolerance keeps the node skies' table builds short.
         r.scene.render.tolerance = 0.1;
-        r.scene.emission.lamp = skyglow_core::spectrum::Lamp::builtin(lamp).expect("built in");
+        r.scene.emission.lamp = skyglow_model::spectrum::Lamp::builtin(lamp).expect("built in");
         r.colour = true;
         let g = worker.submit(r);
         let events = wait_until(
@@ -1338,7 +1338,7 @@ mod tests {
         let before = wait_until(&worker, is_final_of(g1));
         let image = frames(&before).pop().map(|f| f.image.clone());
         let mut lit = request(frame, 2, "fast");
-        lit.scene.cities[0].lamp = skyglow_core::spectrum::Lamp::builtin("led-4000k");
+        lit.scene.cities[0].lamp = skyglow_model::spectrum::Lamp::builtin("led-4000k");
         let g2 = worker.submit(lit);
         let events = wait_until(&worker, is_final_of(g2));
         let prepared: Vec<&PreparedReport> = events

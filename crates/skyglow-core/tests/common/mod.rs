@@ -81,7 +81,7 @@ pub fn nanolamberts(scene: &Scene, zenith_deg: f64, beta_deg: f64, method: &Meth
     // The scene's effects taken literally ("auto" as on), as model.md's tables are computed.
     let sky = Sky::prepare(scene, &skyglow_core::RenderPlan::fixed(scene));
     let e = sky.eval(Direction::from_degrees(zenith_deg, beta_deg), method);
-    skyglow_core::units::cd_m2_to_nanolamberts(e.luminance_cd_m2)
+    skyglow_model::units::cd_m2_to_nanolamberts(e.luminance_cd_m2)
 }
 
 pub fn reference() -> Method {

@@ -147,11 +147,11 @@ pub fn core_luminance_right_limit(
     dir: skyglow_core::Direction,
     method: &skyglow_core::Method,
 ) -> (f64, u64) {
-    use skyglow_core::disk::Disk;
-    use skyglow_core::geometry::ElementPosition;
-    use skyglow_core::integrand::LineIntegrand;
-    use skyglow_core::methods::{LineContext, line_integral};
     use skyglow_core::sky::wrap_angle;
+    use skyglow_model::disk::Disk;
+    use skyglow_model::geometry::ElementPosition;
+    use skyglow_model::integrand::LineIntegrand;
+    use skyglow_model::methods::{LineContext, line_integral};
     let mut total = 0.0;
     let mut evaluations = 0;
     if !dir.is_above_horizon() {
@@ -202,7 +202,7 @@ pub fn core_luminance_right_limit(
                 &element,
             ),
         };
-        total += r.value * skyglow_core::units::CD_M2_PER_CD_KM2;
+        total += r.value * skyglow_model::units::CD_M2_PER_CD_KM2;
         evaluations += r.evaluations;
     }
     (total, evaluations)

@@ -1,0 +1,421 @@
+//! The response kernels' rings kept between renders: in memory for the life of the process (the
+//! viewer's next edit), and on disk between runs (the next render of a scene of the same kind).
+//!
+//! A ring is one distance's grid of a kernel ([`crate::fast::field`]); it depends only on what its
+//! key says: the towns' kind (atmosphere, emission law, height, effects), the grid, the direct
+//! rule, the ring's distance, and the model's code. The key holds all of them in full, so a
+//! different K, tolerance or model version misses and builds anew; no stale ring is ever reused.
+//! A file that cannot be read, is cut short or holds another key is ignored and rewritten.
+//!
+//! Beside the rings, a field of towns leaves a record of where its build ended (its last round's
+//! resolutions and the result of its self-check: [`field_record`]), keyed by everything the field
+//! depends on, its towns included, so that the next build of the same field (the next render of
+//! the same scene) is that last round alone, with no integrand evaluated.
+//!
+//! The directory is `$SKYGLOW_CACHE_DIR`, else `$XDG_CACHE_HOME/skyglow`, else
+//! `$HOME/.cache/skyglow`; `SKYGLOW_CACHE_DIR=off` keeps the cache in memory only.
+
+use std::collections::{BTreeMap, HashMap};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// One ring's grid: ln(T + floor) at its nodes, and the floor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingValues {
+    /// The floor added before the logarithm, cd km⁻².
+    pub floor: f64,
+    /// ln(T + floor) at the grid's nodes, row-major.
+    pub values: Vec<f64>,
+}
+
+/// The rings of one kernel grid (a key), by ring index.
+type Rings = BTreeMap<i64, Arc<RingValues>>;
+
+/// The memory cache holds at most this many ring values (8 bytes each: 64 MiB; a render kernel
+/// at 1 % is about 100,000) before it starts afresh.
+const MEMORY_LIMIT_VALUES: usize = 8 << 20;
+
+/// The first line of a rings file: its format.
+const MAGIC: &[u8] = b"skyglow kernel rings v1\n";
+
+/// The first line of a field's file ([`field_record`]): its format.
+const FIELD_MAGIC: &[u8] = b"skyglow field record v1\n";
+
+const RINGS_EXTENSION: &str = "rings";
+const FIELD_EXTENSION: &str = "field";
+
+#[derive(Default)]
+struct Memory {
+    kernels: HashMap<String, Rings>,
+    values: usize,
+    /// Field records ([`field_record`]): a few numbers each.
+    fields: HashMap<String, Vec<f64>>,
+}
+
+fn memory() -> &'static Mutex<Memory> {
+    static MEMORY: OnceLock<Mutex<Memory>> = OnceLock::new();
+    MEMORY.get_or_init(Default::default)
+}
+
+fn directory_override() -> &'static Mutex<Option<Option<PathBuf>>> {
+    static DIRECTORY: Mutex<Option<Option<PathBuf>>> = Mutex::new(None);
+    &DIRECTORY
+}
+
+/// Use `directory` for the disk cache (`None`: memory only) instead of the environment's.
+pub fn set_directory(directory: Option<PathBuf>) {
+    *directory_override()
+        .lock()
+        .unwrap_or_else(|e| e.into_inner()) = Some(directory);
+}
+
+/// Forget the rings kept in memory (the disk cache stays).
+pub fn clear_memory() {
+    *memory().lock().unwrap_or_else(|e| e.into_inner()) = Memory::default();
+}
+
+/// The disk cache's directory, if there is one.
+pub fn directory() -> Option<PathBuf> {
+    if let Some(set) = directory_override()
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .clone()
+    {
+        return set;
+    }
+    let env = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
+    if let Some(dir) = env("SKYGLOW_CACHE_DIR") {
+        return (dir != "off").then(|| PathBuf::from(dir));
+    }
+    env("XDG_CACHE_HOME")
+        .map(|d| PathBuf::from(d).join("skyglow"))
+        .or_else(|| env("HOME").map(|h| PathBuf::from(h).join(".cache").join("skyglow")))
+}
+
+/// The cache's files on disk: their directory, how many there are and their size in bytes.
+pub fn disk_usage() -> Option<(PathBuf, usize, u64)> {
+    let dir = directory()?;
+    let (files, bytes) = cache_files(&dir)
+        .iter()
+        .filter_map(|p| std::fs::metadata(p).ok())
+        .fold((0, 0), |(n, b), m| (n + 1, b + m.len()));
+    Some((dir, files, bytes))
+}
+
+/// Remove the cache's files from disk (and forget the rings in memory); how many were removed.
+pub fn clear_disk() -> std::io::Result<usize> {
+    clear_memory();
+    let Some(dir) = directory() else {
+        return Ok(0);
+    };
+    let files = cache_files(&dir);
+    for file in &files {
+        std::fs::remove_file(file)?;
+    }
+    Ok(files.len())
+}
+
+/// The ring files under `dir` (only those: the directory may be shared).
+fn cache_files(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir.join("kernels"))
+        .map(|entries| {
+            entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.extension()
+                        .is_some_and(|x| x == RINGS_EXTENSION || x == FIELD_EXTENSION)
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// A fingerprint of the model's code: a ring computed by another version of the integrand is a
+/// different ring. The sources are hashed (FNV-1a), so any edit to them misses the cache.
+fn model_fingerprint() -> u64 {
+    static FINGERPRINT: OnceLock<u64> = OnceLock::new();
+    *FINGERPRINT.get_or_init(|| {
+        // The model's equations, a city's optics and its element integral (the floor, the
+        // observer's leg), and the kernel's own code.
+        let core = [
+            include_str!("field/mod.rs"),
+            include_str!("tables.rs"),
+            include_str!("../sky/mod.rs"),
+            include_str!("../sky/prepared.rs"),
+        ];
+        let sources = skyglow_model::SOURCE.iter().chain(core.iter());
+        let mut hasher = fnv::FnvHasher::default();
+        for source in sources {
+            std::hash::Hasher::write(&mut hasher, source.as_bytes());
+        }
+        std::hash::Hasher::finish(&hasher)
+    })
+}
+
+/// The full key of a kernel grid: `description` (what the caller's rings depend on) with the crate
+/// version and the model's fingerprint.
+fn full_key(description: &str) -> String {
+    format!(
+        "skyglow {}|model {:016x}|{description}",
+        env!("CARGO_PKG_VERSION"),
+        model_fingerprint()
+    )
+}
+
+/// What [`rings`] did: how many rings it computed, and how many it found (in memory or on disk).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CacheUse {
+    /// Rings computed.
+    pub built: usize,
+    /// Rings found in the cache.
+    pub found: usize,
+}
+
+impl std::ops::AddAssign for CacheUse {
+    fn add_assign(&mut self, other: CacheUse) {
+        self.built += other.built;
+        self.found += other.found;
+    }
+}
+
+/// The rings `indices` of the kernel grid `description`, from the cache where it has them, the
+/// others from `build` (run in parallel), which then joins the cache.
+pub fn rings(
+    description: &str,
+    indices: std::ops::RangeInclusive<i64>,
+    build: impl Fn(i64) -> RingValues + Sync,
+) -> (Vec<Arc<RingValues>>, CacheUse) {
+    use rayon::prelude::*;
+    let key = full_key(description);
+    let mut known = lookup(&key);
+    let missing: Vec<i64> = indices.clone().filter(|j| !known.contains_key(j)).collect();
+    let built: Vec<(i64, Arc<RingValues>)> = missing
+        .par_iter()
+        .map(|&j| (j, Arc::new(build(j))))
+        .collect();
+    let usage = CacheUse {
+        built: built.len(),
+        found: indices.clone().count() - built.len(),
+    };
+    if !built.is_empty() {
+        known.extend(built);
+        remember(&key, &known);
+        if let Some(dir) = directory() {
+            // A cache that cannot be written costs the next run a rebuild, nothing more.
+            let _ = write_file(&file_for(&dir, &key), &key, &known);
+        }
+    }
+    let out = indices.map(|j| known[&j].clone()).collect();
+    (out, usage)
+}
+
+/// The numbers a field's build left under `description` (what they depend on: its towns, its
+/// kind, its tolerance), from memory or disk, if a build of the same version of the model did.
+/// What they are is the caller's ([`crate::fast::field`]: where its refinement ended, and its check).
+pub fn field_record(description: &str) -> Option<Vec<f64>> {
+    let key = full_key(description);
+    let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(record) = memory.fields.get(&key) {
+        return Some(record.clone());
+    }
+    let dir = directory()?;
+    let bytes = read_record(&record_file(&dir, &key, FIELD_EXTENSION), FIELD_MAGIC, &key)?;
+    if bytes.len() % 8 != 0 {
+        return None;
+    }
+    let record = f64s(&bytes);
+    memory.fields.insert(key, record.clone());
+    Some(record)
+}
+
+/// Keep `record` under `description` ([`field_record`]), in memory and on disk.
+pub fn remember_field(description: &str, record: &[f64]) {
+    let key = full_key(description);
+    if let Some(dir) = directory() {
+        let payload: Vec<u8> = record.iter().flat_map(|v| v.to_le_bytes()).collect();
+        // A record that cannot be written costs the next build its rounds, nothing more.
+        let _ = write_record(
+            &record_file(&dir, &key, FIELD_EXTENSION),
+            FIELD_MAGIC,
+            &key,
+            &payload,
+        );
+    }
+    let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
+    memory.fields.insert(key, record.to_vec());
+}
+
+/// The rings known for `key`: memory first, then the disk file.
+fn lookup(key: &str) -> Rings {
+    if let Some(rings) = memory()
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .kernels
+        .get(key)
+    {
+        return rings.clone();
+    }
+    let from_disk = directory()
+        .and_then(|dir| read_file(&file_for(&dir, key), key))
+        .unwrap_or_default();
+    if !from_disk.is_empty() {
+        remember(key, &from_disk);
+    }
+    from_disk
+}
+
+fn remember(key: &str, rings: &Rings) {
+    let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
+    let size: usize = rings.values().map(|r| r.values.len()).sum();
+    if memory.values + size > MEMORY_LIMIT_VALUES {
+        *memory = Memory::default();
+    }
+    let old: usize = memory
+        .kernels
+        .get(key)
+        .map_or(0, |r| r.values().map(|r| r.values.len()).sum());
+    memory.values = memory.values + size - old;
+    memory.kernels.insert(key.to_string(), rings.clone());
+}
+
+/// The rings' file of `key` in `dir`.
+fn file_for(dir: &Path, key: &str) -> PathBuf {
+    record_file(dir, key, RINGS_EXTENSION)
+}
+
+/// The cache file of `key` with `extension` in `dir`'s `kernels`: named by a hash of the key,
+/// which the file also holds in full.
+fn record_file(dir: &Path, key: &str, extension: &str) -> PathBuf {
+    dir.join("kernels")
+        .join(format!("{:016x}.{extension}", hash(key.as_bytes())))
+}
+
+/// FNV-1a of `bytes`.
+pub fn hash(bytes: &[u8]) -> u64 {
+    let mut hasher = fnv::FnvHasher::default();
+    std::hash::Hasher::write(&mut hasher, bytes);
+    std::hash::Hasher::finish(&hasher)
+}
+
+/// Write `rings` whole or not at all.
+fn write_file(path: &Path, key: &str, rings: &Rings) -> std::io::Result<()> {
+    let mut payload = Vec::new();
+    payload.extend_from_slice(&(rings.len() as u64).to_le_bytes());
+    for (j, ring) in rings {
+        payload.extend_from_slice(&j.to_le_bytes());
+        payload.extend_from_slice(&ring.floor.to_le_bytes());
+        payload.extend_from_slice(&(ring.values.len() as u64).to_le_bytes());
+        for v in &ring.values {
+            payload.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    write_record(path, MAGIC, key, &payload)
+}
+
+/// The rings in the file at `path`, if it is a whole cache file of `key`.
+fn read_file(path: &Path, key: &str) -> Option<Rings> {
+    let bytes = read_record(path, MAGIC, key)?;
+    let mut reader = Reader { bytes: &bytes };
+    let count = reader.u64()?;
+    let mut rings = Rings::new();
+    for _ in 0..count {
+        let j = i64::from_le_bytes(reader.take(8)?.try_into().ok()?);
+        let floor = reader.f64()?;
+        let n = reader.u64()? as usize;
+        let values = f64s(reader.take(n.checked_mul(8)?)?);
+        rings.insert(j, Arc::new(RingValues { floor, values }));
+    }
+    reader.bytes.is_empty().then_some(rings)
+}
+
+/// Write a cache file whole or not at all: `magic`, `key` in full, then `payload`, to a temporary
+/// file in the same directory, renamed over the old.
+fn write_record(path: &Path, magic: &[u8], key: &str, payload: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let mut bytes = Vec::with_capacity(magic.len() + 8 + key.len() + payload.len());
+    bytes.extend_from_slice(magic);
+    bytes.extend_from_slice(&(key.len() as u64).to_le_bytes());
+    bytes.extend_from_slice(key.as_bytes());
+    bytes.extend_from_slice(payload);
+    let mut file = tempfile::NamedTempFile::new_in(dir)?;
+    file.write_all(&bytes)?;
+    file.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// The payload of the cache file at `path`, if it is one of `magic` for `key`.
+fn read_record(path: &Path, magic: &[u8], key: &str) -> Option<Vec<u8>> {
+    let bytes = std::fs::read(path).ok()?;
+    let mut reader = Reader {
+        bytes: bytes.strip_prefix(magic)?,
+    };
+    let key_len = reader.u64()? as usize;
+    if reader.take(key_len)? != key.as_bytes() {
+        return None;
+    }
+    Some(reader.bytes.to_vec())
+}
+
+/// The little-endian f64s of `raw` (a whole number of them: a trailing part is left out).
+fn f64s(raw: &[u8]) -> Vec<f64> {
+    raw.chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect()
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+        if n > self.bytes.len() {
+            return None;
+        }
+        let (head, tail) = self.bytes.split_at(n);
+        self.bytes = tail;
+        Some(head)
+    }
+
+    fn u64(&mut self) -> Option<u64> {
+        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+
+    fn f64(&mut self) -> Option<f64> {
+        Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_round_trips_and_refuses_another_key_or_a_cut() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let path = dir.path().join("k.rings");
+        let mut rings = Rings::new();
+        rings.insert(
+            -3,
+            Arc::new(RingValues {
+                floor: 1e-9,
+                values: vec![1.0, -2.5, f64::MIN_POSITIVE],
+            }),
+        );
+        rings.insert(
+            7,
+            Arc::new(RingValues {
+                floor: 0.5,
+                values: vec![],
+            }),
+        );
+        write_file(&path, "key a", &rings).expect("written");
+        assert_eq!(read_file(&path, "key a"), Some(rings));
+        assert_eq!(read_file(&path, "key b"), None);
+        let bytes = std::fs::read(&path).expect("read");
+        std::fs::write(&path, &bytes[..bytes.len() - 3]).expect("cut");
+        assert_eq!(read_file(&path, "key a"), None);
+    }
+}
