@@ -2,10 +2,11 @@
 
 use anyhow::{Context, Result};
 use skyglow_cli::args::CacheArgs;
-use skyglow_core::fast::cache;
+use skyglow_core::fast::cache::KernelCache;
 
 pub fn run(args: CacheArgs) -> Result<()> {
-    let Some((dir, files, bytes)) = cache::disk_usage() else {
+    let cache = KernelCache::current();
+    let Some((dir, files, bytes)) = cache.disk_usage() else {
         crate::out::stdout(
             "the kernel cache is in memory only (SKYGLOW_CACHE_DIR=off, or no HOME)\n",
         )?;
@@ -17,7 +18,7 @@ pub fn run(args: CacheArgs) -> Result<()> {
         bytes as f64 / 1e6
     );
     if args.clear {
-        let removed = cache::clear_disk()
+        let removed = cache.clear_disk()
             .with_context(|| format!("clearing the kernel cache in {}", dir.display()))?;
         out.push_str(&format!("removed {removed} files\n"));
     }

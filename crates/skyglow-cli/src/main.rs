@@ -23,6 +23,8 @@ use skyglow_cli::args;
 
 fn main() -> std::process::ExitCode {
     let cli = args::Cli::parse();
+    // The kernels many towns share are kept between runs in the user's cache directory.
+    skyglow_core::fast::cache::KernelCache::user().install();
     let result = match cli.command {
         args::Command::Eval(a) => eval::run(a),
         args::Command::Render(a) => render::run(a),

@@ -5,7 +5,7 @@ mod common;
 use common::{exr_channels, skyglow, stderr};
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 #[test]
 fn eval_json_has_the_documented_fields() {
@@ -256,7 +256,7 @@ fn read_luminance(path: &Path) -> Vec<f32> {
 /// A render at 40x40 with `paper` on `backend` into `dir/name`, with `env` set.
 fn render_on(dir: &Path, backend: &str, name: &str, env: &[(&str, &str)]) -> Output {
     let path = dir.join(name);
-    Command::new(env!("CARGO_BIN_EXE_skyglow"))
+    common::command()
         .args(["render", "--size", "40x40", "--method", "paper", "-o"])
         .arg(&path)
         .args(["--backend", backend])
@@ -407,7 +407,7 @@ fn a_closed_stdout_or_stderr_ends_quietly_with_status_0() {
         &eval,
         &[&eval[..], &["--json"]].concat(),
     ] {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_skyglow"))
+        let mut child = common::command()
             .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -426,7 +426,7 @@ fn a_closed_stdout_or_stderr_ends_quietly_with_status_0() {
     }
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("sky.exr");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_skyglow"))
+    let mut child = common::command()
         .args(["render", "--size", "16x16", "--backend", "cpu", "-o"])
         .arg(&path)
         .stdout(Stdio::null())
@@ -486,7 +486,7 @@ fn cache_shows_the_kernel_files_and_clear_removes_only_them() {
     std::fs::write(kernels.join("0123456789abcdef.field"), [0u8; 40]).expect("a field record");
     std::fs::write(kernels.join("notes.txt"), "not the cache's").expect("another file");
     let run = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_skyglow"))
+        common::command()
             .args(args)
             .env("SKYGLOW_CACHE_DIR", dir.path())
             .output()
@@ -505,7 +505,7 @@ fn cache_shows_the_kernel_files_and_clear_removes_only_them() {
     assert!(!kernels.join("0123456789abcdef.rings").exists());
     assert!(!kernels.join("0123456789abcdef.field").exists());
     assert!(kernels.join("notes.txt").exists(), "other files stay");
-    let o = Command::new(env!("CARGO_BIN_EXE_skyglow"))
+    let o = common::command()
         .arg("cache")
         .env("SKYGLOW_CACHE_DIR", "off")
         .output()

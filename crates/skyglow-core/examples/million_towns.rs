@@ -14,6 +14,8 @@ use skyglow_core::{Camera, Method, RenderPlan, Scene, Sky, render};
 use std::time::Instant;
 
 fn main() {
+    // Kernels kept between runs as the command line keeps them (SKYGLOW_CACHE_DIR=off: none).
+    skyglow_core::fast::cache::KernelCache::user().install();
     let towns: usize = match std::env::args().nth(1) {
         Some(n) => n.parse().expect("N: a number of towns"),
         None => 1_000_000,

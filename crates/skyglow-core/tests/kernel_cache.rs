@@ -30,7 +30,7 @@ fn values(field: &TownField) -> Vec<u64> {
 #[test]
 fn the_kernel_cache_reuses_rings_only_for_the_same_kernel() {
     let dir = tempfile::tempdir().expect("a temporary directory");
-    cache::set_directory(Some(dir.path().to_path_buf()));
+    cache::KernelCache::in_directory(dir.path()).install();
     let tolerance = 0.02;
     let scene = Scene::random_towns(120, 4);
 
@@ -77,7 +77,7 @@ fn the_kernel_cache_reuses_rings_only_for_the_same_kernel() {
     assert!(finer.kernel_rings.built > 0);
 
     // Memory only: nothing more on disk.
-    cache::set_directory(None);
+    cache::KernelCache::memory_only().install();
     cache::clear_memory();
     let before = std::fs::read_dir(dir.path().join("kernels"))
         .expect("the cache's directory")

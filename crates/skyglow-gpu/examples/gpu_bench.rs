@@ -23,6 +23,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    // Kernels kept between runs as the command line keeps them (SKYGLOW_CACHE_DIR=off: none).
+    skyglow_core::fast::cache::KernelCache::user().install();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (mut width, mut height) = (64usize, 64usize);
     let mut names = Vec::new();

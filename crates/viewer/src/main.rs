@@ -196,6 +196,8 @@ fn run(args: Args) -> anyhow::Result<Option<String>> {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    // The kernels many towns share are kept between runs in the user's cache directory.
+    skyglow_core::fast::cache::KernelCache::user().install();
     match run(args) {
         Ok(Some(message)) => {
             println!("skyglow-viewer: {message}");

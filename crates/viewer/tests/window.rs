@@ -122,7 +122,9 @@ fn screenshot(
             "500",
         ])
         .args(extra)
-        .env("XDG_RUNTIME_DIR", &runtime);
+        .env("XDG_RUNTIME_DIR", &runtime)
+        // The kernel cache in the test's own directory, never the user's.
+        .env("SKYGLOW_CACHE_DIR", dir.join("kernel-cache"));
     if let Some(scene) = scene {
         cmd.arg(scene);
     }

@@ -5,9 +5,19 @@
 
 use std::process::{Command, Output};
 
+/// The `skyglow` binary, with its kernel cache in a temporary directory of this test binary's
+/// (a test never writes into the user's cache).
+pub fn command() -> Command {
+    static CACHE: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+    let cache = CACHE.get_or_init(|| tempfile::tempdir().expect("a temporary directory"));
+    let mut command = Command::new(env!("CARGO_BIN_EXE_skyglow"));
+    command.env("SKYGLOW_CACHE_DIR", cache.path());
+    command
+}
+
 /// Run the `skyglow` binary with `args`.
 pub fn skyglow(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skyglow"))
+    command()
         .args(args)
         .output()
         .expect("the skyglow binary runs")

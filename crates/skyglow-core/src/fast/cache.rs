@@ -12,8 +12,10 @@
 //! depends on, its towns included, so that the next build of the same field (the next render of
 //! the same scene) is that last round alone, with no integrand evaluated.
 //!
-//! The directory is `$SKYGLOW_CACHE_DIR`, else `$XDG_CACHE_HOME/skyglow`, else
-//! `$HOME/.cache/skyglow`; `SKYGLOW_CACHE_DIR=off` keeps the cache in memory only.
+//! Where the disk cache lives is the front end's choice, a [`KernelCache`] it installs: the
+//! command line and the viewer take the user's cache directory ([`KernelCache::user`]), a test a
+//! temporary one. A process that installs none keeps its kernels in memory only: the library
+//! itself reads no environment variable and writes no file.
 
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
@@ -58,16 +60,88 @@ fn memory() -> &'static Mutex<Memory> {
     MEMORY.get_or_init(Default::default)
 }
 
-fn directory_override() -> &'static Mutex<Option<Option<PathBuf>>> {
-    static DIRECTORY: Mutex<Option<Option<PathBuf>>> = Mutex::new(None);
-    &DIRECTORY
+/// Where a process's disk cache is: a [`KernelCache`] a front end installed, else none.
+fn installed() -> &'static Mutex<KernelCache> {
+    static INSTALLED: Mutex<KernelCache> = Mutex::new(KernelCache { directory: None });
+    &INSTALLED
 }
 
-/// Use `directory` for the disk cache (`None`: memory only) instead of the environment's.
-pub fn set_directory(directory: Option<PathBuf>) {
-    *directory_override()
-        .lock()
-        .unwrap_or_else(|e| e.into_inner()) = Some(directory);
+/// Where the kernel cache keeps its files between runs: a directory, or none (memory only). A
+/// front end chooses one and [`install`](KernelCache::install)s it before it renders; the rings
+/// kept in memory are the process's whichever it chose.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct KernelCache {
+    directory: Option<PathBuf>,
+}
+
+impl KernelCache {
+    /// No disk cache: kernels live as long as the process.
+    pub const fn memory_only() -> Self {
+        KernelCache { directory: None }
+    }
+
+    /// A disk cache in `directory` (created when first written).
+    pub fn in_directory(directory: impl Into<PathBuf>) -> Self {
+        KernelCache {
+            directory: Some(directory.into()),
+        }
+    }
+
+    /// The user's cache, as the command line and the viewer take it: `$SKYGLOW_CACHE_DIR`
+    /// (`off`: memory only), else `$XDG_CACHE_HOME/skyglow`, else `$HOME/.cache/skyglow`, else
+    /// memory only.
+    pub fn user() -> Self {
+        let env = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
+        if let Some(dir) = env("SKYGLOW_CACHE_DIR") {
+            return KernelCache {
+                directory: (dir != "off").then(|| PathBuf::from(dir)),
+            };
+        }
+        KernelCache {
+            directory: env("XDG_CACHE_HOME")
+                .map(|d| PathBuf::from(d).join("skyglow"))
+                .or_else(|| env("HOME").map(|h| PathBuf::from(h).join(".cache").join("skyglow"))),
+        }
+    }
+
+    /// The cache this process's renders use now ([`KernelCache::memory_only`] until a front end
+    /// installs another).
+    pub fn current() -> Self {
+        installed().lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
+    /// Use this cache for every kernel this process builds or reads from now on.
+    pub fn install(self) {
+        *installed().lock().unwrap_or_else(|e| e.into_inner()) = self;
+    }
+
+    /// The disk cache's directory, if there is one.
+    pub fn directory(&self) -> Option<&Path> {
+        self.directory.as_deref()
+    }
+
+    /// The cache's files on disk: their directory, how many there are and their size in bytes.
+    pub fn disk_usage(&self) -> Option<(PathBuf, usize, u64)> {
+        let dir = self.directory.clone()?;
+        let (files, bytes) = cache_files(&dir)
+            .iter()
+            .filter_map(|p| std::fs::metadata(p).ok())
+            .fold((0, 0), |(n, b), m| (n + 1, b + m.len()));
+        Some((dir, files, bytes))
+    }
+
+    /// Remove the cache's files from disk (and forget the rings in memory); how many were removed.
+    pub fn clear_disk(&self) -> std::io::Result<usize> {
+        clear_memory();
+        let Some(dir) = &self.directory else {
+            return Ok(0);
+        };
+        let files = cache_files(dir);
+        for file in &files {
+            std::fs::remove_file(file)?;
+        }
+        Ok(files.len())
+    }
 }
 
 /// Forget the rings kept in memory (the disk cache stays).
@@ -75,45 +149,9 @@ pub fn clear_memory() {
     *memory().lock().unwrap_or_else(|e| e.into_inner()) = Memory::default();
 }
 
-/// The disk cache's directory, if there is one.
-pub fn directory() -> Option<PathBuf> {
-    if let Some(set) = directory_override()
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .clone()
-    {
-        return set;
-    }
-    let env = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
-    if let Some(dir) = env("SKYGLOW_CACHE_DIR") {
-        return (dir != "off").then(|| PathBuf::from(dir));
-    }
-    env("XDG_CACHE_HOME")
-        .map(|d| PathBuf::from(d).join("skyglow"))
-        .or_else(|| env("HOME").map(|h| PathBuf::from(h).join(".cache").join("skyglow")))
-}
-
-/// The cache's files on disk: their directory, how many there are and their size in bytes.
-pub fn disk_usage() -> Option<(PathBuf, usize, u64)> {
-    let dir = directory()?;
-    let (files, bytes) = cache_files(&dir)
-        .iter()
-        .filter_map(|p| std::fs::metadata(p).ok())
-        .fold((0, 0), |(n, b), m| (n + 1, b + m.len()));
-    Some((dir, files, bytes))
-}
-
-/// Remove the cache's files from disk (and forget the rings in memory); how many were removed.
-pub fn clear_disk() -> std::io::Result<usize> {
-    clear_memory();
-    let Some(dir) = directory() else {
-        return Ok(0);
-    };
-    let files = cache_files(&dir);
-    for file in &files {
-        std::fs::remove_file(file)?;
-    }
-    Ok(files.len())
+/// The installed disk cache's directory, if there is one.
+fn directory() -> Option<PathBuf> {
+    KernelCache::current().directory
 }
 
 /// The ring files under `dir` (only those: the directory may be shared).

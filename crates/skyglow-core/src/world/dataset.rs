@@ -1,5 +1,5 @@
-//! The world's cities shipped with the project: data/cities1000.csv.gz (GeoNames' cities of about
-//! 1,000 people and more, CC BY 4.0; data/README.md), built into the library so that a site's
+//! The world's cities shipped with the project: crates/skyglow-core/data/cities1000.csv.gz (GeoNames' cities of about
+//! 1,000 people and more, CC BY 4.0; its data/README.md), built into the library so that a site's
 //! scene needs no network and no file beside the binary.
 
 use crate::error::SceneError;
@@ -16,7 +16,7 @@ pub const ATTRIBUTION: &str = "cities: GeoNames (geonames.org), CC BY 4.0";
 /// The compressed CSV (2.3 MB), in the columns of a cities file.
 static CITIES1000_CSV_GZ: &[u8] = include_bytes!(concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../data/cities1000.csv.gz"
+    "/data/cities1000.csv.gz"
 ));
 
 /// Every city of the dataset within `radius_km` (great-circle distance on a sphere of
