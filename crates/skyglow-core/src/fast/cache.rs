@@ -107,7 +107,10 @@ impl KernelCache {
     /// The cache this process's renders use now ([`KernelCache::memory_only`] until a front end
     /// installs another).
     pub fn current() -> Self {
-        installed().lock().unwrap_or_else(|e| e.into_inner()).clone()
+        installed()
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
     }
 
     /// Use this cache for every kernel this process builds or reads from now on.
@@ -177,7 +180,19 @@ fn model_fingerprint() -> u64 {
         // The model's equations, a city's optics and its element integral (the floor, the
         // observer's leg), and the kernel's own code.
         let core = [
+            include_str!("field/band.rs"),
+            include_str!("field/build.rs"),
+            include_str!("field/check.rs"),
+            include_str!("field/convolve.rs"),
+            include_str!("field/fields.rs"),
+            include_str!("field/gpu.rs"),
+            include_str!("field/heights.rs"),
+            include_str!("field/kernel.rs"),
+            include_str!("field/kinds.rs"),
+            include_str!("field/lookup.rs"),
             include_str!("field/mod.rs"),
+            include_str!("field/probes.rs"),
+            include_str!("field/tuning.rs"),
             include_str!("tables.rs"),
             include_str!("../sky/mod.rs"),
             include_str!("../sky/prepared.rs"),
@@ -429,6 +444,22 @@ impl<'a> Reader<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A kernel depends on every file of the fields: each is in the fingerprint, so that an edit
+    /// to any of them misses the cache.
+    #[test]
+    fn the_fingerprint_covers_every_file_of_the_fields() {
+        let this = include_str!("cache.rs");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/fast/field");
+        for entry in std::fs::read_dir(dir).expect("the fields' folder") {
+            let name = entry.expect("an entry").file_name();
+            let line = format!("include_str!(\"field/{}\")", name.to_string_lossy());
+            assert!(
+                this.contains(&line),
+                "{line} is missing from the fingerprint"
+            );
+        }
+    }
 
     #[test]
     fn a_file_round_trips_and_refuses_another_key_or_a_cut() {
