@@ -1,4 +1,4 @@
-// Small numerical helpers; each has its twin of the same name in src/twin.rs.
+// Small numerical helpers; each has its twin of the same name in src/twin/common.rs.
 
 // Twin of twin::gauss_legendre_node: node (in [-1, 1]) and weight i of the n-point rule.
 fn gauss_legendre_node(n: u32, i: u32) -> vec2<f32> {

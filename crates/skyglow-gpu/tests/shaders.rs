@@ -1,5 +1,6 @@
 //! Every shader parses and validates with naga (no GPU needed), with each value of its override
-//! constants; every WGSL function has a Rust twin of the same name in `src/twin.rs` and says so.
+//! constants; every WGSL function has a Rust twin of the same name in the file of `src/twin/` named
+//! after its WGSL file, and says so.
 
 use skyglow_gpu::layout::tag;
 use skyglow_gpu::shader::{self, ShaderModuleSource};
@@ -94,9 +95,24 @@ fn wgsl_functions(text: &str) -> Vec<(usize, String)> {
         .collect()
 }
 
+/// Each WGSL library file's twin: `src/twin/<its name>.rs`.
+const TWINS: [(&str, &str); 9] = [
+    ("common.wgsl", include_str!("../src/twin/common.rs")),
+    ("geometry.wgsl", include_str!("../src/twin/geometry.rs")),
+    ("extinction.wgsl", include_str!("../src/twin/extinction.rs")),
+    ("atmosphere.wgsl", include_str!("../src/twin/atmosphere.rs")),
+    ("integrand.wgsl", include_str!("../src/twin/integrand.rs")),
+    ("methods.wgsl", include_str!("../src/twin/methods.rs")),
+    ("sky.wgsl", include_str!("../src/twin/sky.rs")),
+    ("render.wgsl", include_str!("../src/twin/render.rs")),
+    (
+        "fast_tables.wgsl",
+        include_str!("../src/twin/fast_tables.rs"),
+    ),
+];
+
 #[test]
 fn every_wgsl_function_has_a_rust_twin_of_the_same_name_and_points_to_it() {
-    let twin = include_str!("../src/twin.rs");
     let harness = include_str!("../src/harness.rs");
     let mut checked = 0;
     for (file, text) in shader::library_files() {
@@ -118,9 +134,17 @@ fn every_wgsl_function_has_a_rust_twin_of_the_same_name_and_points_to_it() {
                 assert!(harness.contains("pub fn twin_leaf("));
                 continue;
             }
+            let twin_file = format!("src/twin/{}.rs", file.trim_end_matches(".wgsl"));
+            let twin = TWINS
+                .iter()
+                .find(|(f, _)| *f == file)
+                .unwrap_or_else(|| {
+                    panic!("{file}: fn {name} needs its twin file {twin_file} in TWINS")
+                })
+                .1;
             assert!(
                 twin.contains(&format!("pub fn {name}(")),
-                "{file}: fn {name} has no twin `pub fn {name}` in src/twin.rs"
+                "{file}: fn {name} has no twin `pub fn {name}` in {twin_file}"
             );
             // The comment block above the function names its twin.
             let mut j = i;
