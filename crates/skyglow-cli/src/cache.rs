@@ -18,7 +18,8 @@ pub fn run(args: CacheArgs) -> Result<()> {
         bytes as f64 / 1e6
     );
     if args.clear {
-        let removed = cache.clear_disk()
+        let removed = cache
+            .clear_disk()
             .with_context(|| format!("clearing the kernel cache in {}", dir.display()))?;
         out.push_str(&format!("removed {removed} files\n"));
     }

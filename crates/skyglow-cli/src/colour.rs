@@ -3,6 +3,7 @@
 
 use anyhow::{Result, bail};
 use serde_json::{Value, json};
+use skyglow_core::job::{Placement, render_sky};
 use skyglow_core::plan::Views;
 use skyglow_core::products::colour::{
     BandValues, ColourImage, ColourPlan, Nodes, node_method, node_values, render_bands,
@@ -10,14 +11,14 @@ use skyglow_core::products::colour::{
 };
 use skyglow_core::render::{Progress, never_cancelled};
 use skyglow_core::{Direction, Frame, Method, RenderPlan, Scene, Sky};
-use skyglow_gpu::{Backend, Decision, Work, render_with_backend};
+use skyglow_gpu::{Backend, Work};
 
 /// A colour render and where its node skies ran.
 pub struct ColourRender {
     /// The bands and the photopic image.
     pub colour: ColourImage,
-    /// Where the node renders ran (the first one's decision).
-    pub decision: Decision,
+    /// Where the node renders ran (the first one's).
+    pub placement: Placement,
 }
 
 /// Render `frame` of `scene` in colour on `backend`: `progress` sees the rows of all node
@@ -29,9 +30,10 @@ pub fn render(
     backend: Backend,
     progress: Progress,
 ) -> Result<ColourRender> {
+    // Whether the node skies go to a GPU does not depend on their tables.
     let work = Work {
         method,
-        sky_pixels: frame.sky_pixels(),
+        tabulates: false,
     };
     if let (decision, None) = backend.resolve(Some(work))? {
         // On the CPU the node skies are rendered together (one walk for all nodes).
@@ -44,16 +46,19 @@ pub fn render(
         {
             bail!("the render produced an invalid band value ({bad}); no file written");
         }
-        return Ok(ColourRender { colour, decision });
+        return Ok(ColourRender {
+            colour,
+            placement: decision.placement(),
+        });
     }
     let skies = ColourPlan::new(scene, Nodes::default()).sky_count().max(1);
     let total = frame.height * skies;
-    let mut decision = None;
+    let mut placement = None;
     let colour = render_bands(scene, frame, method, |k, sky, method| -> Result<_> {
         let offset = |done: usize, _: usize| progress(k * frame.height + done, total);
-        let r = render_with_backend(backend, sky, frame, method, &offset)?;
-        if let Some(bad) = r
-            .rendered
+        let (rendered, placed) =
+            render_sky(&backend, sky, method, frame, &offset, &never_cancelled)?;
+        if let Some(bad) = rendered
             .image
             .luminance_cd_m2
             .iter()
@@ -61,13 +66,13 @@ pub fn render(
         {
             bail!("the render produced an invalid pixel value ({bad}); no file written");
         }
-        decision.get_or_insert(r.decision);
-        Ok(r.rendered)
+        placement.get_or_insert(placed);
+        Ok(rendered)
     })?;
-    let Some(decision) = decision else {
+    let Some(placement) = placement else {
         bail!("no sky was rendered");
     };
-    Ok(ColourRender { colour, decision })
+    Ok(ColourRender { colour, placement })
 }
 
 /// The EXR channels of a colour render beside `Y` (photopic) and `A`.

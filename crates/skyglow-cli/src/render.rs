@@ -5,12 +5,11 @@ use crate::out::say;
 use crate::scene_arg;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use skyglow_core::plan::Views;
+use skyglow_core::job::JobRender;
+use skyglow_core::render::never_cancelled;
 use skyglow_core::render::output::write_exr_with_channels;
-use skyglow_core::{Camera, Frame, RenderPlan, Sky};
-use skyglow_gpu::{UsedBackend, render_with_backend};
+use skyglow_core::{Camera, Frame, RenderJob};
 use skyglow_output::{MagnitudeRange, write_colour_png, write_false_colour_png_labelled};
-use std::sync::Arc;
 use std::time::Instant;
 
 /// The largest image side accepted, pixels.
@@ -18,7 +17,7 @@ const MAX_SIDE: usize = 16384;
 
 /// What a render produced: luminance (with its plan, as JSON), or colour.
 enum Outcome {
-    Luminance(Box<skyglow_gpu::BackendRender>, String),
+    Luminance(Box<JobRender>, String),
     Colour(crate::colour::ColourRender),
 }
 
@@ -68,8 +67,6 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let mut named = scene_arg::resolve_with_site(args.scene.as_deref(), &args.site)?;
     let method = scene_arg::method(&args.method, &mut named.scene)?;
-    // The plan for the directions this camera renders (not the whole hemisphere).
-    let views = Views::of_camera(&camera, width, height);
     let bar = ProgressBar::new(height as u64);
     bar.set_style(
         ProgressStyle::with_template(
@@ -90,34 +87,26 @@ pub fn run(args: RenderArgs) -> Result<()> {
         bar.finish_and_clear();
         Outcome::Colour(c.context("rendering on the GPU (try --backend cpu)")?)
     } else {
-        let sky = Arc::new(Sky::prepare(
-            &named.scene,
-            &RenderPlan::for_method(&named.scene, &views, &method),
-        ));
+        let job = RenderJob::new(named.scene.clone(), method.clone(), camera, width, height);
         let progress = |done: usize, _total: usize| bar.set_position(done as u64);
-        let result = render_with_backend(args.backend, &sky, &frame, &method, &progress);
+        let result = job.render(&args.backend, &progress, &never_cancelled);
         bar.finish_and_clear();
         let result = result.context("rendering on the GPU (try --backend cpu)")?;
-        Outcome::Luminance(Box::new(result), serde_json::to_string(&sky.plan)?)
+        let plan = serde_json::to_string(&result.sky.plan)?;
+        Outcome::Luminance(Box::new(result), plan)
     };
-    let (image, evaluations, decision) = match &rendered {
-        Outcome::Colour(c) => (&c.colour.image, c.colour.evaluations, &c.decision),
-        Outcome::Luminance(r, _) => (&r.rendered.image, r.rendered.evaluations, &r.decision),
+    let (image, evaluations, placement) = match &rendered {
+        Outcome::Colour(c) => (&c.colour.image, c.colour.evaluations, &c.placement),
+        Outcome::Luminance(r, _) => (&r.rendered.image, r.rendered.evaluations, &r.placement),
     };
-    let (backend, used) = (
-        decision.backend.describe(),
-        match &decision.backend {
-            UsedBackend::Cpu => "the CPU".to_string(),
-            UsedBackend::Gpu(adapter) => format!("the GPU ({})", adapter.label()),
-        },
-    );
+    let (backend, used) = (placement.device_label(), placement.device_name());
     match &rendered {
         Outcome::Colour(c) => say!(
             "backend: {} ({} node skies)",
-            decision.describe(),
+            placement.describe(),
             c.colour.skies
         ),
-        Outcome::Luminance(..) => say!("backend: {}", decision.describe()),
+        Outcome::Luminance(..) => say!("backend: {}", placement.describe()),
     }
     let seconds = start.elapsed().as_secs_f64();
     if let Some(bad) = image

@@ -8,12 +8,14 @@ use crate::out::say;
 use crate::plot::time_vs_count;
 use anyhow::Result;
 use rayon::prelude::*;
-use skyglow_core::plan::Views;
+use skyglow_core::job::render_sky;
 use skyglow_core::render::camera::Camera;
-use skyglow_core::{Direction, Method, RenderPlan, Scene, Sky};
+use skyglow_core::render::{never_cancelled, no_progress};
+use skyglow_core::{Cpu, Direction, Method, RenderJob, RenderPlan, Scene, Sky};
 use skyglow_model::methods::{FastParams, ReferenceParams};
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The fast method's tolerance for every row.
@@ -84,13 +86,22 @@ fn measure(towns: usize, region: bool, size: usize, compare: usize) -> Row {
     let fast = Method::Fast(FastParams {
         tolerance: TOLERANCE,
     });
-    let views = Views::of_camera(&camera, size, size);
+    let job = RenderJob::new(scene.clone(), fast.clone(), camera, size, size);
+    let views = job.views.clone();
     let start = Instant::now();
-    let plan = RenderPlan::for_method(&scene, &views, &fast);
+    let plan = job.plan();
     let plan_seconds = start.elapsed().as_secs_f64();
-    let sky = Sky::prepare(&scene, &plan);
+    let sky = Arc::new(Sky::prepare(&scene, &plan));
     let start = Instant::now();
-    let frame = skyglow_core::render(&sky, &camera, size, size, &fast, &|_, _| {});
+    let (frame, _) = render_sky(
+        &Cpu::because("the bench measures the CPU"),
+        &sky,
+        &fast,
+        &job.frame,
+        &no_progress,
+        &never_cancelled,
+    )
+    .expect("a CPU render that is never cancelled ends");
     let frame_seconds = start.elapsed().as_secs_f64();
     let sky_pixels = frame.image.in_sky.iter().filter(|&&s| s).count().max(1);
     let reference = Method::Reference(ReferenceParams {

@@ -8,9 +8,10 @@
 //! `SKYGLOW_CACHE_DIR=off` builds every kernel afresh (a first run); run it under
 //! `/usr/bin/time -v` for the peak memory.
 
-use skyglow_core::plan::Views;
-use skyglow_core::render::no_progress;
-use skyglow_core::{Camera, Method, RenderPlan, Scene, Sky, render};
+use skyglow_core::job::render_sky;
+use skyglow_core::render::{never_cancelled, no_progress};
+use skyglow_core::{Camera, Cpu, Method, RenderJob, Scene, Sky};
+use std::sync::Arc;
 use std::time::Instant;
 
 fn main() {
@@ -24,13 +25,22 @@ fn main() {
     let start = Instant::now();
     let scene = Scene::random_towns(towns, 1);
     let method = Method::from_name("fast").expect("the fast method");
-    let views = Views::of_camera(&Camera::AllSky, width, height);
-    let plan = RenderPlan::for_method(&scene, &views, &method);
+    let job = RenderJob::new(scene.clone(), method.clone(), Camera::AllSky, width, height);
+    let plan = job.plan();
     let planned_s = start.elapsed().as_secs_f64();
-    let sky = Sky::prepare(&scene, &plan);
+    let sky = Arc::new(Sky::prepare(&scene, &plan));
     let simulated = sky.simulated.iter().filter(|&&s| s).count();
     let frame_start = Instant::now();
-    let rendered = render(&sky, &Camera::AllSky, width, height, &method, &no_progress);
+    let cpu = Cpu::because("the example renders on the CPU");
+    let (rendered, _) = render_sky(
+        &cpu,
+        &sky,
+        &method,
+        &job.frame,
+        &no_progress,
+        &never_cancelled,
+    )
+    .expect("a CPU render that is never cancelled ends");
     let frame_s = frame_start.elapsed().as_secs_f64();
     println!(
         "{towns} towns ({simulated} simulated), {}x{} all-sky: scene and plan {planned_s:.1} s, \

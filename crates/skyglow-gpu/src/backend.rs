@@ -1,5 +1,5 @@
 //! `--backend cpu|gpu|auto`: the one backend policy of the command line, its bench and the
-//! viewer, and the render call that follows it.
+//! viewer, as the core's `RenderBackend` that a `RenderJob` renders on.
 //!
 //! * `cpu`: the core's renderer.
 //! * `gpu`: the GPU adapter, whatever it is (a software one like lavapipe too: slow, but its
@@ -10,7 +10,7 @@
 //!   path beats a software GPU on the same cores by far. And only for work that has a GPU path
 //!   ([`Backend::decide_for`]): the reference has none and stays on the CPU. `fast` goes to the
 //!   GPU at every size: its tables and fields (built on the CPU, as for a CPU render) are looked
-//!   up there (`GpuRenderer::prepare_for_pixels`). A GPU failure (a lost device) falls back to
+//!   up there. A GPU failure (a lost device) falls back to
 //!   the CPU too.
 //!
 //! Every decision carries its reason, printed in one line: `backend: cpu (auto: the GPU adapter,
@@ -18,10 +18,12 @@
 
 use crate::context::{AdapterSummary, GpuContext};
 use crate::error::GpuError;
-use crate::renderer::{Frame, GpuRenderer, GpuTiming};
-use skyglow_core::render::{Progress, Rendered, TABLE_BREAK_EVEN_PIXELS, render_frame};
-use skyglow_core::{Method, Sky};
-use std::sync::Arc;
+use crate::renderer::{GpuPrepared, GpuRenderer};
+use skyglow_core::fast::sky::FastSky;
+use skyglow_core::job::{Cpu, Device, Placement, Prepared, RenderBackend};
+use skyglow_core::render::{PreparedRenderer, RenderError, tabulates};
+use skyglow_core::{Frame, Method, Sky};
+use std::sync::{Arc, Mutex};
 
 /// Which backend a render asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -144,16 +146,24 @@ impl Backend {
 pub struct Work<'a> {
     /// The method.
     pub method: &'a Method,
-    /// Sky pixels of the frame.
-    pub sky_pixels: usize,
+    /// Whether `fast` tabulates the sky ([`skyglow_core::render::tabulates`]).
+    pub tabulates: bool,
 }
 
-impl Work<'_> {
+impl<'a> Work<'a> {
+    /// The work of rendering frames like `frame` of `sky` with `method`.
+    pub fn of(sky: &Sky, method: &'a Method, frame: &Frame) -> Self {
+        Work {
+            method,
+            tabulates: tabulates(sky, frame.sky_pixels()),
+        }
+    }
+
     /// How the GPU renders this work, for the reason line: `fast` from its tables (when the CPU
     /// would tabulate it too) or with its direct rule.
     pub fn how_on_the_gpu(self) -> &'static str {
         match self.method {
-            Method::Fast(_) if self.sky_pixels >= TABLE_BREAK_EVEN_PIXELS => {
+            Method::Fast(_) if self.tabulates => {
                 "; fast looks its tables up on the GPU, as the CPU would"
             }
             _ => "",
@@ -218,60 +228,88 @@ impl Decision {
     }
 }
 
-/// A render and where it ran.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BackendRender {
-    /// The image and the evaluations.
-    pub rendered: Rendered,
-    /// Where it ran, and why there.
-    pub decision: Decision,
-    /// The GPU's timing, when it ran on the GPU.
-    pub timing: Option<GpuTiming>,
+impl Decision {
+    /// The core's [`Placement`] of this decision.
+    pub fn placement(&self) -> Placement {
+        Placement {
+            device: match &self.backend {
+                UsedBackend::Cpu => Device::Cpu,
+                UsedBackend::Gpu(a) => Device::Gpu(a.label()),
+            },
+            reason: self.reason.clone(),
+        }
+    }
 }
 
-/// Render `frame` of `sky` with `method` where [`Backend::decide`] says: the GPU's renderer, or
-/// the core's CPU renderer ([`skyglow_core::render::render_frame`]). `progress` is called with
-/// (rows done, rows) on either backend.
-pub fn render_with_backend(
-    backend: Backend,
-    sky: &Arc<Sky>,
-    frame: &Frame,
-    method: &Method,
-    progress: Progress,
-) -> Result<BackendRender, GpuError> {
-    let cpu = |reason: String| BackendRender {
-        rendered: render_frame(sky.clone(), method, frame, progress),
-        decision: Decision::cpu(reason),
-        timing: None,
-    };
-    let work = Work {
-        method,
-        sky_pixels: frame.sky_pixels(),
-    };
-    let (decision, ctx) = backend.resolve(Some(work))?;
-    let Some(ctx) = ctx else {
-        return Ok(cpu(decision.reason));
-    };
-    let gpu = || -> Result<(Rendered, GpuTiming), GpuError> {
-        let mut renderer = GpuRenderer::new(ctx)?;
-        // As the CPU's render_frame: the tables' evaluations are the render's.
-        let setup = renderer.prepare_for_pixels(sky, method, work.sky_pixels)?;
-        let (mut rendered, timing) = renderer.render_to_end(frame, progress)?;
-        rendered.evaluations += setup;
-        Ok((rendered, timing))
-    };
-    match gpu() {
-        Ok((rendered, timing)) => Ok(BackendRender {
-            rendered,
-            decision,
-            timing: Some(timing),
-        }),
-        Err(e) if backend == Backend::Auto => Ok(cpu(format!(
-            "auto: the GPU ({}) could not render this: {e}",
-            ctx.summary().label()
-        ))),
-        Err(e) => Err(e),
+fn failed(e: GpuError) -> RenderError {
+    RenderError::Failed(e.to_string())
+}
+
+/// The policy as the core's render backend: [`RenderJob::render`](skyglow_core::job::RenderJob)
+/// follows it. `fast` looks up on the GPU the tables and fields the CPU builds where the CPU
+/// would tabulate too ([`skyglow_core::render::tabulates`]); `auto` falls back to the CPU when
+/// the GPU cannot prepare or render.
+impl RenderBackend for Backend {
+    fn place(&self, sky: &Sky, method: &Method, frame: &Frame) -> Result<Placement, RenderError> {
+        let (decision, _) = self
+            .resolve(Some(Work::of(sky, method, frame)))
+            .map_err(failed)?;
+        Ok(decision.placement())
     }
+
+    fn prepare(
+        &self,
+        sky: &Arc<Sky>,
+        method: &Method,
+        frame: &Frame,
+    ) -> Result<Prepared, RenderError> {
+        let work = Work::of(sky, method, frame);
+        let (decision, ctx) = self.resolve(Some(work)).map_err(failed)?;
+        let Some(ctx) = ctx else {
+            return Cpu::because(decision.reason).prepare(sky, method, frame);
+        };
+        let on_gpu = || -> Result<Box<dyn PreparedRenderer>, GpuError> {
+            let renderer = Arc::new(Mutex::new(GpuRenderer::new(ctx)?));
+            Ok(match method {
+                Method::Fast(params) if work.tabulates => {
+                    let fast = Arc::new(FastSky::build(sky, params));
+                    Box::new(GpuPrepared::with_tables(&renderer, sky.clone(), fast)?)
+                }
+                _ => Box::new(GpuPrepared::new(&renderer, sky.clone(), method)?),
+            })
+        };
+        match on_gpu() {
+            Ok(renderer) => Ok(Prepared {
+                renderer,
+                placement: decision.placement(),
+            }),
+            Err(e) if *self == Backend::Auto => {
+                Cpu::because(could_not(ctx, &e.to_string())).prepare(sky, method, frame)
+            }
+            Err(e) => Err(failed(e)),
+        }
+    }
+
+    fn recover(
+        &self,
+        error: &RenderError,
+        sky: &Arc<Sky>,
+        method: &Method,
+        frame: &Frame,
+    ) -> Option<Prepared> {
+        let ctx = GpuContext::global().ok()?;
+        (*self == Backend::Auto)
+            .then(|| Cpu::because(could_not(ctx, &error.to_string())).prepare(sky, method, frame))
+            .and_then(Result::ok)
+    }
+}
+
+/// Why `auto` fell back to the CPU from the GPU of `ctx`.
+fn could_not(ctx: &GpuContext, error: &str) -> String {
+    format!(
+        "auto: the GPU ({}) could not render this: {error}",
+        ctx.summary().label()
+    )
 }
 
 #[cfg(test)]
@@ -344,10 +382,9 @@ mod tests {
         let hardware = adapter("Vulkan", "DiscreteGpu");
         let [fast, paper, reference] =
             ["fast", "paper", "reference"].map(|m| Method::from_name(m).expect("a method"));
-        let work = |method, sky_pixels| Some(Work { method, sky_pixels });
-        let big = 512 * 512;
+        let work = |method, tabulates| Some(Work { method, tabulates });
         // fast goes to the GPU with its tables.
-        let d = Backend::Auto.decide_for(Ok(&hardware), work(&fast, big));
+        let d = Backend::Auto.decide_for(Ok(&hardware), work(&fast, true));
         assert!(on_gpu(&d), "{d:?}");
         let reason = d.map(|d| d.reason).unwrap_or_default();
         assert!(
@@ -355,17 +392,17 @@ mod tests {
             "{reason}"
         );
         let d = Backend::Auto
-            .decide_for(Ok(&hardware), work(&reference, 16))
+            .decide_for(Ok(&hardware), work(&reference, false))
             .expect("decides");
         assert_eq!(d.backend, UsedBackend::Cpu, "{}", d.describe());
         // Below the tables' break-even the CPU integrates fast directly, and so does the GPU.
-        for (method, pixels) in [(&fast, 100), (&paper, big)] {
-            let d = Backend::Auto.decide_for(Ok(&hardware), work(method, pixels));
-            assert!(on_gpu(&d), "{} on {pixels}: {d:?}", method.name());
+        for (method, tabulated) in [(&fast, false), (&paper, true)] {
+            let d = Backend::Auto.decide_for(Ok(&hardware), work(method, tabulated));
+            assert!(on_gpu(&d), "{} (tables: {tabulated}): {d:?}", method.name());
         }
         // `--backend gpu` is obeyed.
         assert!(on_gpu(
-            &Backend::Gpu.decide_for(Ok(&hardware), work(&fast, big))
+            &Backend::Gpu.decide_for(Ok(&hardware), work(&fast, true))
         ));
     }
 

@@ -16,8 +16,8 @@
 //!   renderer, is the GPU's `skyglow_core::render::PreparedRenderer`, the render API every front
 //!   end calls.
 //! * [`Backend`]: the `--backend cpu|gpu|auto` policy ([`Backend::decide`]: `auto` takes only a
-//!   hardware adapter, nothing runs on OpenGL), and [`render_with_backend`], a render that follows
-//!   it.
+//!   hardware adapter, nothing runs on OpenGL), the core's `RenderBackend` that a
+//!   `skyglow_core::RenderJob` renders on.
 //! * [`layout`]: every struct shared with the shaders; [`tables`]: the fast method's tables as
 //!   one buffer of words; [`shader`]: the WGSL sources;
 //!   [`harness`]: evaluating single shader functions over tables of inputs, for tests.
@@ -46,9 +46,7 @@ pub mod shader;
 pub mod tables;
 pub mod twin;
 
-pub use backend::{
-    BACKEND_NAMES, Backend, BackendRender, Decision, UsedBackend, Work, render_with_backend,
-};
+pub use backend::{BACKEND_NAMES, Backend, Decision, UsedBackend, Work};
 pub use context::{AdapterSummary, GpuContext};
 pub use error::GpuError;
 pub use renderer::{Frame, GpuPrepared, GpuRenderer, GpuTiming, RendererOptions, TimingSource};

@@ -5,87 +5,64 @@
 mod common;
 
 use common::{gpu, skipped};
-use skyglow_core::{Camera, Method, Scene, Sky};
+use skyglow_core::job::Device;
+use skyglow_core::render::{RenderError, never_cancelled, no_progress, render_frame};
+use skyglow_core::{Camera, Method, RenderJob, Scene, Sky};
 use skyglow_gpu::layout::UnsupportedMethod;
 use skyglow_gpu::{
-    Backend, Frame, GpuContext, GpuError, GpuRenderer, RendererOptions, TimingSource, UsedBackend,
-    render_with_backend,
+    Backend, Frame, GpuContext, GpuError, GpuRenderer, RendererOptions, TimingSource,
 };
-use std::sync::Arc;
 
 #[test]
 fn the_reference_method_is_a_typed_error_on_the_gpu_and_runs_on_the_cpu_under_auto() {
-    let sky = Arc::new(Sky::prepare(
-        &Scene::default(),
-        &skyglow_core::RenderPlan::for_scene(&Scene::default()),
-    ));
     let reference = Method::from_name("reference").expect("reference");
-    let auto = render_with_backend(
-        Backend::Auto,
-        &sky,
-        &Frame::whole(Camera::AllSky, 8, 8),
-        &reference,
-        &|_, _| {},
-    )
-    .expect("auto falls back");
-    assert_eq!(auto.decision.backend, UsedBackend::Cpu);
+    let job = RenderJob::new(Scene::default(), reference.clone(), Camera::AllSky, 8, 8);
+    let auto = job
+        .render(&Backend::Auto, &no_progress, &never_cancelled)
+        .expect("auto falls back");
+    assert_eq!(auto.placement.device, Device::Cpu);
     assert!(
-        auto.decision.reason.starts_with("auto: "),
+        auto.placement.reason.starts_with("auto: "),
         "{}",
-        auto.decision.describe()
+        auto.placement.describe()
     );
     let Some(ctx) = gpu() else { return };
     let mut r = GpuRenderer::new(ctx).expect("a renderer");
     let e = r
-        .render_timed(&sky, &Camera::AllSky, 8, 8, &reference)
+        .render_timed(&auto.sky, &Camera::AllSky, 8, 8, &reference)
         .expect_err("no GPU reference");
     assert_eq!(e, GpuError::UnsupportedMethod(UnsupportedMethod::Reference));
-    let e = render_with_backend(
-        Backend::Gpu,
-        &sky,
-        &Frame::whole(Camera::AllSky, 8, 8),
-        &reference,
-        &|_, _| {},
-    )
-    .expect_err("no GPU reference");
-    assert!(matches!(e, GpuError::UnsupportedMethod(_)));
+    let e = job
+        .render(&Backend::Gpu, &no_progress, &never_cancelled)
+        .err()
+        .expect("no GPU reference");
+    let unsupported = GpuError::UnsupportedMethod(UnsupportedMethod::Reference).to_string();
+    assert_eq!(e, RenderError::Failed(unsupported));
 }
 
 #[test]
-fn the_backend_call_gives_the_same_image_on_both_backends() {
-    let sky = Arc::new(Sky::prepare(
-        &Scene::default(),
-        &skyglow_core::RenderPlan::for_scene(&Scene::default()),
-    ));
+fn the_render_job_gives_the_same_image_on_both_backends() {
     let uniform = Method::from_name("uniform").expect("uniform");
-    let cpu = render_with_backend(
-        Backend::Cpu,
-        &sky,
-        &Frame::whole(Camera::AllSky, 12, 12),
-        &uniform,
-        &|_, _| {},
-    )
-    .expect("cpu");
-    assert_eq!(cpu.decision.backend, UsedBackend::Cpu);
+    let job = RenderJob::new(Scene::default(), uniform.clone(), Camera::AllSky, 12, 12);
+    let cpu = job
+        .render(&Backend::Cpu, &no_progress, &never_cancelled)
+        .expect("cpu");
+    assert_eq!(cpu.placement.device, Device::Cpu);
     assert_eq!(
         cpu.rendered,
-        skyglow_core::render(&sky, &Camera::AllSky, 12, 12, &uniform, &|_, _| {})
+        render_frame(cpu.sky.clone(), &uniform, &job.frame, &no_progress)
     );
-    let Some(_) = gpu() else { return };
+    let Some(ctx) = gpu() else { return };
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let on_gpu = render_with_backend(
-        Backend::Gpu,
-        &sky,
-        &Frame::whole(Camera::AllSky, 12, 12),
-        &uniform,
-        &|d, n| {
-            assert!(d <= n);
-            done.store(d, std::sync::atomic::Ordering::Relaxed);
-        },
-    )
-    .expect("gpu");
+    let progress = |d: usize, n: usize| {
+        assert!(d <= n);
+        done.store(d, std::sync::atomic::Ordering::Relaxed);
+    };
+    let on_gpu = job
+        .render(&Backend::Gpu, &progress, &never_cancelled)
+        .expect("gpu");
     assert_eq!(done.into_inner(), 12, "progress reaches the last row");
-    assert!(matches!(on_gpu.decision.backend, UsedBackend::Gpu(_)));
+    assert!(matches!(on_gpu.placement.device, Device::Gpu(_)));
     assert_eq!(on_gpu.rendered.image.in_sky, cpu.rendered.image.in_sky);
     let stats = skyglow_core::render::compare::compare_images(
         &on_gpu.rendered.image,
@@ -93,7 +70,10 @@ fn the_backend_call_gives_the_same_image_on_both_backends() {
         1e-6,
     );
     assert!(stats.max < 1e-3, "{}", stats.describe());
-    let timing = on_gpu.timing.expect("a GPU render is timed");
+    let (_, timing) = GpuRenderer::new(ctx)
+        .expect("a renderer")
+        .render_timed(&cpu.sky, &Camera::AllSky, 12, 12, &uniform)
+        .expect("a timed GPU render");
     assert!(timing.gpu_seconds > 0.0);
     if timing.adapter.timestamp_queries {
         assert_eq!(timing.source, TimingSource::GpuTimestamps);

@@ -2,9 +2,8 @@
 //!
 //!     cargo run --release -p skyglow-output --example render_from_code -- /tmp/sky
 
-use skyglow_core::render::no_progress;
 use skyglow_core::render::output::write_exr;
-use skyglow_core::{Camera, City, Direction, Method, Scene, Sky, render};
+use skyglow_core::{Camera, City, Direction, Method, RenderJob, Scene, Sky};
 use skyglow_output::{MagnitudeRange, write_false_colour_png};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -28,7 +27,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         towards_city.luminance_cd_m2
     );
 
-    let rendered = render(&sky, &Camera::AllSky, 256, 256, &method, &no_progress);
+    let rendered = RenderJob::new(scene, method.clone(), Camera::AllSky, 256, 256)
+        .render_on_cpu()
+        .rendered;
     let exr = format!("{stem}.exr");
     let png = format!("{stem}.png");
     write_exr(

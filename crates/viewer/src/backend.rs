@@ -292,7 +292,12 @@ mod tests {
         let sky = sky();
         let method = Method::from_name("uniform").expect("a method");
         let camera = Camera::AllSky;
-        let expected = skyglow_core::render(&sky, &camera, 24, 20, &method, &|_, _| {});
+        let expected = skyglow_core::render::render_frame(
+            sky.clone(),
+            &method,
+            &skyglow_core::Frame::whole(camera, 24, 20),
+            &skyglow_core::render::no_progress,
+        );
         let prepared = CpuBackend::default()
             .prepare(&sky, &method)
             .expect("prepared");
@@ -313,7 +318,12 @@ mod tests {
         let method = Method::Fast(FastParams { tolerance: 0.1 });
         let camera = Camera::AllSky;
         let frame = Frame::whole(camera, 20, 20);
-        let expected = skyglow_core::render(&sky, &camera, 20, 20, &method, &|_, _| {});
+        let expected = skyglow_core::render::render_frame(
+            sky.clone(),
+            &method,
+            &skyglow_core::Frame::whole(camera, 20, 20),
+            &skyglow_core::render::no_progress,
+        );
         let build = CpuBackend::default()
             .slow_preparation(&sky, &method)
             .expect("the fast method has tables");

@@ -14,11 +14,12 @@
 //! own tables replace the preview when they are built.
 
 use crate::backend::{Backend, Preparation};
-use skyglow_core::Frame;
+use skyglow_core::plan::Views;
 use skyglow_core::products::colour::{
     BandValues, ColourImage, ColourPlan, Nodes, render_bands, render_bands_cpu,
 };
 use skyglow_core::render::{PreparedRenderer, RenderError, no_progress};
+use skyglow_core::{Frame, RenderJob};
 use skyglow_core::{Image, Method, RenderPlan, Scene, Sky};
 use skyglow_model::methods::ReferenceParams;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -40,6 +41,19 @@ pub struct RenderRequest {
     pub frame: Frame,
     /// Also render the sky in colour (the display's colour mode).
     pub colour: bool,
+}
+
+impl RenderRequest {
+    /// The render job of the request's sky, planned for the whole sky: the camera moves and
+    /// zooms without planning again.
+    pub fn job(&self) -> RenderJob {
+        RenderJob {
+            scene: self.scene.clone(),
+            method: self.method.clone(),
+            frame: self.frame,
+            views: Views::hemisphere(),
+        }
+    }
 }
 
 /// A sky was prepared (quickly, or slowly in the background) for a scene revision and method.
@@ -599,10 +613,7 @@ impl Worker {
         if self.prepare_edit(request, started) {
             return Ok(());
         }
-        let sky = Arc::new(Sky::prepare(
-            &request.scene,
-            &skyglow_core::RenderPlan::for_scene(&request.scene),
-        ));
+        let sky = request.job().sky();
         let prepared: Arc<dyn PreparedRenderer> =
             Arc::from(self.backend.prepare(&sky, &request.method)?);
         let slow = self.backend.slow_preparation(&sky, &request.method);
@@ -680,10 +691,7 @@ impl Worker {
             return;
         }
         let started = Instant::now();
-        let sky = Arc::new(Sky::prepare(
-            &request.scene,
-            &skyglow_core::RenderPlan::for_scene(&request.scene),
-        ));
+        let sky = request.job().sky();
         current.slow_start = self.backend.slow_preparation(&sky, &request.method);
         current.slow_pending = current.slow_start.is_some();
         let report = PreparedReport {

@@ -9,7 +9,7 @@ pub mod output;
 
 use crate::fast::edit::EditedSky;
 use crate::fast::sky::FastSky;
-use crate::render::camera::{Camera, Frame};
+use crate::render::camera::Frame;
 use crate::scene::Scene;
 use crate::sky::{Direction, Sky};
 use rayon::prelude::*;
@@ -46,7 +46,7 @@ pub struct Rendered {
     /// The image.
     pub image: Image,
     /// Integrand evaluations used: by [`PreparedRenderer::render`] those of the frame alone (the
-    /// set-up is [`PreparedRenderer::setup_evaluations`]); by [`render`] and [`render_frame`]
+    /// set-up is [`PreparedRenderer::setup_evaluations`]); by [`render_frame`] and a render job's
     /// table building included.
     pub evaluations: u64,
 }
@@ -348,18 +348,4 @@ pub fn render_frame(sky: Arc<Sky>, method: &Method, frame: &Frame, progress: Pro
     };
     rendered.evaluations += renderer.setup_evaluations();
     rendered
-}
-
-/// Render `sky` through `camera` at width × height with `method`: [`render_frame`] of the whole
-/// image.
-pub fn render(
-    sky: &Sky,
-    camera: &Camera,
-    width: usize,
-    height: usize,
-    method: &Method,
-    progress: Progress,
-) -> Rendered {
-    let frame = Frame::whole(*camera, width, height);
-    render_frame(Arc::new(sky.clone()), method, &frame, progress)
 }
