@@ -1,7 +1,5 @@
 //! The GPU crate's errors: one enum, every variant documented, none of them a panic.
 
-use crate::layout::UnsupportedMethod;
-
 /// Why the GPU could not do what was asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GpuError {
@@ -111,4 +109,15 @@ pub enum GpuError {
     /// Reading results back failed.
     #[error("reading results back from the GPU failed: {0}")]
     Readback(String),
+}
+
+/// Why a method cannot run on the GPU.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum UnsupportedMethod {
+    /// The reference method is adaptive with a heap of panels: it stays on the CPU.
+    #[error("the `reference` method runs on the CPU only (use --backend cpu or auto)")]
+    Reference,
+    /// A setting is outside what the shaders were built for.
+    #[error("{0}")]
+    Setting(String),
 }

@@ -9,6 +9,7 @@ use crate::layout::{GpuCamera, GpuCity, GpuMethod, LeafParams};
 use crate::plumbing::{
     BufferKind, build_pipeline, gauss_legendre_buffer, layout_entry, read_mapped, workgroups,
 };
+pub use crate::shader::Leaf;
 use crate::shader::{LEAF_FUNCTION_OVERRIDE, METHOD_KIND_OVERRIDE, leaf_module};
 use crate::twin::*;
 use bytemuck::Zeroable;
@@ -18,89 +19,6 @@ use wgpu::util::DeviceExt;
 pub type LeafInput = [f32; 8];
 /// One result: four vec4.
 pub type LeafOutput = [f32; 16];
-
-/// Which function the harness evaluates. In inputs, `city` is `b.w` (an index into the cities).
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Leaf {
-    /// x = a.x → sinh_f32, cosh_f32, asinh_f32, wrap_angle, rem_euclid_tau, one_minus_exp_ratio,
-    /// rayleigh_phase (as cos ω = x).
-    Scalars = 0,
-    /// (k, h0, L, μ) = a → flat_column_km.
-    FlatColumn = 1,
-    /// (k, R, h0, L) = a, (μ, nodes, max_efolds) = b → curved_column_km (the GPU uses its
-    /// COLUMN_NODES, the core's reference rule).
-    CurvedColumn = 2,
-    /// (ω rad, phase tag, ω deg) = a → aerosol_phase_value, _sup_beyond, _value_deg.
-    Phase = 3,
-    /// (ψ, cos ψ) = a, city → emission_intensity_cd, emission_max_intensity_cd.
-    Emission = 4,
-    /// (z, β, D, A) = a, (earth tag, R, u) = b → the SightLine fields, sight_line_at(u),
-    /// sight_line_height_km(u), sight_line_distance_at_scattering_angle(cot ω = R).
-    SightLine = 5,
-    /// (z, β, D, A) = a, (u, U) = b, city → line_integrand_value(u), _tail_bound(U), end_km,
-    /// end_bounded; both legs' columns at u; optical depth, DS, scattering, intensity at u.
-    Integrand = 6,
-    /// (z, β, D, A) = a, city → count and up to 7 breakpoints.
-    Breakpoints = 7,
-    /// (z, β, D, A) = a, (u) = b, city → method_line_integral (value, evaluations),
-    /// paper_range_end, fast_to_w(u); incomplete.
-    LineIntegral = 8,
-    /// (z, β, t) = a, city (a disk) → disk_integrate_fixed (value, evaluations, incomplete),
-    /// disk_outer, disk_chord(t).
-    Disk = 9,
-    /// (x, y, width, height) = a → camera_direction (in_sky, zenith, azimuth).
-    Camera = 10,
-    /// (z, azimuth) = a, city → prepared_city_integral (value, evaluations, incomplete).
-    City = 11,
-    /// (x, y, width, height) = a, all cities → render_pixel (luminance, evaluations, in_sky,
-    /// incomplete).
-    Pixel = 12,
-    /// (z, β, D, A) = a, (ratio) = b, city → the walk of line_integrand_ladder / ladder_next up
-    /// to fast_first_far: the number of points, first_far, the points after the start (up to
-    /// ten), the last three and the sum of all.
-    Ladder = 13,
-}
-
-impl Leaf {
-    /// Every leaf.
-    pub const ALL: [Leaf; 14] = [
-        Leaf::Scalars,
-        Leaf::FlatColumn,
-        Leaf::CurvedColumn,
-        Leaf::Phase,
-        Leaf::Emission,
-        Leaf::SightLine,
-        Leaf::Integrand,
-        Leaf::Breakpoints,
-        Leaf::LineIntegral,
-        Leaf::Disk,
-        Leaf::Camera,
-        Leaf::City,
-        Leaf::Pixel,
-        Leaf::Ladder,
-    ];
-
-    /// The WGSL constant naming this leaf's tag.
-    pub fn wgsl_name(self) -> &'static str {
-        match self {
-            Leaf::Scalars => "LEAF_SCALARS",
-            Leaf::FlatColumn => "LEAF_FLAT_COLUMN",
-            Leaf::CurvedColumn => "LEAF_CURVED_COLUMN",
-            Leaf::Phase => "LEAF_PHASE",
-            Leaf::Emission => "LEAF_EMISSION",
-            Leaf::SightLine => "LEAF_SIGHT_LINE",
-            Leaf::Integrand => "LEAF_INTEGRAND",
-            Leaf::Breakpoints => "LEAF_BREAKPOINTS",
-            Leaf::LineIntegral => "LEAF_LINE_INTEGRAL",
-            Leaf::Disk => "LEAF_DISK",
-            Leaf::Camera => "LEAF_CAMERA",
-            Leaf::City => "LEAF_CITY",
-            Leaf::Pixel => "LEAF_PIXEL",
-            Leaf::Ladder => "LEAF_LADDER",
-        }
-    }
-}
 
 fn b(v: bool) -> f32 {
     if v { 1.0 } else { 0.0 }

@@ -133,11 +133,7 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         ("PI", "f32", f(std::f64::consts::PI)),
         ("TAU", "f32", f(std::f64::consts::TAU)),
         ("FRAC_PI_2", "f32", f(std::f64::consts::FRAC_PI_2)),
-        (
-            "HORIZON_ZENITH",
-            "f32",
-            wgsl_f32(crate::twin::HORIZON_ZENITH),
-        ),
+        ("HORIZON_ZENITH", "f32", wgsl_f32(consts::HORIZON_ZENITH)),
         ("DEGREES_PER_RADIAN", "f32", f(180.0 / std::f64::consts::PI)),
         (
             "MIN_MISS_DISTANCE_KM",
@@ -169,7 +165,7 @@ pub fn shader_constants() -> Vec<(&'static str, &'static str, String)> {
         ("KINK1_COT_1991", "f32", f(k91[0])),
         ("KINK2_COT_1991", "f32", f(k91[1])),
     ];
-    constants.extend(crate::tables::word_constants());
+    constants.extend(word_constants());
     constants
 }
 
@@ -192,6 +188,11 @@ pub fn shader_overrides() -> Vec<(&'static str, &'static str, String)> {
 
 /// The constants in the twin: the same values the WGSL gets (see [`shader_constants`]).
 pub mod consts {
+    /// The largest f32 zenith angle below π/2 (f32's π/2 is above it, and its cosine negative): a
+    /// pixel on the horizon looks along it, so that cos z ≥ 0 as in the core, and its line of sight
+    /// is horizontal (see `twin::geometry::sight_line_new`).
+    pub const HORIZON_ZENITH: f32 = 1.570_796_2;
+
     /// π as f32.
     pub const PI: f32 = std::f32::consts::PI;
     /// 2π as f32.
@@ -421,16 +422,7 @@ pub struct GpuMethod {
     pub pad2: u32,
 }
 
-/// Why a method cannot run on the GPU.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum UnsupportedMethod {
-    /// The reference method is adaptive with a heap of panels: it stays on the CPU.
-    #[error("the `reference` method runs on the CPU only (use --backend cpu or auto)")]
-    Reference,
-    /// A setting is outside what the shaders were built for.
-    #[error("{0}")]
-    Setting(String),
-}
+pub use crate::error::UnsupportedMethod;
 
 impl GpuMethod {
     fn base(kind: u32, disk: DiskRule) -> GpuMethod {
@@ -639,7 +631,7 @@ pub struct GpuPixel {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct LeafParams {
-    /// Which leaf function, a [`crate::harness::Leaf`] tag.
+    /// Which leaf function, a [`crate::shader::Leaf`] tag.
     pub function: u32,
     /// Number of cases.
     pub count: u32,
@@ -664,4 +656,220 @@ pub fn gauss_legendre_table() -> Vec<[f32; 2]> {
         }
     }
     table
+}
+
+// The words of the fast method's tables buffer (`crate::tables` writes it).
+
+/// A directory entry of a city slot without a table: the city is evaluated directly.
+pub const NO_TABLE: u32 = u32::MAX;
+
+/// The words of a city table's header (core: `tables::CityTable`'s members).
+pub mod table_word {
+    /// The city's azimuth, rad.
+    pub const AZIMUTH: u32 = 0;
+    /// Columns of nodes, ghosts included.
+    pub const COLUMNS: u32 = 1;
+    /// Rows of nodes, ghosts included.
+    pub const ROWS: u32 = 2;
+    /// Warped step along β.
+    pub const STEP_BETA: u32 = 3;
+    /// Warped step along the elevation.
+    pub const STEP_ELEVATION: u32 = 4;
+    /// The β warp's fine and coarse angles, rad.
+    pub const WARP_FINE: u32 = 5;
+    /// See [`WARP_FINE`].
+    pub const WARP_COARSE: u32 = 6;
+    /// The elevation warp's fine and coarse angles, rad.
+    pub const ELEVATION_WARP_FINE: u32 = 7;
+    /// See [`ELEVATION_WARP_FINE`].
+    pub const ELEVATION_WARP_COARSE: u32 = 8;
+    /// tan χ of the horizon edge; −1 when there is none.
+    pub const EDGE_TAN_CHI: u32 = 9;
+    /// Elevation above the edge of the first row of nodes, rad.
+    pub const FIRST_ELEVATION: u32 = 10;
+    /// The low band's top elevation above the edge (−1: no low band) and its largest |β|, rad.
+    pub const LOW_TOP: u32 = 11;
+    /// See [`LOW_TOP`].
+    pub const LOW_BETA: u32 = 12;
+    /// The floor under ln b, cd km⁻².
+    pub const FLOOR: u32 = 13;
+    /// The open-sky peak, cd km⁻².
+    pub const OPEN_PEAK: u32 = 14;
+    /// The city's direction, three words.
+    pub const DIRECTION: u32 = 15;
+    /// cos of the direct zone's radius (> 1: none).
+    pub const COS_DIRECT: u32 = 18;
+    /// 1 when the table is bypassed (every lookup direct).
+    pub const BYPASS: u32 = 19;
+    /// The absolute error bound of a lookup in the faint band, cd km⁻².
+    pub const FAINT_BOUND: u32 = 20;
+    /// Word offset of the values.
+    pub const VALUES: u32 = 21;
+    /// Words of a header.
+    pub const LEN: u32 = 22;
+}
+
+/// The words of a field's header (core: `aggregate::TownField` and its kernel).
+pub mod field_word {
+    /// Rows of the field, ghosts included.
+    pub const ROWS: u32 = 0;
+    /// The floor under ln S, cd km⁻².
+    pub const FLOOR: u32 = 1;
+    /// In the band, a town's error bound as a multiple of its kernel spread...
+    pub const BAND_SPREAD_FACTOR: u32 = 2;
+    /// Word offset of the row table: (samples offset, samples) per row.
+    pub const ROW_TABLE: u32 = 3;
+    /// ln d of ring 0.
+    pub const LN_DISTANCE0: u32 = 4;
+    /// Step of the rings in ln d.
+    pub const RING_STEP: u32 = 5;
+    /// Rings of the kernel.
+    pub const RING_COUNT: u32 = 6;
+    /// Columns (β from 0 to π) of the kernel.
+    pub const KERNEL_COLUMNS: u32 = 7;
+    /// Warped steps of the kernel's rows and columns.
+    pub const STEP_ELEVATION: u32 = 8;
+    /// See [`STEP_ELEVATION`].
+    pub const STEP_AZIMUTH: u32 = 9;
+    /// The kernel's elevation warp, fine and coarse, rad.
+    pub const ELEVATION_WARP_FINE: u32 = 10;
+    /// See [`ELEVATION_WARP_FINE`].
+    pub const ELEVATION_WARP_COARSE: u32 = 11;
+    /// The kernel's azimuth warp, fine and coarse, rad.
+    pub const AZIMUTH_WARP_FINE: u32 = 12;
+    /// See [`AZIMUTH_WARP_FINE`].
+    pub const AZIMUTH_WARP_COARSE: u32 = 13;
+    /// Word offset of the ring table: [`RING_WORDS`] per ring.
+    pub const RING_TABLE: u32 = 14;
+    /// The slot of the field's unit city (its template) in the cities buffer.
+    pub const TEMPLATE: u32 = 15;
+    /// The sky below which the band's towns are held to an absolute error, cd km⁻².
+    pub const BAND_FLOOR: u32 = 16;
+    /// ... plus this fraction of its light (see [`BAND_SPREAD_FACTOR`]).
+    pub const BAND_NOISE: u32 = 17;
+    /// The bounds left unevaluated in a band pixel are at most this fraction of its sky.
+    pub const BAND_SHARE: u32 = 18;
+    /// 1 when its horizon band comes from its rows (core: `BandRule::Rows`; its towns are then
+    /// not among the members), 0 when from each town.
+    pub const BAND_BY_ROWS: u32 = 19;
+    /// Rows of the kernel, ghosts included.
+    pub const KERNEL_ROWS: u32 = 20;
+    /// Field rows to a kernel row: field row j is at the kernel's fractional row
+    /// 1 + (j − 1) / ROW_FACTOR.
+    pub const ROW_FACTOR: u32 = 21;
+    /// Words of a header.
+    pub const LEN: u32 = 22;
+    /// Words of a ring in the ring table: distance (km), floor, values offset, edges offset (a
+    /// word a column: where its rows start above the horizon, rad).
+    pub const RING_WORDS: u32 = 4;
+}
+
+/// Bisections of the horizon band's threshold (the error bound above which a field's towns are
+/// evaluated directly): the threshold to 2⁻²⁴ of the largest bound, an f32's precision.
+pub const BAND_BISECTIONS: u32 = 24;
+
+/// Words of a member: output scale, azimuth (rad), distance (km), field index.
+pub const MEMBER_WORDS: u32 = 4;
+
+/// The item status a fast item leaves in its `pad0` (core: the three cases of
+/// `FastSky::luminance`): from the table, from the table in its faint band, evaluated directly,
+/// marked for the direct rule by the faint pass.
+pub mod item_status {
+    /// From the table.
+    pub const TABLE: u32 = 0;
+    /// From the table, in its faint band.
+    pub const FAINT: u32 = 1;
+    /// By the direct rule.
+    pub const DIRECT: u32 = 2;
+    /// Marked by the faint pass: the redo pass evaluates it directly.
+    pub const REDO: u32 = 3;
+}
+
+/// The constants of this module for the WGSL prelude.
+pub fn word_constants() -> Vec<(&'static str, &'static str, String)> {
+    let u = |v: u32| format!("{v}u");
+    use field_word as fw;
+    use table_word as tw;
+    vec![
+        ("NO_TABLE", "u32", u(NO_TABLE)),
+        ("TABLE_AZIMUTH", "u32", u(tw::AZIMUTH)),
+        ("TABLE_COLUMNS", "u32", u(tw::COLUMNS)),
+        ("TABLE_ROWS", "u32", u(tw::ROWS)),
+        ("TABLE_STEP_BETA", "u32", u(tw::STEP_BETA)),
+        ("TABLE_STEP_ELEVATION", "u32", u(tw::STEP_ELEVATION)),
+        ("TABLE_WARP_FINE", "u32", u(tw::WARP_FINE)),
+        ("TABLE_WARP_COARSE", "u32", u(tw::WARP_COARSE)),
+        (
+            "TABLE_ELEVATION_WARP_FINE",
+            "u32",
+            u(tw::ELEVATION_WARP_FINE),
+        ),
+        (
+            "TABLE_ELEVATION_WARP_COARSE",
+            "u32",
+            u(tw::ELEVATION_WARP_COARSE),
+        ),
+        ("TABLE_EDGE_TAN_CHI", "u32", u(tw::EDGE_TAN_CHI)),
+        ("TABLE_FIRST_ELEVATION", "u32", u(tw::FIRST_ELEVATION)),
+        ("TABLE_LOW_TOP", "u32", u(tw::LOW_TOP)),
+        ("TABLE_LOW_BETA", "u32", u(tw::LOW_BETA)),
+        ("TABLE_FLOOR", "u32", u(tw::FLOOR)),
+        ("TABLE_OPEN_PEAK", "u32", u(tw::OPEN_PEAK)),
+        ("TABLE_DIRECTION", "u32", u(tw::DIRECTION)),
+        ("TABLE_COS_DIRECT", "u32", u(tw::COS_DIRECT)),
+        ("TABLE_BYPASS", "u32", u(tw::BYPASS)),
+        ("TABLE_FAINT_BOUND", "u32", u(tw::FAINT_BOUND)),
+        ("TABLE_VALUES", "u32", u(tw::VALUES)),
+        ("FIELD_ROWS", "u32", u(fw::ROWS)),
+        ("FIELD_FLOOR", "u32", u(fw::FLOOR)),
+        ("FIELD_BAND_SPREAD_FACTOR", "u32", u(fw::BAND_SPREAD_FACTOR)),
+        ("FIELD_BAND_NOISE", "u32", u(fw::BAND_NOISE)),
+        ("FIELD_BAND_SHARE", "u32", u(fw::BAND_SHARE)),
+        ("FIELD_BAND_FLOOR", "u32", u(fw::BAND_FLOOR)),
+        ("FIELD_BAND_BY_ROWS", "u32", u(fw::BAND_BY_ROWS)),
+        ("FIELD_ROW_TABLE", "u32", u(fw::ROW_TABLE)),
+        ("FIELD_LN_DISTANCE0", "u32", u(fw::LN_DISTANCE0)),
+        ("FIELD_RING_STEP", "u32", u(fw::RING_STEP)),
+        ("FIELD_RING_COUNT", "u32", u(fw::RING_COUNT)),
+        ("FIELD_KERNEL_COLUMNS", "u32", u(fw::KERNEL_COLUMNS)),
+        ("FIELD_STEP_ELEVATION", "u32", u(fw::STEP_ELEVATION)),
+        ("FIELD_STEP_AZIMUTH", "u32", u(fw::STEP_AZIMUTH)),
+        (
+            "FIELD_ELEVATION_WARP_FINE",
+            "u32",
+            u(fw::ELEVATION_WARP_FINE),
+        ),
+        (
+            "FIELD_ELEVATION_WARP_COARSE",
+            "u32",
+            u(fw::ELEVATION_WARP_COARSE),
+        ),
+        ("FIELD_AZIMUTH_WARP_FINE", "u32", u(fw::AZIMUTH_WARP_FINE)),
+        (
+            "FIELD_AZIMUTH_WARP_COARSE",
+            "u32",
+            u(fw::AZIMUTH_WARP_COARSE),
+        ),
+        ("FIELD_RING_TABLE", "u32", u(fw::RING_TABLE)),
+        ("FIELD_KERNEL_ROWS", "u32", u(fw::KERNEL_ROWS)),
+        ("FIELD_ROW_FACTOR", "u32", u(fw::ROW_FACTOR)),
+        ("FIELD_RING_WORDS", "u32", u(fw::RING_WORDS)),
+        ("FIELD_TEMPLATE", "u32", u(fw::TEMPLATE)),
+        ("MEMBER_WORDS", "u32", u(MEMBER_WORDS)),
+        ("BAND_BISECTIONS", "u32", u(BAND_BISECTIONS)),
+        ("ITEM_TABLE", "u32", u(item_status::TABLE)),
+        ("ITEM_FAINT", "u32", u(item_status::FAINT)),
+        ("ITEM_DIRECT", "u32", u(item_status::DIRECT)),
+        ("ITEM_REDO", "u32", u(item_status::REDO)),
+        (
+            "EDGE_ROUNDING",
+            "f32",
+            wgsl_f32(skyglow_core::fast::horizon::EDGE_ROUNDING as f32),
+        ),
+        (
+            "HORIZON_BAND_RAD",
+            "f32",
+            wgsl_f32(skyglow_core::fast::field::HORIZON_BAND_RAD as f32),
+        ),
+    ]
 }

@@ -1,7 +1,7 @@
 //! The twin of `shaders/geometry.wgsl`: one line of sight against one element (core:
 //! `geometry`).
 
-use super::sky::HORIZON_ZENITH;
+use crate::layout::consts::HORIZON_ZENITH;
 use crate::layout::tag;
 
 /// One line of sight against one element (core: `geometry::SightLine`).

@@ -426,11 +426,6 @@ pub struct PixelDirection {
     pub azimuth: f32,
 }
 
-/// The largest f32 zenith angle below π/2 (f32's π/2 is above it, and its cosine negative): a
-/// pixel on the horizon looks along it, so that cos z ≥ 0 as in the core, and its line of sight
-/// is horizontal (see [`sight_line_new`](super::sight_line_new)).
-pub const HORIZON_ZENITH: f32 = 1.570_796_2;
-
 /// Twin of `Camera::direction` followed by `Direction::is_above_horizon`, for pixel (x, y) of a
 /// width × height image.
 pub fn camera_direction(
