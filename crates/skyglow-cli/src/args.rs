@@ -78,6 +78,9 @@ pub struct DimArgs {
     /// cities of the same name are the same city at every site. Repeatable.
     #[arg(long = "site-scene")]
     pub site_scene: Vec<String>,
+    /// The site of the scene's observer.
+    #[command(flatten)]
+    pub site: SiteArgs,
     /// Only these cities may be dimmed (comma-separated names; all when omitted).
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
@@ -89,8 +92,8 @@ pub struct DimArgs {
     pub json: bool,
 }
 
-/// `--site` and its options (render, eval, plan).
-#[derive(Debug, Clone, Args)]
+/// `--site` and its options (every command that takes a scene).
+#[derive(Debug, Clone, Default, Args)]
 pub struct SiteArgs {
     /// Observe from a site: a built-in observatory by name (see `skyglow sites`) or
     /// LAT,LON[,ALT_KM] (degrees north, degrees east, km above sea level). The scene's cities
@@ -125,6 +128,9 @@ pub struct PlanArgs {
 pub struct BenchArgs {
     /// Scene file (TOML) or built-in scene name (`default`/`paper-table1`, `hard`).
     pub scene: Option<String>,
+    /// The site of the scene's observer.
+    #[command(flatten)]
+    pub site: SiteArgs,
     /// Directory for results.csv and accuracy_vs_time.png.
     #[arg(short, long, default_value = "bench-results")]
     pub output: PathBuf,

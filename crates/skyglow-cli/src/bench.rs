@@ -37,7 +37,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         let (width, height) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
         return crate::scale::run(&args.output, width.min(height), args.max_towns, args.region);
     }
-    let named = scene_arg::resolve(args.scene.as_deref())?;
+    let named = scene_arg::resolve_with_site(args.scene.as_deref(), &args.site)?;
     if let Some(t) = args.reference_tolerance {
         anyhow::ensure!(
             t > 0.0 && t < 1.0,

@@ -397,7 +397,10 @@ pub fn run(args: DimArgs) -> Result<()> {
         .iter()
         .map(|t| parse_target(t))
         .collect::<Result<_>>()?;
-    let mut scenes = vec![scene_arg::resolve(args.scene.as_deref())?];
+    let mut scenes = vec![scene_arg::resolve_with_site(
+        args.scene.as_deref(),
+        &args.site,
+    )?];
     for extra in &args.site_scene {
         scenes.push(scene_arg::resolve(Some(extra))?);
     }

@@ -37,7 +37,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         .colour
         .then(|| crate::colour::eval(&named.scene, dir, &method));
     // The natural sky is added only where the scene asks (`[natural] enabled`), beside the
-    // artificial `luminance_cd_m2`, which stays the artificial light (design.md).
+    // artificial `luminance_cd_m2`, which stays the artificial light (docs/scene-format.md, [natural]).
     let natural = named
         .scene
         .natural

@@ -79,7 +79,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
     Ok(())
 }
 
-/// The report as one JSON object (design.md's keys): with `factors`, of the sky with each city's
+/// The report as one JSON object (the report's documented keys, GUIDE.md): with `factors`, of the sky with each city's
 /// light scaled by its factor. The values are core's [`Report`]; this only names them.
 pub fn to_json(m: &Measurement, factors: Option<&[f64]>) -> Value {
     let r = Report::new(m, factors);

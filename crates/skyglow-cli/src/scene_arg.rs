@@ -4,88 +4,31 @@ use crate::args::{MethodArgs, SiteArgs};
 use crate::out::say;
 use anyhow::{Context, Result, bail};
 use skyglow_core::Scene;
-use skyglow_core::scene::builtin_scenes;
+use skyglow_core::load::scene_arg::SceneArg;
 use skyglow_model::methods::Method;
-use std::path::Path;
 
-/// A scene and the name it is reported under.
-pub struct NamedScene {
-    /// The scene.
-    pub scene: Scene,
-    /// A file path or a built-in name.
-    pub name: String,
-}
+pub use skyglow_core::load::scene_arg::NamedScene;
 
 /// The scene named by the argument: a TOML file, or a built-in scene, or the default scene.
 pub fn resolve(arg: Option<&str>) -> Result<NamedScene> {
-    let Some(arg) = arg else {
-        return Ok(NamedScene {
-            scene: Scene::default(),
-            name: Scene::DEFAULT_NAME.to_string(),
-        });
-    };
-    let path = Path::new(arg);
-    if path.exists() {
-        let scene = Scene::load(path).map_err(anyhow::Error::new)?;
-        return Ok(NamedScene {
-            scene,
-            name: arg.to_string(),
-        });
-    }
-    let builtins = builtin_scenes();
-    if let Some(scene) = builtins.get(arg) {
-        return Ok(NamedScene {
-            scene: scene.clone(),
-            name: format!("built-in scene `{arg}`"),
-        });
-    }
-    let names: Vec<&str> = builtins.keys().copied().collect();
-    bail!(
-        "no scene file `{arg}`, and no built-in scene of that name (built-in scenes: {})",
-        names.join(", ")
-    )
+    resolve_with_site(arg, &SiteArgs::default())
 }
 
 /// The scene named by the argument, or, with `--site`, the scene at that site: the dataset's
 /// cities within the radius, under the argument's atmosphere and settings (the default's when no
-/// scene is named). One line on stderr says how many cities it holds.
+/// scene is named). Lines on stderr say how many cities it holds, and whose data they are.
 pub fn resolve_with_site(arg: Option<&str>, site: &SiteArgs) -> Result<NamedScene> {
-    let Some(text) = site.site.as_deref() else {
-        return resolve(arg);
-    };
-    let position = skyglow_core::world::sites::parse_site(text).map_err(anyhow::Error::msg)?;
-    let base = resolve(arg)?;
-    let radius_km = site
-        .radius_km
-        .unwrap_or(skyglow_core::world::sites::DEFAULT_SITE_RADIUS_KM);
-    if let Some(why) = skyglow_core::world::sites::check_site_radius(radius_km) {
-        bail!("--radius-km: {why}");
+    let named = SceneArg {
+        scene: arg,
+        site: site.site.as_deref(),
+        radius_km: site.radius_km,
+        people_per_km2: site.people_per_km2,
     }
-    let law = skyglow_core::world::cities_file::RadiusLaw {
-        people_per_km2: site
-            .people_per_km2
-            .unwrap_or(skyglow_core::world::cities_file::DEFAULT_PEOPLE_PER_KM2),
-    };
-    if !(law.people_per_km2 > 0.0 && law.people_per_km2 <= 1.0e6) {
-        bail!(
-            "--people-per-km2 must be above 0 and at most 1000000, got {}",
-            law.people_per_km2
-        );
+    .resolve()?;
+    for note in &named.notes {
+        say!("{note}");
     }
-    let at = skyglow_core::world::sites::site_scene(&position, radius_km, law, &base.scene)
-        .map_err(anyhow::Error::new)?;
-    say!("{}", at.describe(&position));
-    say!("{}", skyglow_core::world::dataset::ATTRIBUTION);
-    let name = format!(
-        "site {} ({} GeoNames cities within {radius_km} km; settings of {})",
-        position.name,
-        at.scene.cities.len(),
-        base.name
-    );
-    Ok(NamedScene {
-        scene: at.scene,
-        name,
-    })
+    Ok(named)
 }
 
 /// The method and its settings from the command line; rejects options that the method has not.

@@ -1,5 +1,5 @@
 //! What observers read, end to end: the natural sky in `eval` and `render`, `report`'s JSON
-//! contract (design.md's keys), and `dim`'s answer and its refusals.
+//! contract (the report's documented keys, GUIDE.md), and `dim`'s answer and its refusals.
 
 mod common;
 

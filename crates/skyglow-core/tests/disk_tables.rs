@@ -125,7 +125,7 @@ fn the_direct_disk_rule_keeps_its_tolerance_at_the_horizon_inside_and_beside_a_d
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// A disk's sky has a limit without any floor under the miss distance (model.md 12.7), and its
+/// A disk's sky has a limit without any floor under the miss distance (docs/model.md 12.7), and its
 /// elements' floor is far enough below it: at the horizon from the ground inside a town, where the
 /// line of sight runs through the elements along its ground track, the disk rule gives the same
 /// sky with the floor 1000x lower, while the point sources' 1 mm floor would take most of a

@@ -230,7 +230,7 @@ fn a_compact_cluster_near_the_observer_keeps_one_field_past_its_towns_horizon_ed
         &[180.0, 210.0, 240.0, 270.0, 300.0],
     );
     directions.extend(hard_directions(&scene, 30));
-    // Across drawn towns' own edges: the worst of all is there (5.6e-3 at stop 36, underestimates
+    // Across drawn towns' own edges: the worst of all is there (5.6e-3 as measured on 2026-12-24, underestimates
     // where the sky is near the floor), above the field's estimate (2.3e-3), whose check points
     // fall there seldom.
     directions.extend(edge_directions(&scene, &sky, 96));

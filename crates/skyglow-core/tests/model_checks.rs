@@ -1,4 +1,4 @@
-//! model.md's normalisation checks, the K = 1 extinction figures, the analytic geometry check, the
+//! docs/model.md's normalisation checks, the K = 1 extinction figures, the analytic geometry check, the
 //! other tabulated sensitivities (T3, T5, T6, §6.2), and the reference's own error estimate.
 
 mod common;
@@ -34,7 +34,7 @@ fn garstang_aerosol_phase_functions_integrate_to_the_published_values() {
     println!("integral of f1986 = {f86:.6}, f1991 = {f91:.6}");
     assert!((f86 - 0.99999).abs() < 1e-4, "f1986 {f86}");
     assert!((f91 - 1.0027).abs() < 1e-4, "f1991 {f91}");
-    // The values at the regime changes quoted in model.md 6.3.
+    // The values at the regime changes quoted in docs/model.md 6.3.
     let at = |p: AerosolPhase, d: f64| p.value(d.to_radians());
     assert!((at(AerosolPhase::Garstang1986, 10.0) - 0.5968).abs() < 1e-4);
     assert!((at(AerosolPhase::Garstang1986, 90.0) - 0.0200).abs() < 1e-4);
@@ -86,7 +86,7 @@ fn k1_extinction_is_0_33_0_21_0_15_mag_and_visibility_26_km() {
     let table = [(0.0, 0.332), (1.0, 0.213), (2.0, 0.149)];
     for (altitude, mag) in table {
         let got = k1.vertical_extinction_mag(altitude);
-        println!("K=1 vertical extinction from {altitude} km: {got:.4} mag (model.md {mag})");
+        println!("K=1 vertical extinction from {altitude} km: {got:.4} mag (docs/model.md {mag})");
         assert!((got - mag).abs() < 0.0015, "{altitude} km: {got}");
     }
     let vis = k1.sea_level_visibility_km();
@@ -96,7 +96,7 @@ fn k1_extinction_is_0_33_0_21_0_15_mag_and_visibility_26_km() {
     assert_eq!(format!("{:.2}", k1.vertical_extinction_mag(1.0)), "0.21");
     assert_eq!(format!("{:.2}", k1.vertical_extinction_mag(2.0)), "0.15");
     assert_eq!(format!("{vis:.0}"), "26");
-    // The rest of model.md 6.1's derived table, and K = 0.35 → 65 km.
+    // The rest of docs/model.md 6.1's derived table, and K = 0.35 → 65 km.
     for (k, mag, vis_km) in [
         (0.5, 0.232, 48.0),
         (2.0, 0.510, 13.6),
@@ -129,7 +129,7 @@ fn k1_extinction_is_0_33_0_21_0_15_mag_and_visibility_26_km() {
 
 /// Isotropic emission I0, a uniform isotropic scatterer β and no extinction, up to a distance U:
 /// along the zenith from the ground at D the integral is I0 β/(4π) ∫₀^U du/(D² + u²), which is
-/// I0 β/(4π) atan(U/D)/D, and tends to I0 β / (8 D) (model.md 11.2's geometry check).
+/// I0 β/(4π) atan(U/D)/D, and tends to I0 β / (8 D) (docs/model.md 11.2's geometry check).
 struct IsotropicTest {
     line: SightLine,
     i0_beta_over_4pi: f64,

@@ -1,4 +1,4 @@
-//! model.md section 11.2: every tabulated number reproduced by the reference method.
+//! docs/model.md section 11.2: every tabulated number reproduced by the reference method.
 
 mod common;
 use common::*;

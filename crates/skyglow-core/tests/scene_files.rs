@@ -1,4 +1,4 @@
-//! Scene files: the design's TOML reads back exactly, and each kind of invalid input is reported
+//! Scene files: the documented example's TOML reads back exactly, and each kind of invalid input is reported
 //! with the file, the line and the key, every problem at once, never clamped.
 
 use skyglow_core::scene::{City, CityOutput, CityPosition, EffectSetting, Scene};
@@ -57,8 +57,8 @@ fn one_problem(text: &str, key: &str, line: usize, word: &str) {
 
 #[test]
 fn the_design_example_reads_as_documented() {
-    let s =
-        Scene::from_toml_str(DESIGN_EXAMPLE, "design.md").expect("the design's example is valid");
+    let s = Scene::from_toml_str(DESIGN_EXAMPLE, "scene-format example")
+        .expect("the documented example is valid");
     assert_eq!(s.cities.len(), 1);
     let c = &s.cities[0];
     assert_eq!(c.name, "A");

@@ -1,12 +1,12 @@
-//! The atmosphere of model.md section 6: its constants, the two reference levels of K and the
+//! The atmosphere of docs/model.md section 6: its constants, the two reference levels of K and the
 //! scattering phase functions. Every physical constant of the model is defined once, here.
 
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// Molecular (Rayleigh) scattering coefficient at sea level in the V band, N_m σ_R, in km⁻¹.
-/// N_m = 2.55e19 cm⁻³ and σ_R = 4.6e-27 cm² (model.md 6.1); the factor 1e5 converts cm⁻¹ to km⁻¹,
-/// the factor a public implementation forgot (model.md 12.8).
+/// N_m = 2.55e19 cm⁻³ and σ_R = 4.6e-27 cm² (docs/model.md 6.1); the factor 1e5 converts cm⁻¹ to km⁻¹,
+/// the factor a public implementation forgot (docs/model.md 12.8).
 pub const MOLECULAR_SCATTERING_SEA_LEVEL_PER_KM: f64 = 2.55e19 * 4.6e-27 * 1.0e5;
 
 /// Inverse scale height of the molecular atmosphere, c, in km⁻¹ (scale height 9.6 km).
@@ -19,17 +19,17 @@ pub const AEROSOL_SCATTERING_RATIO: f64 = 11.11;
 /// The ratio to [`AEROSOL_SCATTERING_RATIO`] (1.0601) is an aerosol single-scattering albedo of 0.943.
 pub const AEROSOL_EXTINCTION_RATIO: f64 = 11.778;
 
-/// Weight γ of molecular scattering in the double-scattering factor DS (model.md 7.1).
+/// Weight γ of molecular scattering in the double-scattering factor DS (docs/model.md 7.1).
 pub const DOUBLE_SCATTERING_MOLECULAR_WEIGHT: f64 = 1.0 / 3.0;
 
-/// The wavelength the model's V-band constants belong to, nm (model.md 6, "Wavelength").
+/// The wavelength the model's V-band constants belong to, nm (docs/model.md 6, "Wavelength").
 pub const V_BAND_WAVELENGTH_NM: f64 = 550.0;
 
 /// Exponent of the molecular (Rayleigh) scattering law σ_R ∝ λ^−4.08. A dipole's λ⁻⁴ is steepened
 /// by the dispersion of air's refractive index ((n² − 1)² grows towards the blue); 4.08 is the
 /// effective exponent across the visible usually quoted for air (Bucholtz 1995, Appl. Opt.
 /// 34:2765, fits local exponents of about 4.05 near 550 nm, rising towards the blue). Molecular
-/// absorption is neglected (model.md 6.1), so molecular extinction scales the same way.
+/// absorption is neglected (docs/model.md 6.1), so molecular extinction scales the same way.
 pub const RAYLEIGH_WAVELENGTH_EXPONENT: f64 = 4.08;
 
 /// Default Ångström exponent α of the aerosols (extinction and scattering ∝ λ^−α): Ångström's
@@ -37,15 +37,15 @@ pub const RAYLEIGH_WAVELENGTH_EXPONENT: f64 = 4.08;
 /// has a smaller α (coarser particles), urban haze up to about 2.
 pub const DEFAULT_ANGSTROM_EXPONENT: f64 = 1.3;
 
-/// Default radius of the Earth, km (model.md 4: "other codes use 6371 km").
+/// Default radius of the Earth, km (docs/model.md 4: "other codes use 6371 km").
 pub const DEFAULT_EARTH_RADIUS_KM: f64 = 6371.0;
 
-/// Inverse scale height of the aerosols, a = 0.657 + 0.059 K, in km⁻¹ (model.md 6.1).
+/// Inverse scale height of the aerosols, a = 0.657 + 0.059 K, in km⁻¹ (docs/model.md 6.1).
 pub fn aerosol_inverse_scale_height_per_km(k: f64) -> f64 {
     0.657 + 0.059 * k
 }
 
-/// The aerosol angular scattering function f(ω), per steradian (model.md 6.3).
+/// The aerosol angular scattering function f(ω), per steradian (docs/model.md 6.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum AerosolPhase {
     /// Garstang 1986, a fit to McClatchey et al. 1972; kinks at 10° and 90°.
@@ -128,7 +128,7 @@ pub fn rayleigh_phase(cos_omega: f64) -> f64 {
 /// The largest value of [`rayleigh_phase`], at ω = 0 and π.
 pub const RAYLEIGH_PHASE_MAX: f64 = 3.0 / (8.0 * PI);
 
-/// The level from which the aerosol density of K is measured (model.md 6.2).
+/// The level from which the aerosol density of K is measured (docs/model.md 6.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum KReference {
     /// Cinzano / atlas convention: aerosols are 11.11 K times the molecules at sea level, and fall
@@ -166,7 +166,7 @@ pub struct Atmosphere {
     /// Radius of the Earth in km (the city's sphere has radius earth_radius_km + city altitude).
     #[serde(default = "default_earth_radius")]
     pub earth_radius_km: f64,
-    /// Height above the city's ground where a flat Earth's atmosphere ends, km: model.md 11.2's
+    /// Height above the city's ground where a flat Earth's atmosphere ends, km: docs/model.md 11.2's
     /// reference stops its flat-Earth integrals at u_max = 60 km / cos z. (A curved Earth's line of
     /// sight is followed until the bounded tail is negligible, as 11.2's curved reference does.)
     #[serde(default = "default_flat_top")]
@@ -193,7 +193,7 @@ fn default_flat_top() -> f64 {
     DEFAULT_FLAT_EARTH_TOP_KM
 }
 
-/// Default top of the flat Earth's atmosphere, km (model.md 11.2 and 12.2).
+/// Default top of the flat Earth's atmosphere, km (docs/model.md 11.2 and 12.2).
 pub const DEFAULT_FLAT_EARTH_TOP_KM: f64 = 60.0;
 
 fn default_earth_radius() -> f64 {
@@ -201,7 +201,7 @@ fn default_earth_radius() -> f64 {
 }
 
 impl Default for Atmosphere {
-    /// model.md's standard atmosphere: K = 1, Garstang 1986 aerosols, sea-level reference.
+    /// docs/model.md's standard atmosphere: K = 1, Garstang 1986 aerosols, sea-level reference.
     fn default() -> Self {
         Atmosphere {
             k: 1.0,
@@ -231,7 +231,7 @@ pub struct Coefficients {
     /// Aerosol inverse scale height a, km⁻¹.
     pub aerosol_scale_per_km: f64,
     /// How fast the aerosol coefficients at the ground fall with the ground's altitude, km⁻¹: a
-    /// where K refers to sea level, c where it refers to the city's ground (model.md 6).
+    /// where K refers to sea level, c where it refers to the city's ground (docs/model.md 6).
     pub aerosol_ground_scale_per_km: f64,
 }
 
@@ -305,7 +305,7 @@ impl Atmosphere {
     }
 
     /// Vertical optical depth (extinction) from `altitude_km` above sea level to space, in the
-    /// sea-level convention (model.md 6.1's table).
+    /// sea-level convention (docs/model.md 6.1's table).
     pub fn vertical_optical_depth(&self, altitude_km: f64) -> f64 {
         let c = self.coefficients_at(altitude_km, true);
         c.molecular_per_km / c.molecular_scale_per_km

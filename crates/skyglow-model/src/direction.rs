@@ -1,4 +1,4 @@
-//! A view direction in the observer's frame (model.md section 1: zenith angle and azimuth
+//! A view direction in the observer's frame (docs/model.md section 1: zenith angle and azimuth
 //! clockwise from north), and the wrapping of the relative azimuth β to [−π, π].
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};

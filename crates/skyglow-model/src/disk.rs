@@ -1,4 +1,4 @@
-//! Extended cities (model.md section 9): a uniform disk of radius R_c carrying the whole output,
+//! Extended cities (docs/model.md section 9): a uniform disk of radius R_c carrying the whole output,
 //! b = ∫∫ b_point(ρ, β − α) ρ dρ dα / (π R_c²), in polar coordinates centred on the observer.
 //!
 //! Outside the disk the azimuth is substituted by sin α = (R_c/D) sin τ, which removes the square-root

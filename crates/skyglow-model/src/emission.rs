@@ -1,4 +1,4 @@
-//! The angular emission of a city (model.md section 5): Garstang's 1986 function, in the total-output
+//! The angular emission of a city (docs/model.md section 5): Garstang's 1986 function, in the total-output
 //! form (5.1) or normalised to a measured upward flux (5.2).
 
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -18,7 +18,7 @@ pub struct Emission {
 }
 
 impl Emission {
-    /// Garstang 1986 (model.md 5.1): I(ψ) = (L P / 2π) [2 G (1 − F) cos ψ + 0.554 F ψ⁴], from a total
+    /// Garstang 1986 (docs/model.md 5.1): I(ψ) = (L P / 2π) [2 G (1 − F) cos ψ + 0.554 F ψ⁴], from a total
     /// lumen output L·P, the fraction F sent above the horizontal and the ground reflectance G.
     pub fn from_total_output(total_lumens: f64, f: f64, g: f64) -> Self {
         let per_sr = total_lumens / (2.0 * PI);
@@ -28,7 +28,7 @@ impl Emission {
         }
     }
 
-    /// Cinzano 2000 (model.md 5.2): I = e · (1/2π)[2 a1 cos ψ + 0.554 a2 ψ⁴] for a measured upward flux e,
+    /// Cinzano 2000 (docs/model.md 5.2): I = e · (1/2π)[2 a1 cos ψ + 0.554 a2 ψ⁴] for a measured upward flux e,
     /// with a1 = G(1−F)/(G(1−F)+F) and a2 = F/(G(1−F)+F). `None` when F = G = 0 (no upward shape).
     pub fn from_upward_flux(upward_lumens: f64, f: f64, g: f64) -> Option<Self> {
         let up = g * (1.0 - f) + f;

@@ -1,4 +1,4 @@
-//! Optical paths (model.md section 7): the columns ∫ exp(−k h) dt along the two legs X→Q and Q→O,
+//! Optical paths (docs/model.md section 7): the columns ∫ exp(−k h) dt along the two legs X→Q and Q→O,
 //! in the numerically stable closed form on a flat Earth and by panelled Gauss–Legendre quadrature
 //! on a curved Earth.
 
@@ -252,7 +252,7 @@ mod tests {
 
     #[test]
     fn curved_column_converges_with_more_nodes() {
-        // Near-horizontal 300 km paths are where the curvature matters most (model.md 7.2).
+        // Near-horizontal 300 km paths are where the curvature matters most (docs/model.md 7.2).
         for &(k, l, mu) in &[
             (0.104, 300.0, 0.0),
             (0.716, 300.0, 0.0),

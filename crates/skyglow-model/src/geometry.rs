@@ -1,4 +1,4 @@
-//! Geometry of one line of sight against one city element (model.md sections 3 and 4).
+//! Geometry of one line of sight against one city element (docs/model.md sections 3 and 4).
 //!
 //! Everything is written relative to the city element X, so that no large coordinate is ever
 //! subtracted from another: the miss distance s_min and the closest-approach abscissa u* give
@@ -50,7 +50,7 @@ pub struct SightLine {
     pub rise_per_km: f64,
     /// s cos ψ at u = 0: the observer's height above the element's horizon plane, km.
     pub plane_height_km: f64,
-    /// u0: where the line of sight rises above the element's horizon plane, km (model.md 4, u0 rules).
+    /// u0: where the line of sight rises above the element's horizon plane, km (docs/model.md 4, u0 rules).
     pub start_km: f64,
     /// False when the line of sight never rises above the element's horizon plane: no light at all.
     pub visible: bool,
@@ -265,7 +265,7 @@ mod tests {
         dot(a, a).sqrt()
     }
 
-    /// Explicit vector geometry (model.md 4): S at the origin, O = (0,0,R+A), C = R(sin χ,0,cos χ).
+    /// Explicit vector geometry (docs/model.md 4): S at the origin, O = (0,0,R+A), C = R(sin χ,0,cos χ).
     fn vector_geometry(z: f64, beta: f64, d: f64, a: f64, r: f64, u: f64) -> (f64, f64, f64, f64) {
         let chi = d / r;
         let o = [0.0, 0.0, r + a];

@@ -1,4 +1,4 @@
-//! The integrand of the master integral (model.md section 8) for one city element and one line of
+//! The integrand of the master integral (docs/model.md section 8) for one city element and one line of
 //! sight, and the bound on its tail that lets every integrator stop at a known error.
 
 use crate::atmosphere::{
@@ -15,7 +15,7 @@ use crate::geometry::{Earth, ElementPosition, SightLine};
 pub const MIN_MISS_DISTANCE_KM: f64 = 1.0e-6;
 
 /// The same floor for the elements of a disk city, 1 nm. A disk's integral over its elements is
-/// finite without any floor (model.md 12.7), but a floor changes it: at the horizon from the
+/// finite without any floor (docs/model.md 12.7), but a floor changes it: at the horizon from the
 /// ground inside a disk the line of sight runs through the elements along its ground track, and
 /// the elements it passes within the floor (out to ρ ≈ √(4 R floor) on a curved Earth) lose
 /// about √floor of the sky: the 1 mm floor took 0.87 % off the hard scene's home town at the
@@ -27,7 +27,7 @@ pub const DISK_ELEMENT_MIN_MISS_DISTANCE_KM: f64 = 1.0e-12;
 /// Which terms of the model are computed: effects as data. A term that is off costs nothing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Optics {
-    /// The city element's emission (for a disk city, the whole city's output: model.md 9).
+    /// The city element's emission (for a disk city, the whole city's output: docs/model.md 9).
     pub emission: Emission,
     /// Scattering and extinction at the city's ground; aerosols off means zero aerosol terms.
     pub coefficients: Coefficients,
@@ -167,7 +167,7 @@ impl Optics {
         point.intensity_over_s2 * (-tau).exp() * ds * scatter
     }
 
-    /// Garstang's double-scattering factor DS = 1 + γ τ_m,XQ + τ_a,sca,XQ (model.md 7.1), or 1 when off.
+    /// Garstang's double-scattering factor DS = 1 + γ τ_m,XQ + τ_a,sca,XQ (docs/model.md 7.1), or 1 when off.
     #[inline]
     fn double_scattering_factor(
         &self,

@@ -1,4 +1,4 @@
-//! Units of sky luminance (model.md section 10): cd/m², nanolamberts and V mag/arcsec² through
+//! Units of sky luminance (docs/model.md section 10): cd/m², nanolamberts and V mag/arcsec² through
 //! Garstang's 1986 eq. 19.
 
 use std::f64::consts::PI;

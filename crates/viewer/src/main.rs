@@ -4,6 +4,7 @@
 use anyhow::{Context as _, anyhow};
 use clap::Parser;
 use eframe::egui;
+use skyglow_core::load::scene_arg::SceneArg;
 use skyglow_model::methods::METHOD_NAMES;
 use skyglow_viewer::app::{AppOptions, Outcome, ViewerApp};
 use skyglow_viewer::backend::{CpuBackend, select_backend};
@@ -20,8 +21,20 @@ use std::time::Duration;
 #[derive(Debug, Parser)]
 #[command(name = "skyglow-viewer", version, args_override_self = true)]
 struct Args {
-    /// Scene file (TOML); without one, the built-in default scene (the paper's Table 1).
-    scene: Option<PathBuf>,
+    /// Scene file (TOML) or built-in scene name (`skyglow-viewer towns-10000`); without one, the
+    /// built-in default scene (the paper's Table 1).
+    scene: Option<String>,
+    /// Observe from a site: a built-in observatory by name or LAT,LON[,ALT_KM]; the scene's cities
+    /// become the dataset's within --radius-km, under the SCENE's settings.
+    #[arg(long, allow_hyphen_values = true)]
+    site: Option<String>,
+    /// With --site: take the dataset's cities within this great-circle distance, km [default: 300].
+    #[arg(long, requires = "site")]
+    radius_km: Option<f64>,
+    /// With --site: the urban density that gives each city its radius, people per km²
+    /// [default: 7500].
+    #[arg(long, requires = "site")]
+    people_per_km2: Option<f64>,
     /// Once the full-resolution frame is on screen, save a screenshot of the window to this PNG,
     /// with a JSON sidecar that locates the sky view in it.
     #[arg(long, value_name = "PNG")]
@@ -40,9 +53,8 @@ struct Args {
     #[arg(long, default_value = "wgpu", value_parser = ["wgpu", "glow"])]
     renderer: String,
     /// Where the sky is rendered: auto (a hardware GPU on Vulkan, Metal or DX12, else the CPU),
-    /// gpu (any usable adapter, lavapipe too; never OpenGL) or cpu. The GPU renderer is built
-    /// with `--features gpu`; without it, the CPU renders. The window says what was chosen and
-    /// why.
+    /// gpu (any usable adapter, lavapipe too; never OpenGL) or cpu. The window says what was
+    /// chosen and why.
     #[arg(long, default_value = "auto", value_parser = skyglow_gpu::BACKEND_NAMES)]
     backend: String,
     /// The camera to start with.
@@ -97,8 +109,31 @@ fn wgpu_options() -> eframe::egui_wgpu::WgpuConfiguration {
     }
 }
 
+/// The scene the viewer starts with, named as every `skyglow` command takes it: a scene file (one
+/// that cannot be used leaves the default scene and the reason in the window's messages), a
+/// built-in scene's name, or a site.
+fn initial_state(args: &Args) -> anyhow::Result<ViewerState> {
+    let scene = args.scene.as_deref();
+    if args.site.is_none() && scene.is_none_or(|s| std::path::Path::new(s).exists()) {
+        return Ok(ViewerState::open_or_default(
+            scene.map(std::path::Path::new),
+        ));
+    }
+    let named = SceneArg {
+        scene,
+        site: args.site.as_deref(),
+        radius_km: args.radius_km,
+        people_per_km2: args.people_per_km2,
+    }
+    .resolve()?;
+    for note in &named.notes {
+        eprintln!("skyglow-viewer: {note}");
+    }
+    Ok(ViewerState::named(named.scene, named.name))
+}
+
 fn run(args: Args) -> anyhow::Result<Option<String>> {
-    let mut state = ViewerState::open_or_default(args.scene.as_deref());
+    let mut state = initial_state(&args)?;
     if let Some(m) = state
         .messages()
         .iter()

@@ -76,7 +76,7 @@ pub fn label_importance(light: f64, distance_km: f64) -> f64 {
 }
 
 /// A city's light for naming it: its people, or its upward flux over 1,000 lm (a person's share
-/// in model.md's standard emission, to within a factor that only orders fluxes among people).
+/// in docs/model.md's standard emission, to within a factor that only orders fluxes among people).
 pub fn city_light(city: &skyglow_core::City) -> f64 {
     match city.output {
         CityOutput::Population { population } => population,

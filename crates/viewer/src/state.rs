@@ -283,6 +283,14 @@ impl ViewerState {
         }
     }
 
+    /// The state for a scene that came from no file (a built-in scene, a site), under `name`.
+    pub fn named(scene: Scene, name: String) -> Self {
+        ViewerState {
+            scene_name: name,
+            ..ViewerState::new(scene, None)
+        }
+    }
+
     /// The state for `skyglow-viewer [SCENE]`: the scene file, or the default scene. A file that
     /// cannot be used leaves the default scene and the reason in the messages.
     pub fn open_or_default(path: Option<&Path>) -> Self {

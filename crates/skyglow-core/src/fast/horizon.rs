@@ -42,7 +42,7 @@ pub(crate) fn table_edge(edge_tan_chi: Option<f64>, beta: f64) -> f64 {
 /// tan χ of a point city's horizon edge (see `CityTable::edge_tan_chi`) on a sphere of radius
 /// `sphere_radius_km`, the city `distance_km` away (χ = d / R) with the observer
 /// `observer_height_km` above its ground: `None` where the observer is above the city's horizon
-/// plane (model.md §4: u0's numerator ≤ 0), so that no line of sight has an edge.
+/// plane (docs/model.md §4: u0's numerator ≤ 0), so that no line of sight has an edge.
 pub(crate) fn horizon_edge_tan_chi(
     sphere_radius_km: f64,
     distance_km: f64,

@@ -614,7 +614,7 @@ impl CityTable {
         let above_edge = elevation - edge_elevation(self.edge_tan_chi, beta);
         let above_table_edge = elevation - table_edge(self.edge_tan_chi, beta);
         if above_edge < 0.0 {
-            // Below the city's horizon plane all the way: no light at all (model.md 4, u0 rules).
+            // Below the city's horizon plane all the way: no light at all (docs/model.md 4, u0 rules).
             return Located::Dark;
         }
         // The first hundredths of a degree above the horizon (or the edge), where the sky can

@@ -2,6 +2,8 @@
 //! (docs/scene-format.md), every problem reported at once as `file:line: key: message`; a
 //! `[cities]` table, a `site =` and the dataset are resolved through `crate::world`.
 
+pub mod scene_arg;
+
 use crate::error::{Problem, SceneError};
 use crate::scene::natural::NaturalSettings;
 use crate::scene::*;

@@ -87,7 +87,7 @@ mod tests {
     #[test]
     fn world_atlas_zenith_is_172_microcandela_with_garstangs_conversion() {
         let l = NaturalSky::for_scene(&Scene::default()).zenith_cd_m2;
-        // 171.9 μcd/m² (model.md section 10's table), within 1.2 % of the Atlas's quoted 174.
+        // 171.9 μcd/m² (docs/model.md section 10's table), within 1.2 % of the Atlas's quoted 174.
         assert!((l * 1e6 - 171.9).abs() < 0.1, "{l}");
         assert!((l * 1e6 / 174.0 - 1.0).abs() < 0.015);
         let atlas = mag_arcsec2_to_cd_m2(WORLD_ATLAS_174_UCD_M2_AS_MAG);

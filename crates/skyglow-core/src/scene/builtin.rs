@@ -53,6 +53,7 @@ impl Scene {
         Scene::of_towns(cities)
     }
 
+    #[cfg(feature = "fixtures")]
     /// `count` point towns within `spread_km` of a point `centre_km` away at azimuth `azimuth_deg`
     /// (degrees east of north), area-uniform about it at golden-angle bearings, their populations
     /// log-uniform from 500 to 500,000: a town region seen from outside, nothing else in the sky.
@@ -123,6 +124,7 @@ impl Scene {
         Scene::of_towns(cities)
     }
 
+    #[cfg(feature = "fixtures")]
     /// [`Scene::random_towns`] on uneven ground, as a real site's towns are: each town's altitude
     /// spread evenly (a low-discrepancy sequence) from 0 to `highest_km`, the observer at
     /// `observer_km` above sea level.

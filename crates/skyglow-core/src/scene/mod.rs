@@ -1,5 +1,5 @@
 //! Scenes: the observer, the atmosphere, the emission defaults, the effects, the render settings
-//! and the cities, built in code or read from the TOML of the design (design.md, "Scene file").
+//! and the cities, built in code or read from scene TOML (docs/scene-format.md).
 //! Reading validates everything and reports every problem at once, each with the file, the line
 //! and the key; nothing is clamped.
 
@@ -56,7 +56,7 @@ pub struct EmissionDefaults {
 }
 
 impl Default for EmissionDefaults {
-    /// model.md's standard emission: L = 1000 lm per person, F = 0.10, G = 0.15.
+    /// docs/model.md's standard emission: L = 1000 lm per person, F = 0.10, G = 0.15.
     fn default() -> Self {
         EmissionDefaults {
             lumens_per_person: 1000.0,
@@ -139,12 +139,12 @@ pub enum CityPosition {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum CityOutput {
-    /// A population, with lumens per person (model.md 5.1: the total output is L·P).
+    /// A population, with lumens per person (docs/model.md 5.1: the total output is L·P).
     Population {
         /// Number of inhabitants.
         population: f64,
     },
-    /// A measured upward flux, lm (model.md 5.2, Cinzano's normalisation).
+    /// A measured upward flux, lm (docs/model.md 5.2, Cinzano's normalisation).
     UpwardFlux {
         /// Upward flux, lumens.
         upward_flux_lm: f64,
@@ -230,7 +230,7 @@ pub struct Scene {
 }
 
 impl Default for Scene {
-    /// The built-in default scene: the paper's Table 1 (three point cities) with model.md's standard
+    /// The built-in default scene: the paper's Table 1 (three point cities) with docs/model.md's standard
     /// atmosphere (K = 1, L = 1000 lm per person, F = 0.10, G = 0.15, Garstang 1986 aerosols).
     fn default() -> Self {
         Scene {

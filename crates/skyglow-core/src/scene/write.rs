@@ -8,7 +8,7 @@ use skyglow_model::spectrum::Lamp;
 use std::fmt::Write as _;
 
 impl Scene {
-    /// The scene as TOML in the format of the design (reads back to an equal scene).
+    /// The scene as TOML in the format of docs/scene-format.md (reads back to an equal scene).
     pub fn to_toml(&self) -> String {
         let mut out = String::new();
         let o = &self.observer;

@@ -26,7 +26,7 @@ pub const MAX_CITY_RADIUS_KM: f64 = 500.0;
 pub const MAX_LISTED_PROBLEMS: usize = 100;
 
 /// A city's radius from its population: the disk that holds `P` people at a uniform density ρ,
-/// R = √(P / (π ρ)), as model.md 9 suggests ("Radius against population"). 1,000 people are a
+/// R = √(P / (π ρ)), as docs/model.md 9 suggests ("Radius against population"). 1,000 people are a
 /// disk of 0.21 km, 500,000 of 4.6 km, 10 million of 20.6 km at the default density.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RadiusLaw {

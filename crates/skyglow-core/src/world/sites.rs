@@ -17,7 +17,7 @@ use skyglow_model::geo::{self, GeoPoint};
 pub const DEFAULT_SITE_RADIUS_KM: f64 = 300.0;
 
 /// A dataset city further than this many of its radii is made a point before planning. At the
-/// zenith the disk's glow exceeds the point's by 14 % at 2 radii and 5 % at 4 (model.md 9),
+/// zenith the disk's glow exceeds the point's by 14 % at 2 radii and 5 % at 4 (docs/model.md 9),
 /// falling about as (R/D)^1.5, so by about 0.16 % at 40 radii. Low over the horizon toward the
 /// city a point is a narrower, brighter peak than the disk (the plan measures up to 24 % there for
 /// a town at 34 radii, within a few degrees of its azimuth). The plan would weigh every city as a

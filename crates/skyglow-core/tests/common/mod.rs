@@ -4,7 +4,7 @@
 use skyglow_core::scene::{City, EffectSetting, Scene};
 use skyglow_core::{AerosolPhase, Direction, Method, Sky};
 
-/// One row of model.md section 11.2 (tests/data/model_reference.csv).
+/// One row of docs/model.md section 11.2 (tests/data/model_reference.csv).
 #[derive(Debug, Clone)]
 pub struct ReferenceRow {
     pub table: String,
@@ -35,7 +35,7 @@ pub fn reference_rows() -> Vec<ReferenceRow> {
         .collect()
 }
 
-/// model.md's G86-STD case: one city of 1e9 lm (P = 1e6, L = 1000) due north at `distance_km`,
+/// docs/model.md's G86-STD case: one city of 1e9 lm (P = 1e6, L = 1000) due north at `distance_km`,
 /// F = 0.10, G = 0.15, K = 1, flat Earth, DS on, Garstang 1986 aerosols.
 pub fn standard_scene(distance_km: f64) -> Scene {
     let mut scene = Scene {
@@ -78,7 +78,7 @@ pub fn scene_for(row: &ReferenceRow) -> Scene {
 
 /// Luminance in nL of `scene` in direction (z, β) (the city is due north, so azimuth = β).
 pub fn nanolamberts(scene: &Scene, zenith_deg: f64, beta_deg: f64, method: &Method) -> f64 {
-    // The scene's effects taken literally ("auto" as on), as model.md's tables are computed.
+    // The scene's effects taken literally ("auto" as on), as docs/model.md's tables are computed.
     let sky = Sky::prepare(scene, &skyglow_core::RenderPlan::fixed(scene));
     let e = sky.eval(Direction::from_degrees(zenith_deg, beta_deg), method);
     skyglow_model::units::cd_m2_to_nanolamberts(e.luminance_cd_m2)

@@ -11,7 +11,7 @@
 //! 4. sum the samples with the trapezoid rule.
 //!
 //! Where the paper is silent, choices of ours, each a parameter: the upper end of the range (by
-//! default where the line of sight reaches 60 km of height, as model.md 11.2's reference does, at
+//! default where the line of sight reaches 60 km of height, as docs/model.md 11.2's reference does, at
 //! most 1000 km), the maximum refinement depth (12 halvings), and a cap on the number of initial
 //! intervals (for elements very close to the observer, where D/4 would give millions).
 
