@@ -266,7 +266,7 @@ pub fn rings(
 /// The numbers a field's build left under `description` (what they depend on: its towns, its
 /// kind, its tolerance), from memory or disk, if a build of the same version of the model did.
 /// What they are is the caller's ([`crate::fast::field`]: where its refinement ended, and its check).
-pub fn field_record(description: &str) -> Option<Vec<f64>> {
+pub(crate) fn field_record(description: &str) -> Option<Vec<f64>> {
     let key = full_key(description);
     let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
     if let Some(record) = memory.fields.get(&key) {
@@ -283,7 +283,7 @@ pub fn field_record(description: &str) -> Option<Vec<f64>> {
 }
 
 /// Keep `record` under `description` ([`field_record`]), in memory and on disk.
-pub fn remember_field(description: &str, record: &[f64]) {
+pub(crate) fn remember_field(description: &str, record: &[f64]) {
     let key = full_key(description);
     if let Some(dir) = directory() {
         let payload: Vec<u8> = record.iter().flat_map(|v| v.to_le_bytes()).collect();
@@ -345,7 +345,7 @@ fn record_file(dir: &Path, key: &str, extension: &str) -> PathBuf {
 }
 
 /// FNV-1a of `bytes`.
-pub fn hash(bytes: &[u8]) -> u64 {
+pub(crate) fn hash(bytes: &[u8]) -> u64 {
     let mut hasher = fnv::FnvHasher::default();
     std::hash::Hasher::write(&mut hasher, bytes);
     std::hash::Hasher::finish(&hasher)

@@ -176,7 +176,7 @@ impl<'a> ElementKernel<'a> {
 
     /// The disk integral at relative azimuth `beta` (of the city's centre) with the method's disk
     /// rule, its elements interpolated from this kernel.
-    pub fn disk_integral(&self, disk: &Disk, beta: f64) -> Integral {
+    pub(crate) fn disk_integral(&self, disk: &Disk, beta: f64) -> Integral {
         // Where the line of sight rises through the city's ground near the disk, the elements
         // there peak like 1 / distance, which no grid follows: the disk is integrated directly.
         let crossing = self.city.ground_crossing(self.zenith);
@@ -221,7 +221,11 @@ const PROBE_KERNEL_MIN_DIRECTIONS: usize = 4;
 /// kernel, the others directly. A disk integral is hundreds of line integrals, and the plan probes
 /// each disk at about a hundred directions in three variants: integrated directly, the four disks
 /// of a real site (Kitt Peak) took most of its plan's 95 s.
-pub fn disk_probe_values(city: &PreparedCity, probes: &[Direction], method: &Method) -> Vec<f64> {
+pub(crate) fn disk_probe_values(
+    city: &PreparedCity,
+    probes: &[Direction],
+    method: &Method,
+) -> Vec<f64> {
     let mut values = vec![0.0; probes.len()];
     let Some(disk) = city.disk() else {
         for (v, &dir) in values.iter_mut().zip(probes) {

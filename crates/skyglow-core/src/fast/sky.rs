@@ -70,7 +70,7 @@ impl FastSky {
 
     /// [`FastSky::build`] with a table for every simulated city and no fields, so that
     /// [`FastSky::luminance_per_city`] knows each city's share (a report's).
-    pub fn build_per_city(sky: &Sky, params: &FastParams) -> Self {
+    pub(crate) fn build_per_city(sky: &Sky, params: &FastParams) -> Self {
         Self::build_with(sky, params, false)
     }
 
@@ -165,7 +165,7 @@ impl FastSky {
     /// entry a city of the sky; 0 for a culled city and for the cities of a field, whose light is
     /// only in the sum: see [`FastSky::build_per_city`]). The cities in their faint band are
     /// known to their bound, which the sum's tolerance holds, not to their own.
-    pub fn luminance_per_city(&self, dir: Direction, per_city: &mut [f64]) -> (f64, u64) {
+    pub(crate) fn luminance_per_city(&self, dir: Direction, per_city: &mut [f64]) -> (f64, u64) {
         per_city.fill(0.0);
         self.luminance_into(dir, Some(per_city))
     }

@@ -90,7 +90,7 @@ pub(crate) const FAINT_SHARE: f64 = 0.2;
 /// The direct rule's own error, as a share of the tolerance: measured, not proved (the random suite
 /// of tests/far_cities.rs finds at most 1.6 % of the tolerance at 0.01 and 0.5 % at 1e-3). It is
 /// the estimate of a table that is bypassed (its city evaluated directly everywhere).
-pub const DIRECT_RULE_SHARE: f64 = 0.05;
+pub(crate) const DIRECT_RULE_SHARE: f64 = 0.05;
 /// A disk's check of its first rows (where its sky changes fastest) takes every this-many columns
 /// per row; a point city checks every column there.
 const FIRST_ROW_CHECKS_DISK: usize = 12;
@@ -119,7 +119,7 @@ pub struct TableSettings {
 
 impl TableSettings {
     /// The settings for a target relative error.
-    pub fn for_tolerance(tolerance: f64) -> Self {
+    pub(crate) fn for_tolerance(tolerance: f64) -> Self {
         let t = tolerance.clamp(1e-6, 0.5);
         // Catmull-Rom's error falls as step⁴: the step for 1 % is 0.4 warped units (measured on the
         // default scene, flat and curved: max error 0.4 %), scaled by (t / 0.01)^(1/4).
@@ -296,7 +296,7 @@ impl CityTable {
     /// of sight for all of them (a point city's; a disk is tabulated lane by lane), and the grid
     /// is refined until every lane's check passes; each lane keeps its own direct band and
     /// bypass. One table per lane.
-    pub fn build_lanes(
+    pub(crate) fn build_lanes(
         lanes: &[PreparedCity],
         settings: &TableSettings,
         method: &Method,
@@ -666,7 +666,11 @@ impl CityTable {
 
     /// [`CityTable::value`] of each of `tables` (one city's at several wavelengths, built on one
     /// grid by [`CityTable::build_lanes`]) into `out`, the place in the grid found once.
-    pub fn values_on_one_grid(tables: &[CityTable], dir: Direction, out: &mut [Option<f64>]) {
+    pub(crate) fn values_on_one_grid(
+        tables: &[CityTable],
+        dir: Direction,
+        out: &mut [Option<f64>],
+    ) {
         let Some(first) = tables.first() else {
             return;
         };

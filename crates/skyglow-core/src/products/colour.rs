@@ -117,7 +117,7 @@ pub const NODE_ERROR_BOUND: f64 = 3.0e-3;
 /// The default coordinate exponent q (see [`Nodes::coordinate_exponent`]): ln R is a polynomial
 /// in λ⁻². Measured against the dense reference, q = 2 beats ln λ (q = 0) and λ^−4.08 for the
 /// red-shifted light of far cities by a factor of 5 to 10 at the same nodes.
-pub const DEFAULT_COORDINATE_EXPONENT: f64 = 2.0;
+pub(crate) const DEFAULT_COORDINATE_EXPONENT: f64 = 2.0;
 
 impl Default for Nodes {
     fn default() -> Self {
@@ -131,7 +131,7 @@ impl Default for Nodes {
 
 impl Nodes {
     /// The dense spectral reference: a node every 5 nm from 380 to 780 nm (81 nodes).
-    pub fn dense_reference() -> Nodes {
+    pub(crate) fn dense_reference() -> Nodes {
         Nodes {
             wavelengths_nm: (0..=80).map(|i| 380.0 + 5.0 * i as f64).collect(),
             basis: Basis::Linear,
@@ -358,10 +358,10 @@ pub struct BandValues(pub [f64; BANDS]);
 /// Johnson-Cousins zero-magnitude flux densities, erg s⁻¹ cm⁻² Å⁻¹, for B, V, R: Bessell,
 /// Castelli & Plez 1998 (A&A 333:231) Table A2 (Vega-based: α Lyr has V = 0.03). Magnitudes here
 /// use energy integration over Bessell 1990's curves, ⟨f_λ⟩ = ∫ f T dλ / ∫ T dλ.
-pub const JOHNSON_ZERO_POINT_ERG_S_CM2_A: [f64; 3] = [6.32e-9, 3.631e-9, 2.177e-9];
+pub(crate) const JOHNSON_ZERO_POINT_ERG_S_CM2_A: [f64; 3] = [6.32e-9, 3.631e-9, 2.177e-9];
 
 /// Square arcseconds in a steradian, (180·3600/π)².
-pub const ARCSEC2_PER_SR: f64 = 4.254_517_029_615_221e10;
+pub(crate) const ARCSEC2_PER_SR: f64 = 4.254_517_029_615_221e10;
 
 /// erg s⁻¹ cm⁻² Å⁻¹ in one W m⁻² nm⁻¹ (10⁷ erg/J · 10⁻⁴ m²/cm² · 10⁻¹ nm/Å).
 const ERG_S_CM2_A_PER_W_M2_NM: f64 = 100.0;

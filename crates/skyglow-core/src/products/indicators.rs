@@ -18,23 +18,23 @@ use std::f64::consts::{PI, TAU};
 
 /// Zenith-angle panels of the grid, degrees: the SQM's cap, the 60° ring, the 10° band above the
 /// horizon each start on an edge, so no indicator integrates across the edge of its region.
-pub const ZENITH_PANEL_EDGES_DEG: [f64; 5] = [0.0, 20.0, 60.0, 80.0, 90.0];
+pub(crate) const ZENITH_PANEL_EDGES_DEG: [f64; 5] = [0.0, 20.0, 60.0, 80.0, 90.0];
 
 /// Falchi et al. 2023's second indicator: the mean over azimuth at this zenith distance, degrees.
-pub const RING_ZENITH_DEG: f64 = 60.0;
+pub(crate) const RING_ZENITH_DEG: f64 = 60.0;
 
 /// Falchi et al. 2023's fourth indicator: the mean over the first this-many degrees above the
 /// horizon (solid-angle weighted).
-pub const HORIZON_BAND_DEG: f64 = 10.0;
+pub(crate) const HORIZON_BAND_DEG: f64 = 10.0;
 
 /// Half width at half maximum of the SQM-L's angular response, degrees (Unihedron's SQM-L
 /// operator's manual: "HWHM ~10°"); taken as a Gaussian in zenith distance. Through it the
 /// natural sky alone (22.0 at the zenith, sea level) reads 21.98: the cone takes in sky brighter
 /// than the zenith, so a pristine sky falls just short of [`bortle_class`]'s 21.99 for class 1.
-pub const SQM_L_HWHM_DEG: f64 = 10.0;
+pub(crate) const SQM_L_HWHM_DEG: f64 = 10.0;
 
 /// Facing azimuths at which vertical illuminance is evaluated (every 1°).
-pub const VERTICAL_FACINGS: usize = 360;
+pub(crate) const VERTICAL_FACINGS: usize = 360;
 
 /// The resolution of a hemisphere grid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -100,13 +100,13 @@ impl Grid {
     }
 
     /// The weight of one azimuth step, radians.
-    pub fn azimuth_weight(&self) -> f64 {
+    pub(crate) fn azimuth_weight(&self) -> f64 {
         TAU / self.azimuths.len().max(1) as f64
     }
 }
 
 /// The SQM-L's relative response at zenith angle `z_rad` ([`SQM_L_HWHM_DEG`]).
-pub fn sqm_response(z_rad: f64) -> f64 {
+pub(crate) fn sqm_response(z_rad: f64) -> f64 {
     let u = z_rad.to_degrees() / SQM_L_HWHM_DEG;
     (-std::f64::consts::LN_2 * u * u).exp()
 }
@@ -145,7 +145,7 @@ impl Linear {
     }
 
     /// `self + factor · other`, field by field.
-    pub fn add_scaled(&mut self, other: &Linear, factor: f64) {
+    pub(crate) fn add_scaled(&mut self, other: &Linear, factor: f64) {
         self.zenith_cd_m2 += factor * other.zenith_cd_m2;
         self.zenith_60_cd_m2 += factor * other.zenith_60_cd_m2;
         self.all_sky_mean_cd_m2 += factor * other.all_sky_mean_cd_m2;
@@ -186,7 +186,7 @@ impl Linear {
     }
 
     /// The largest absolute difference of each field from `other`'s (vertical: of the maximum).
-    pub fn abs_difference(&self, other: &Linear) -> Linear {
+    pub(crate) fn abs_difference(&self, other: &Linear) -> Linear {
         let mut d = self.clone();
         d.add_scaled(other, -1.0);
         let (a, b) = (
@@ -541,7 +541,7 @@ pub fn bortle_class(sqm_mag_arcsec2: f64) -> u8 {
 /// 6.62 for 22.0 and 6.39 for 21.5: a typical observer. Bortle's NELM ranges are for experienced
 /// ones and run about a magnitude fainter (7.6–8.0 for class 1), so the two columns of a report
 /// are not expected to agree by Bortle's own table.
-pub fn naked_eye_limiting_magnitude(sky_mag_arcsec2: f64) -> f64 {
+pub(crate) fn naked_eye_limiting_magnitude(sky_mag_arcsec2: f64) -> f64 {
     7.93 - 5.0 * (10f64.powf(4.316 - sky_mag_arcsec2 / 5.0) + 1.0).log10()
 }
 

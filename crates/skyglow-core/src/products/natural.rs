@@ -11,7 +11,7 @@ use skyglow_model::units::mag_arcsec2_to_cd_m2;
 /// The airmass of a thin emitting layer seen at zenith angle `zenith_rad`, Krisciunas & Schaefer
 /// 1991 (PASP 103:1033) eq. 3: X = (1 − 0.96 sin² Z)^(−1/2). It stays finite (5) at the horizon,
 /// because airglow comes from a shell about 100 km up, not from a plane.
-pub fn ks_airmass(zenith_rad: f64) -> f64 {
+pub(crate) fn ks_airmass(zenith_rad: f64) -> f64 {
     let s = zenith_rad.sin();
     (1.0 - 0.96 * s * s).max(0.04).sqrt().recip()
 }

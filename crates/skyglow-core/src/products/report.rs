@@ -15,7 +15,7 @@ use skyglow_model::methods::Method;
 use skyglow_model::units::cd_m2_to_mag_arcsec2;
 
 /// Cities listed by name in a report; the rest are summed in one line.
-pub const LISTED_CITIES: usize = 20;
+pub(crate) const LISTED_CITIES: usize = 20;
 
 /// A sky measured twice, on the report's grid and on one of half its resolution.
 pub struct Measurement {

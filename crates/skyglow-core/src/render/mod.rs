@@ -191,7 +191,7 @@ impl CpuRenderer {
 
     /// The renderer of `method` for frames like `frame` ([`Evaluator::for_pixels`] with its sky
     /// pixels: `fast` tabulates only for large frames).
-    pub fn for_frame(sky: Arc<Sky>, method: &Method, frame: &Frame) -> Self {
+    pub(crate) fn for_frame(sky: Arc<Sky>, method: &Method, frame: &Frame) -> Self {
         let sky_pixels = frame.sky_pixels();
         CpuRenderer::new(Evaluator::for_pixels(sky, method, sky_pixels))
     }
@@ -291,7 +291,7 @@ pub struct LaneImages {
 
 /// [`render_rows`] of `lanes` images at once: `luminance(dir, out)` fills each one's cd/m² and
 /// returns the integrand evaluations.
-pub fn render_rows_lanes(
+pub(crate) fn render_rows_lanes(
     frame: &Frame,
     lanes: usize,
     progress: Progress,

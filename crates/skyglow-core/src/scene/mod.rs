@@ -17,7 +17,7 @@ use skyglow_model::spectrum::Lamp;
 
 /// The nearest a point city (radius 0) may be to the observer, km (straight-line distance).
 /// Nearer than this the point model's 1/s² is meaningless: give the city a radius (disk model).
-pub const MIN_POINT_CITY_DISTANCE_KM: f64 = 0.01;
+pub(crate) const MIN_POINT_CITY_DISTANCE_KM: f64 = 0.01;
 
 /// The observer.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -15,7 +15,7 @@ use serde::Serialize;
 /// every magnitude goes through the one conversion; ratios to natural are then 1.2 % above the
 /// Atlas's (artificial / 171.9 against / 174). For the Atlas's 174 μcd/m² exactly, set
 /// `zenith_mag_arcsec2` to [`WORLD_ATLAS_174_UCD_M2_AS_MAG`].
-pub const WORLD_ATLAS_ZENITH_MAG_ARCSEC2: f64 = 22.0;
+pub(crate) const WORLD_ATLAS_ZENITH_MAG_ARCSEC2: f64 = 22.0;
 
 /// The magnitude that this project's conversion makes 174.0 μcd/m² (within 0.01 %): the World
 /// Atlas's natural zenith in its luminance rather than its magnitude.

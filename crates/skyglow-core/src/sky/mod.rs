@@ -35,7 +35,7 @@ pub struct Sky {
 }
 
 /// The effects a city is prepared with under `plan`.
-pub fn effects_of(plan: &RenderPlan) -> Effects {
+pub(crate) fn effects_of(plan: &RenderPlan) -> Effects {
     let fx = &plan.effects;
     Effects {
         aerosol_scattering: fx.aerosol_scattering.enabled,

@@ -99,7 +99,7 @@ impl PreparedCity {
     /// This city with its ground moved so that the observer is `observer_height_km` above it
     /// (the observer stays where it is): the coefficients at the new ground and, on a curved
     /// Earth, the sphere through it.
-    pub fn with_observer_height(&self, observer_height_km: f64) -> PreparedCity {
+    pub(crate) fn with_observer_height(&self, observer_height_km: f64) -> PreparedCity {
         let raised_km = self.observer_height_km - observer_height_km;
         let earth = match self.optics.earth {
             Earth::Flat => Earth::Flat,
@@ -221,7 +221,7 @@ impl PreparedCity {
     }
 
     /// A disk city the observer stands in (or on the edge of).
-    pub fn holds_observer(&self) -> bool {
+    pub(crate) fn holds_observer(&self) -> bool {
         self.disk_radius_km.is_some_and(|r| self.distance_km <= r)
     }
 
@@ -239,7 +239,7 @@ impl PreparedCity {
 
     /// [`PreparedCity::element_integral`] with the observer's columns from `leg` (this city's
     /// [`PreparedCity::observer_leg`] at `zenith`).
-    pub fn element_integral_along(
+    pub(crate) fn element_integral_along(
         &self,
         zenith: f64,
         beta_element: f64,

@@ -17,13 +17,13 @@ use std::path::Path;
 /// Density by Country & Area", data of 2006-02-15, http://demographia.com/db-intlua-area2000.htm).
 /// The same table gives 1,150 for the United States, 3,050 for Europe's high-income urban areas,
 /// 10,550 for China and 15,700 for India: set `[cities] people_per_km2` for a region.
-pub const DEFAULT_PEOPLE_PER_KM2: f64 = 7500.0;
+pub(crate) const DEFAULT_PEOPLE_PER_KM2: f64 = 7500.0;
 
 /// The largest disk a scene accepts, km (the `[[city]] radius_km` range).
-pub const MAX_CITY_RADIUS_KM: f64 = 500.0;
+pub(crate) const MAX_CITY_RADIUS_KM: f64 = 500.0;
 
 /// At most this many problems are listed (a file of 100,000 bad rows would drown the first).
-pub const MAX_LISTED_PROBLEMS: usize = 100;
+pub(crate) const MAX_LISTED_PROBLEMS: usize = 100;
 
 /// A city's radius from its population: the disk that holds `P` people at a uniform density ρ,
 /// R = √(P / (π ρ)), as docs/model.md 9 suggests ("Radius against population"). 1,000 people are a
@@ -53,7 +53,7 @@ impl RadiusLaw {
 
 /// Read the cities of `path` (CSV, gzip-compressed CSV, or GeoJSON by its extension), keeping
 /// those whose position passes `keep`. Every row is checked, kept or not.
-pub fn read_cities_file(
+pub(crate) fn read_cities_file(
     path: &Path,
     law: RadiusLaw,
     keep: &dyn Fn(GeoPoint) -> bool,

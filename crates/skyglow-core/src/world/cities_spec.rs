@@ -24,7 +24,7 @@ pub struct CitiesSpec {
 /// The cities `spec` names for `scene`'s observer (who must have a latitude and longitude).
 /// `scene_file` and `line` place a problem with the table itself; `base_dir` is where a relative
 /// file name starts.
-pub fn load_spec(
+pub(crate) fn load_spec(
     spec: &CitiesSpec,
     scene: &crate::scene::Scene,
     base_dir: Option<&Path>,

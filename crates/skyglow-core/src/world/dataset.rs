@@ -8,7 +8,7 @@ use crate::world::cities_file::{RadiusLaw, read_csv};
 use skyglow_model::geo::{GeoPoint, great_circle_km};
 
 /// The dataset's name (`[cities] dataset = "cities1000"`).
-pub const DATASET_NAME: &str = "cities1000";
+pub(crate) const DATASET_NAME: &str = "cities1000";
 
 /// Its attribution, as CC BY 4.0 asks it to be given where the data are used.
 pub const ATTRIBUTION: &str = "cities: GeoNames (geonames.org), CC BY 4.0";
@@ -33,7 +33,7 @@ pub fn cities_within(
 /// [`cities_within`], calling `progress` with the fraction of the dataset read (0 to 1) as it
 /// goes (reading all of it takes about 0.1 s of CPU, more on a busy machine: the viewer shows how
 /// far it is).
-pub fn cities_within_reporting(
+pub(crate) fn cities_within_reporting(
     centre: GeoPoint,
     radius_km: f64,
     earth_radius_km: f64,
@@ -76,7 +76,7 @@ impl std::io::Read for Counted<'_> {
 }
 
 /// Every city of the dataset whose position passes `keep`.
-pub fn read_dataset(
+pub(crate) fn read_dataset(
     law: RadiusLaw,
     keep: &dyn Fn(GeoPoint) -> bool,
 ) -> Result<Vec<City>, SceneError> {

@@ -25,7 +25,7 @@ pub const DEFAULT_SITE_RADIUS_KM: f64 = 300.0;
 /// 15 s integrated directly) against 0.1 s for a point, five minutes for a site's 200 cities, and
 /// a disk's table costs the render more than a point's. So the dataset's far cities are points and
 /// the near ones (Tucson and Phoenix from Kitt Peak) are left to the plan.
-pub const POINT_BEYOND_RADII: f64 = 40.0;
+pub(crate) const POINT_BEYOND_RADII: f64 = 40.0;
 
 /// The largest radius accepted, km: a quarter of the way round the Earth is the scene's limit.
 pub const MAX_SITE_RADIUS_KM: f64 = 10_000.0;
@@ -519,7 +519,7 @@ pub fn site_scene_reporting(
 }
 
 /// Make every city further than [`POINT_BEYOND_RADII`] radii a point (radius 0).
-pub fn far_cities_as_points(scene: &mut Scene) {
+pub(crate) fn far_cities_as_points(scene: &mut Scene) {
     let far: Vec<bool> = scene
         .cities
         .iter()

@@ -36,7 +36,7 @@ impl TownField {
     }
 
     /// [`TownField::build`] with the horizon band summed by `band`.
-    pub fn build_with_band(
+    pub(crate) fn build_with_band(
         cities: &[PreparedCity],
         members: Vec<usize>,
         tolerance: f64,
@@ -50,7 +50,7 @@ impl TownField {
     /// [`height_kind_key`](super::height_kind_key), the
     /// observer at least two height steps above each one's ground) over their heights
     /// ([`HeightAxis`]), its horizon band from its rows.
-    pub fn build_over_heights(
+    pub(crate) fn build_over_heights(
         cities: &[PreparedCity],
         members: Vec<usize>,
         tolerance: f64,

@@ -207,7 +207,7 @@ impl TownField {
 
     /// Whether `city` (a point town, not necessarily a member) can be looked up in this field's
     /// kernel: of the field's kind and within the kernel's distances.
-    pub fn can_look_up(&self, city: &PreparedCity) -> bool {
+    pub(crate) fn can_look_up(&self, city: &PreparedCity) -> bool {
         self.heights.is_none()
             && kernel_key(city).is_some_and(|k| Some(k) == kernel_key(&self.template))
             && self.kernel.covers(city.distance_km)
@@ -216,7 +216,7 @@ impl TownField {
     /// `city`'s light in `dir` from this field's kernel (see [`TownField::can_look_up`]), cd km⁻²,
     /// above the horizon band; None in the band, where the kernel alone is not held to the
     /// tolerance for near towns (the band's bounds do that for the field's own towns).
-    pub fn town_value(&self, city: &PreparedCity, dir: Direction) -> Option<f64> {
+    pub(crate) fn town_value(&self, city: &PreparedCity, dir: Direction) -> Option<f64> {
         let elevation = FRAC_PI_2 - dir.zenith_rad;
         if elevation < HORIZON_BAND_RAD {
             return None;
@@ -244,7 +244,7 @@ impl TownField {
     /// The interpolated kernel's T of member `c` (index into the field's members) in `dir`, cd km⁻²
     /// per unit of its output: the horizon band's value of one town before any is evaluated
     /// directly.
-    pub fn member_kernel_value(&self, c: usize, dir: Direction) -> f64 {
+    pub(crate) fn member_kernel_value(&self, c: usize, dir: Direction) -> f64 {
         let azimuth = self.sources[c].1;
         self.member_value(c, FRAC_PI_2 - dir.zenith_rad, dir.azimuth_rad - azimuth)
     }

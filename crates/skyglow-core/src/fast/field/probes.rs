@@ -171,7 +171,7 @@ impl LowestRow {
 
     /// Each of the `count` cities' own light at its own azimuth on the row, as a share of the
     /// row's there; 0 for a city in no group (the probes alone bound it).
-    pub fn own_shares(&self, count: usize) -> Vec<f64> {
+    pub(crate) fn own_shares(&self, count: usize) -> Vec<f64> {
         let mut shares = vec![0.0; count];
         for (kernel, members, sources) in &self.groups {
             let rows = kernel.rows_for_many(self.elevation);
@@ -187,7 +187,7 @@ impl LowestRow {
 
     /// The largest share of the row, anywhere along it, of the grouped towns for which `culled`
     /// (of a scene index) holds.
-    pub fn share_of(&self, culled: impl Fn(usize) -> bool + Sync) -> f64 {
+    pub(crate) fn share_of(&self, culled: impl Fn(usize) -> bool + Sync) -> f64 {
         (self.light_of(culled).iter().zip(&self.totals))
             .map(|(c, t)| c / t)
             .fold(0.0, f64::max)
