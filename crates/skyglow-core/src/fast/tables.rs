@@ -44,8 +44,8 @@ const REFINE_ABOVE: f64 = 0.7;
 /// Each rebuild divides the step by this.
 const REFINE_FACTOR: f64 = 1.3;
 /// How fast the worst miss of a colour render's tables (several wavelength nodes on one grid)
-/// falls with the step: as step^1.65 on the default scene, whose reddest node misses most, at the
-/// zenith (0.88 %, 0.57 %, 0.37 % at steps 1, 1/1.3, 1/1.69). Taken a little slower.
+/// falls with the step, taken a little slower than measured (docs/tolerance.md, "Tuning
+/// constants of the tables").
 const MISS_ORDER: f64 = 1.5;
 
 /// The factor a colour render's tables refine by when their worst miss is `excess` times what
@@ -72,9 +72,7 @@ const CHECK_CELLS_DISK: f64 = 120.0;
 /// [`FAINT_BOUND_MIN_CHECKS`] points there, no less than this fraction of its open-sky peak and no
 /// more than 2 [`FAINT_OF_PEAK`] of it (where its checks are fewer). Why: the band's values come
 /// from ln(b + floor) with the floor at [`FLOOR_OF_PEAK`], relatively as accurate as above it
-/// where the sky is smooth; the fixed 2e-3 of the peak made a real site's faint towns (most of
-/// them, at the horizon away from their azimuth) the direct rule's work: 16.3 of Kitt Peak's 24.7
-/// million pixel evaluations at 128x128.
+/// (docs/tolerance.md, "Tuning constants of the tables").
 const FAINT_BOUND_FLOOR_OF_PEAK: f64 = 1e-5;
 
 /// The largest faint-band bound, 2 [`FAINT_OF_PEAK`] of a table's open-sky peak: the bound of a
@@ -87,9 +85,9 @@ const FAINT_BOUND_MIN_CHECKS: usize = 16;
 /// The share of the tolerance left to the cities in their faint band (known to an absolute bound,
 /// see [`FastSky::luminance`]): their bounds together stay within it, however many there are.
 pub(crate) const FAINT_SHARE: f64 = 0.2;
-/// The direct rule's own error, as a share of the tolerance: measured, not proved (the random suite
-/// of tests/far_cities.rs finds at most 1.6 % of the tolerance at 0.01 and 0.5 % at 1e-3). It is
-/// the estimate of a table that is bypassed (its city evaluated directly everywhere).
+/// The direct rule's own error, as a share of the tolerance: measured, not proved
+/// (docs/tolerance.md, "Tuning constants of the tables"). It is the estimate of a table that is
+/// bypassed (its city evaluated directly everywhere).
 pub(crate) const DIRECT_RULE_SHARE: f64 = 0.05;
 /// A disk's check of its first rows (where its sky changes fastest) takes every this-many columns
 /// per row; a point city checks every column there.
