@@ -2,8 +2,10 @@
 //! compared with a tight-tolerance reference render, pixel by pixel.
 
 use rayon::prelude::*;
+use skyglow_core::Cpu;
+use skyglow_core::job::render_sky;
 use skyglow_core::render::compare::{ERROR_FLOOR_CD_M2, ErrorStats};
-use skyglow_core::render::{Image, no_progress, render_frame};
+use skyglow_core::render::{Image, never_cancelled, no_progress};
 use skyglow_core::{Camera, Frame, Sky};
 use skyglow_model::methods::{
     FastParams, Method, PaperParams, ReferenceParams, UniformParams, UpperEnd,
@@ -233,7 +235,9 @@ impl Target<'_> {
 /// Render `frame` with `method` on the CPU, timed, tables built inside the timing.
 pub fn timed_frame(sky: &Arc<Sky>, frame: &Frame, method: &Method) -> (Image, u64, f64) {
     let start = Instant::now();
-    let rendered = render_frame(sky.clone(), method, frame, &no_progress);
+    let cpu = Cpu::because("the bench times the CPU");
+    let (rendered, _) = render_sky(&cpu, sky, method, frame, &no_progress, &never_cancelled)
+        .expect("a CPU render that is never cancelled ends");
     (
         rendered.image,
         rendered.evaluations,
