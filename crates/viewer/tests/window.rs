@@ -219,8 +219,8 @@ fn window_screenshot_of_a_scene_file_glows_toward_its_southern_city_with_glow() 
     check(&image, &sidecar);
 }
 
-/// Built with `--features gpu`: skyglow-gpu's renderer on eframe's own wgpu device (on lavapipe
-/// here, slow: so a smaller window).
+/// With the `gpu` feature (the default): skyglow-gpu's renderer on eframe's own wgpu device (on
+/// lavapipe here).
 #[cfg(feature = "gpu")]
 #[test]
 fn window_screenshot_rendered_by_the_gpu_backend_on_eframes_device_glows_toward_the_cities() {
@@ -228,14 +228,9 @@ fn window_screenshot_rendered_by_the_gpu_backend_on_eframes_device_glows_toward_
         return;
     };
     let dir = tempfile::tempdir().expect("temp dir");
-    let extra = [
-        "--renderer",
-        "wgpu",
-        "--backend",
-        "gpu",
-        "--window",
-        "1000x600",
-    ];
+    // The default test window: a smaller one leaves the sky view under 100 pixels beside the
+    // panels.
+    let extra = ["--renderer", "wgpu", "--backend", "gpu"];
     let (image, sidecar) = screenshot(&xvfb, dir.path(), &extra, None);
     // eframe draws on OpenGL where there is no Vulkan driver; skyglow does not compute on GL.
     if !sidecar.backend.starts_with("gpu:") && sidecar.renderer.starts_with("wgpu (Gl") {
@@ -255,7 +250,12 @@ fn window_screenshot_rendered_by_the_gpu_backend_on_eframes_device_glows_toward_
         return;
     }
     assert!(sidecar.backend.starts_with("gpu:"), "{}", sidecar.backend);
-    assert!(sidecar.method.ends_with("gpu"), "{}", sidecar.method);
+    // The GPU renders directly at first, then from the fast method's tables ("gpu tables").
+    assert!(
+        sidecar.method.ends_with("gpu") || sidecar.method.ends_with("gpu tables"),
+        "{}",
+        sidecar.method
+    );
     check(&image, &sidecar);
 }
 
