@@ -76,10 +76,6 @@ pub struct Prepared {
 /// What prepares a sky for rendering: the CPU ([`Cpu`]), or a GPU with a policy for when to use
 /// it (`skyglow_gpu::Backend`).
 pub trait RenderBackend: Sync {
-    /// Where a render of `sky` with `method`, frames like `frame`, would run, and why (without
-    /// preparing it).
-    fn place(&self, sky: &Sky, method: &Method, frame: &Frame) -> Result<Placement, RenderError>;
-
     /// A renderer of `sky` with `method` for frames like `frame`.
     fn prepare(
         &self,
@@ -118,17 +114,7 @@ impl Cpu {
     }
 }
 
-impl Default for Cpu {
-    fn default() -> Self {
-        Cpu::because("asked for with --backend cpu")
-    }
-}
-
 impl RenderBackend for Cpu {
-    fn place(&self, _: &Sky, _: &Method, _: &Frame) -> Result<Placement, RenderError> {
-        Ok(Placement::cpu(self.reason.clone()))
-    }
-
     fn prepare(
         &self,
         sky: &Arc<Sky>,
@@ -178,14 +164,6 @@ impl RenderJob {
         }
     }
 
-    /// The same job planned for the whole sky (a viewer's, whose camera moves after planning).
-    pub fn planned_for_the_whole_sky(self) -> Self {
-        RenderJob {
-            views: Views::hemisphere(),
-            ..self
-        }
-    }
-
     /// What the render simulates ([`RenderPlan::for_method`] over the job's views).
     pub fn plan(&self) -> RenderPlan {
         RenderPlan::for_method(&self.scene, &self.views, &self.method)
@@ -194,16 +172,6 @@ impl RenderJob {
     /// The scene prepared under the job's plan.
     pub fn sky(&self) -> Arc<Sky> {
         Arc::new(Sky::prepare(&self.scene, &self.plan()))
-    }
-
-    /// Plan, prepare the sky, and have `backend` prepare a renderer of it.
-    pub fn prepare(
-        &self,
-        backend: &dyn RenderBackend,
-    ) -> Result<(Arc<Sky>, Prepared), RenderError> {
-        let sky = self.sky();
-        let prepared = backend.prepare(&sky, &self.method, &self.frame)?;
-        Ok((sky, prepared))
     }
 
     /// Plan, prepare and render the whole image on `backend`, `progress` called with (rows done,

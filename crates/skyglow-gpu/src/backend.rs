@@ -188,16 +188,6 @@ pub enum UsedBackend {
     Gpu(AdapterSummary),
 }
 
-impl UsedBackend {
-    /// `cpu` or `gpu: <adapter label>`.
-    pub fn describe(&self) -> String {
-        match self {
-            UsedBackend::Cpu => "cpu".to_string(),
-            UsedBackend::Gpu(a) => format!("gpu: {}", a.label()),
-        }
-    }
-}
-
 /// Where a render runs, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Decision {
@@ -224,7 +214,7 @@ impl Decision {
     /// `cpu (why)` or `gpu: <adapter label> (why)`: what follows `backend: ` in the one line
     /// that says where a render ran.
     pub fn describe(&self) -> String {
-        format!("{} ({})", self.backend.describe(), self.reason)
+        self.placement().describe()
     }
 }
 
@@ -250,13 +240,6 @@ fn failed(e: GpuError) -> RenderError {
 /// would tabulate too ([`skyglow_core::render::tabulates`]); `auto` falls back to the CPU when
 /// the GPU cannot prepare or render.
 impl RenderBackend for Backend {
-    fn place(&self, sky: &Sky, method: &Method, frame: &Frame) -> Result<Placement, RenderError> {
-        let (decision, _) = self
-            .resolve(Some(Work::of(sky, method, frame)))
-            .map_err(failed)?;
-        Ok(decision.placement())
-    }
-
     fn prepare(
         &self,
         sky: &Arc<Sky>,
