@@ -31,7 +31,8 @@ pub enum Command {
     /// The built-in observatory sites, one a line: name, latitude, longitude, altitude, source.
     Sites,
     /// The kernel cache (many towns' response kernels kept between runs): where it is and its
-    /// size; --clear empties it. SKYGLOW_CACHE_DIR sets the directory (`off`: memory only).
+    /// size; --clear empties it. SKYGLOW_CACHE_DIR sets the directory (`off`: memory only),
+    /// SKYGLOW_CACHE_MAX_MB its size bound (1024 MB; the least recently used files go first).
     Cache(CacheArgs),
 }
 

@@ -13,9 +13,10 @@ pub fn run(args: CacheArgs) -> Result<()> {
         return Ok(());
     };
     let mut out = format!(
-        "kernel cache: {} ({files} files of kernel rings and field records, {:.1} MB)\n",
+        "kernel cache: {} ({files} files of kernel rings and field records, {:.1} MB of at most {:.0} MB: SKYGLOW_CACHE_MAX_MB)\n",
         dir.display(),
-        bytes as f64 / 1e6
+        bytes as f64 / 1e6,
+        cache.max_bytes() as f64 / 1e6
     );
     if args.clear {
         let removed = cache

@@ -7,6 +7,10 @@
 //! different K, tolerance or model version misses and builds anew; no stale ring is ever reused.
 //! A file that cannot be read, is cut short or holds another key is ignored and rewritten.
 //!
+//! Many processes may share one cache directory ([`disk`]: whole files renamed into place, a
+//! checksum, a size bound with least-recently-used pruning; a directory that cannot be written
+//! turns the disk cache off with one warning).
+//!
 //! Beside the rings, a field of towns leaves a record of where its build ended (its last round's
 //! resolutions and the result of its self-check: [`field_record`]), keyed by everything the field
 //! depends on, its towns included, so that the next build of the same field (the next render of
@@ -17,8 +21,10 @@
 //! temporary one. A process that installs none keeps its kernels in memory only: the library
 //! itself reads no environment variable and writes no file.
 
+mod disk;
+
+use disk::{FIELD_EXTENSION, RINGS_EXTENSION, read_record, record_file, write_record};
 use std::collections::{BTreeMap, HashMap};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -39,13 +45,18 @@ type Rings = BTreeMap<i64, Arc<RingValues>>;
 const MEMORY_LIMIT_VALUES: usize = 8 << 20;
 
 /// The first line of a rings file: its format.
-const MAGIC: &[u8] = b"skyglow kernel rings v1\n";
+const MAGIC: &[u8] = b"skyglow kernel rings v2\n";
 
 /// The first line of a field's file ([`field_record`]): its format.
-const FIELD_MAGIC: &[u8] = b"skyglow field record v1\n";
+const FIELD_MAGIC: &[u8] = b"skyglow field record v2\n";
 
-const RINGS_EXTENSION: &str = "rings";
-const FIELD_EXTENSION: &str = "field";
+/// The disk cache's size bound unless the user sets one (`SKYGLOW_CACHE_MAX_MB`): a render's
+/// kernels take a few MB to a few tens of MB, so this keeps many scenes' worth on a laptop.
+pub const DEFAULT_MAX_MB: f64 = 1024.0;
+
+const fn megabytes(mb: f64) -> u64 {
+    (mb * 1e6) as u64
+}
 
 #[derive(Default)]
 struct Memory {
@@ -62,7 +73,7 @@ fn memory() -> &'static Mutex<Memory> {
 
 /// Where a process's disk cache is: a [`KernelCache`] a front end installed, else none.
 fn installed() -> &'static Mutex<KernelCache> {
-    static INSTALLED: Mutex<KernelCache> = Mutex::new(KernelCache { directory: None });
+    static INSTALLED: Mutex<KernelCache> = Mutex::new(KernelCache::memory_only());
     &INSTALLED
 }
 
@@ -72,36 +83,65 @@ fn installed() -> &'static Mutex<KernelCache> {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct KernelCache {
     directory: Option<PathBuf>,
+    /// The most bytes its files may take: past it, the least recently used go.
+    max_bytes: u64,
 }
 
 impl KernelCache {
     /// No disk cache: kernels live as long as the process.
     pub const fn memory_only() -> Self {
-        KernelCache { directory: None }
+        KernelCache {
+            directory: None,
+            max_bytes: megabytes(DEFAULT_MAX_MB),
+        }
     }
 
-    /// A disk cache in `directory` (created when first written).
+    /// A disk cache in `directory` (created when first written), of at most [`DEFAULT_MAX_MB`].
     pub fn in_directory(directory: impl Into<PathBuf>) -> Self {
         KernelCache {
             directory: Some(directory.into()),
+            ..Self::memory_only()
+        }
+    }
+
+    /// This cache with at most `max_mb` megabytes (10⁶ bytes) of files: after each write the
+    /// least recently used files are removed until they fit.
+    pub fn with_max_mb(self, max_mb: f64) -> Self {
+        KernelCache {
+            max_bytes: megabytes(max_mb.max(0.0)),
+            ..self
         }
     }
 
     /// The user's cache, as the command line and the viewer take it: `$SKYGLOW_CACHE_DIR`
     /// (`off`: memory only), else `$XDG_CACHE_HOME/skyglow`, else `$HOME/.cache/skyglow`, else
-    /// memory only.
+    /// memory only; of at most `$SKYGLOW_CACHE_MAX_MB` megabytes ([`DEFAULT_MAX_MB`] unless set;
+    /// a value that is not a number is warned of and the default taken).
     pub fn user() -> Self {
         let env = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
-        if let Some(dir) = env("SKYGLOW_CACHE_DIR") {
-            return KernelCache {
-                directory: (dir != "off").then(|| PathBuf::from(dir)),
-            };
-        }
-        KernelCache {
-            directory: env("XDG_CACHE_HOME")
+        let directory = match env("SKYGLOW_CACHE_DIR") {
+            Some(dir) => (dir != "off").then(|| PathBuf::from(dir)),
+            None => env("XDG_CACHE_HOME")
                 .map(|d| PathBuf::from(d).join("skyglow"))
                 .or_else(|| env("HOME").map(|h| PathBuf::from(h).join(".cache").join("skyglow"))),
+        };
+        let max_mb = env("SKYGLOW_CACHE_MAX_MB").map_or(DEFAULT_MAX_MB, |v| {
+            let text = v.to_string_lossy();
+            match text.trim().parse::<f64>() {
+                Ok(mb) if mb.is_finite() && mb >= 0.0 => mb,
+                _ => {
+                    eprintln!(
+                        "skyglow: warning: SKYGLOW_CACHE_MAX_MB={text} is not a size in MB; the kernel cache keeps its default of {DEFAULT_MAX_MB} MB"
+                    );
+                    DEFAULT_MAX_MB
+                }
+            }
+        });
+        KernelCache {
+            directory,
+            ..Self::memory_only()
         }
+        .with_max_mb(max_mb)
     }
 
     /// The cache this process's renders use now ([`KernelCache::memory_only`] until a front end
@@ -123,10 +163,15 @@ impl KernelCache {
         self.directory.as_deref()
     }
 
+    /// The most bytes the disk cache's files may take.
+    pub fn max_bytes(&self) -> u64 {
+        self.max_bytes
+    }
+
     /// The cache's files on disk: their directory, how many there are and their size in bytes.
     pub fn disk_usage(&self) -> Option<(PathBuf, usize, u64)> {
         let dir = self.directory.clone()?;
-        let (files, bytes) = cache_files(&dir)
+        let (files, bytes) = disk::cache_files(&dir)
             .iter()
             .filter_map(|p| std::fs::metadata(p).ok())
             .fold((0, 0), |(n, b), m| (n + 1, b + m.len()));
@@ -139,9 +184,13 @@ impl KernelCache {
         let Some(dir) = &self.directory else {
             return Ok(0);
         };
-        let files = cache_files(dir);
+        let files = disk::cache_files(dir);
         for file in &files {
-            std::fs::remove_file(file)?;
+            match std::fs::remove_file(file) {
+                // Another process removed it (or renamed it into place) meanwhile.
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                other => other?,
+            }
         }
         Ok(files.len())
     }
@@ -152,24 +201,10 @@ pub fn clear_memory() {
     *memory().lock().unwrap_or_else(|e| e.into_inner()) = Memory::default();
 }
 
-/// The installed disk cache's directory, if there is one.
-fn directory() -> Option<PathBuf> {
-    KernelCache::current().directory
-}
-
-/// The ring files under `dir` (only those: the directory may be shared).
-fn cache_files(dir: &Path) -> Vec<PathBuf> {
-    std::fs::read_dir(dir.join("kernels"))
-        .map(|entries| {
-            entries
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| {
-                    p.extension()
-                        .is_some_and(|x| x == RINGS_EXTENSION || x == FIELD_EXTENSION)
-                })
-                .collect()
-        })
-        .unwrap_or_default()
+/// The installed disk cache, if there is one: its directory and size bound.
+fn disk_cache() -> Option<(PathBuf, u64)> {
+    let cache = KernelCache::current();
+    Some((cache.directory?, cache.max_bytes))
 }
 
 /// A fingerprint of the model's code: a ring computed by another version of the integrand is a
@@ -253,11 +288,16 @@ pub fn rings(
     };
     if !built.is_empty() {
         known.extend(built);
-        remember(&key, &known);
-        if let Some(dir) = directory() {
-            // A cache that cannot be written costs the next run a rebuild, nothing more.
-            let _ = write_file(&file_for(&dir, &key), &key, &known);
+        if let Some((dir, max_bytes)) = disk_cache() {
+            let path = file_for(&dir, &key);
+            // Rings another process wrote meanwhile stay: a ring depends on its key alone, so
+            // theirs and ours are the same where both have one.
+            for (j, ring) in read_file(&path, &key).unwrap_or_default() {
+                known.entry(j).or_insert(ring);
+            }
+            write_file(&path, &key, &known, max_bytes);
         }
+        remember(&key, &known);
     }
     let out = indices.map(|j| known[&j].clone()).collect();
     (out, usage)
@@ -272,7 +312,7 @@ pub(crate) fn field_record(description: &str) -> Option<Vec<f64>> {
     if let Some(record) = memory.fields.get(&key) {
         return Some(record.clone());
     }
-    let dir = directory()?;
+    let (dir, _) = disk_cache()?;
     let bytes = read_record(&record_file(&dir, &key, FIELD_EXTENSION), FIELD_MAGIC, &key)?;
     if bytes.len() % 8 != 0 {
         return None;
@@ -285,15 +325,10 @@ pub(crate) fn field_record(description: &str) -> Option<Vec<f64>> {
 /// Keep `record` under `description` ([`field_record`]), in memory and on disk.
 pub(crate) fn remember_field(description: &str, record: &[f64]) {
     let key = full_key(description);
-    if let Some(dir) = directory() {
+    if let Some((dir, max_bytes)) = disk_cache() {
         let payload: Vec<u8> = record.iter().flat_map(|v| v.to_le_bytes()).collect();
-        // A record that cannot be written costs the next build its rounds, nothing more.
-        let _ = write_record(
-            &record_file(&dir, &key, FIELD_EXTENSION),
-            FIELD_MAGIC,
-            &key,
-            &payload,
-        );
+        let path = record_file(&dir, &key, FIELD_EXTENSION);
+        write_record(&path, FIELD_MAGIC, &key, &payload, max_bytes);
     }
     let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
     memory.fields.insert(key, record.to_vec());
@@ -309,8 +344,8 @@ fn lookup(key: &str) -> Rings {
     {
         return rings.clone();
     }
-    let from_disk = directory()
-        .and_then(|dir| read_file(&file_for(&dir, key), key))
+    let from_disk = disk_cache()
+        .and_then(|(dir, _)| read_file(&file_for(&dir, key), key))
         .unwrap_or_default();
     if !from_disk.is_empty() {
         remember(key, &from_disk);
@@ -337,13 +372,6 @@ fn file_for(dir: &Path, key: &str) -> PathBuf {
     record_file(dir, key, RINGS_EXTENSION)
 }
 
-/// The cache file of `key` with `extension` in `dir`'s `kernels`: named by a hash of the key,
-/// which the file also holds in full.
-fn record_file(dir: &Path, key: &str, extension: &str) -> PathBuf {
-    dir.join("kernels")
-        .join(format!("{:016x}.{extension}", hash(key.as_bytes())))
-}
-
 /// FNV-1a of `bytes`.
 pub(crate) fn hash(bytes: &[u8]) -> u64 {
     let mut hasher = fnv::FnvHasher::default();
@@ -351,8 +379,8 @@ pub(crate) fn hash(bytes: &[u8]) -> u64 {
     std::hash::Hasher::finish(&hasher)
 }
 
-/// Write `rings` whole or not at all.
-fn write_file(path: &Path, key: &str, rings: &Rings) -> std::io::Result<()> {
+/// Write `rings` whole or not at all ([`write_record`]).
+fn write_file(path: &Path, key: &str, rings: &Rings, max_bytes: u64) {
     let mut payload = Vec::new();
     payload.extend_from_slice(&(rings.len() as u64).to_le_bytes());
     for (j, ring) in rings {
@@ -363,7 +391,7 @@ fn write_file(path: &Path, key: &str, rings: &Rings) -> std::io::Result<()> {
             payload.extend_from_slice(&v.to_le_bytes());
         }
     }
-    write_record(path, MAGIC, key, &payload)
+    write_record(path, MAGIC, key, &payload, max_bytes);
 }
 
 /// The rings in the file at `path`, if it is a whole cache file of `key`.
@@ -380,35 +408,6 @@ fn read_file(path: &Path, key: &str) -> Option<Rings> {
         rings.insert(j, Arc::new(RingValues { floor, values }));
     }
     reader.bytes.is_empty().then_some(rings)
-}
-
-/// Write a cache file whole or not at all: `magic`, `key` in full, then `payload`, to a temporary
-/// file in the same directory, renamed over the old.
-fn write_record(path: &Path, magic: &[u8], key: &str, payload: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
-    let mut bytes = Vec::with_capacity(magic.len() + 8 + key.len() + payload.len());
-    bytes.extend_from_slice(magic);
-    bytes.extend_from_slice(&(key.len() as u64).to_le_bytes());
-    bytes.extend_from_slice(key.as_bytes());
-    bytes.extend_from_slice(payload);
-    let mut file = tempfile::NamedTempFile::new_in(dir)?;
-    file.write_all(&bytes)?;
-    file.persist(path).map_err(|e| e.error)?;
-    Ok(())
-}
-
-/// The payload of the cache file at `path`, if it is one of `magic` for `key`.
-fn read_record(path: &Path, magic: &[u8], key: &str) -> Option<Vec<u8>> {
-    let bytes = std::fs::read(path).ok()?;
-    let mut reader = Reader {
-        bytes: bytes.strip_prefix(magic)?,
-    };
-    let key_len = reader.u64()? as usize;
-    if reader.take(key_len)? != key.as_bytes() {
-        return None;
-    }
-    Some(reader.bytes.to_vec())
 }
 
 /// The little-endian f64s of `raw` (a whole number of them: a trailing part is left out).
@@ -480,7 +479,7 @@ mod tests {
                 values: vec![],
             }),
         );
-        write_file(&path, "key a", &rings).expect("written");
+        write_file(&path, "key a", &rings, u64::MAX);
         assert_eq!(read_file(&path, "key a"), Some(rings));
         assert_eq!(read_file(&path, "key b"), None);
         let bytes = std::fs::read(&path).expect("read");
