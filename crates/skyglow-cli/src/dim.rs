@@ -541,8 +541,8 @@ fn describe(r: &Value) -> String {
     for c in r["cities"].as_array().map(Vec::as_slice).unwrap_or(&[]) {
         let _ = writeln!(
             t,
-            "{:<24} {:>9.1} % {:>13.3e} lm",
-            c["name"].as_str().unwrap_or("?"),
+            "{} {:>9.1} % {:>13.3e} lm",
+            crate::table::left(c["name"].as_str().unwrap_or("?"), 24),
             100.0 * c["reduction"].as_f64().unwrap_or(0.0),
             c["upward_flux_removed_lm"].as_f64().unwrap_or(0.0)
         );

@@ -17,6 +17,7 @@ mod report;
 mod scale;
 mod scene_arg;
 mod sites;
+mod table;
 
 use clap::Parser;
 use skyglow_cli::args;

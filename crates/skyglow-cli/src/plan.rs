@@ -46,8 +46,10 @@ fn describe(scene_name: &str, plan: &RenderPlan) -> String {
             .and_then(|v| v.as_str().map(str::to_string))
             .unwrap_or_default();
         out.push_str(&format!(
-            "  city {:<14} {model:<6} error {:.1e}  {}\n",
-            c.name, c.estimated_error, c.reason
+            "  city {} {model:<6} error {:.1e}  {}\n",
+            crate::table::left(&c.name, 14),
+            c.estimated_error,
+            c.reason
         ));
     }
     out

@@ -9,7 +9,7 @@ use skyglow_core::job::JobRender;
 use skyglow_core::render::never_cancelled;
 use skyglow_core::render::output::write_exr_with_channels;
 use skyglow_core::{Camera, Frame, RenderJob};
-use skyglow_output::{MagnitudeRange, write_colour_png, write_false_colour_png_labelled};
+use skyglow_output::{MagnitudeRange, write_colour_png_with_text, write_false_colour_png_labelled};
 use std::time::Instant;
 
 /// The largest image side accepted, pixels.
@@ -153,6 +153,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             MagnitudeRange::covering(image),
             &title,
             &labels,
+            &attributes,
         )
         .context("writing the PNG")?;
         if !labels.is_empty() {
@@ -175,7 +176,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
             .iter()
             .map(|b| b.linear_srgb().map(|v| v as f32))
             .collect();
-        write_colour_png(png, image, &rgb).context("writing the colour PNG")?;
+        write_colour_png_with_text(png, image, &rgb, &attributes)
+            .context("writing the colour PNG")?;
     }
     let sky_pixels = image.in_sky.iter().filter(|&&s| s).count().max(1);
     say!(

@@ -218,8 +218,8 @@ pub fn table(r: &Value) -> String {
     for c in r["cities"].as_array().map(Vec::as_slice).unwrap_or(&[]) {
         let _ = writeln!(
             t,
-            "{:<28} {:>11.1} % {:>13.1} %",
-            c["name"].as_str().unwrap_or("?"),
+            "{} {:>11.1} % {:>13.1} %",
+            crate::table::left(c["name"].as_str().unwrap_or("?"), 28),
             100.0 * c["zenith_share"].as_f64().unwrap_or(0.0),
             100.0 * c["all_sky_share"].as_f64().unwrap_or(0.0)
         );

@@ -12,8 +12,12 @@ pub fn run() -> Result<()> {
     for s in SITES {
         let _ = writeln!(
             out,
-            "{:<24} {:>11.6} {:>12.6} {:>12.3}  {}",
-            s.name, s.latitude_deg, s.longitude_deg, s.altitude_km, s.source
+            "{} {:>11.6} {:>12.6} {:>12.3}  {}",
+            crate::table::left(s.name, 24),
+            s.latitude_deg,
+            s.longitude_deg,
+            s.altitude_km,
+            s.source
         );
     }
     crate::out::stdout(&out)?;

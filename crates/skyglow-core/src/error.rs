@@ -101,4 +101,12 @@ pub enum OutputError {
         /// What is wrong with the image.
         message: String,
     },
+    /// Reading a file back failed (it is missing, or not of its format).
+    #[error("cannot read {path}: {message}")]
+    Read {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
 }

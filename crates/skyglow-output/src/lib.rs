@@ -256,36 +256,72 @@ pub fn write_false_colour_png(
     range: MagnitudeRange,
     title: &str,
 ) -> Result<(), OutputError> {
-    write_false_colour_png_labelled(path, image, range, title, &[]).map(|_| ())
+    write_false_colour_png_labelled(path, image, range, title, &[], &[]).map(|_| ())
 }
 
-/// Write the false-colour PNG of `image` with `labels` (see [`false_colour_rgb_labelled`]); the
-/// indices of the labels drawn.
+/// Write the false-colour PNG of `image` with `labels` (see [`false_colour_rgb_labelled`]) and
+/// `text` (see [`write_png_rgb_with_text`]); the indices of the labels drawn.
 pub fn write_false_colour_png_labelled(
     path: &Path,
     image: &Image,
     range: MagnitudeRange,
     title: &str,
     labels: &[Label],
+    text: &[(&str, String)],
 ) -> Result<Vec<usize>, OutputError> {
     check_image(path, image)?;
     let ((rgb, w, h), drawn) = false_colour_rgb_labelled(image, range, title, labels);
-    write_png_rgb(path, &rgb, w, h)?;
+    let mut text = text.to_vec();
+    text.push(("Title", title.to_string()));
+    write_png_rgb_with_text(path, &rgb, w, h, &text)?;
     Ok(drawn)
 }
 
 /// Write an RGB8 buffer as a PNG.
 pub fn write_png_rgb(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<(), OutputError> {
+    write_png_rgb_with_text(path, rgb, width, height, &[])
+}
+
+/// Text longer than this goes into its chunk compressed (a plan lists every city).
+const COMPRESS_TEXT_BYTES: usize = 1024;
+
+/// Write an RGB8 buffer as a PNG with `text` as international text chunks (iTXt: UTF-8, so that
+/// names in any script survive), each keyword `skyglow.NAME` as in the EXR's attributes, and a
+/// `Software` chunk. A keyword that PNG cannot hold (1 to 79 Latin-1 characters) is refused.
+pub fn write_png_rgb_with_text(
+    path: &Path,
+    rgb: &[u8],
+    width: u32,
+    height: u32,
+    text: &[(&str, String)],
+) -> Result<(), OutputError> {
+    let mut chunks = vec![png::text_metadata::ITXtChunk::new(
+        "Software",
+        concat!("skyglow ", env!("CARGO_PKG_VERSION")),
+    )];
+    for (name, value) in text {
+        let keyword = match *name {
+            "Title" | "Comment" | "Description" => name.to_string(),
+            _ => format!("skyglow.{name}"),
+        };
+        let mut chunk = png::text_metadata::ITXtChunk::new(keyword, value.clone());
+        if value.len() > COMPRESS_TEXT_BYTES {
+            chunk.compress_text().map_err(|e| OutputError::Write {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+        }
+        chunks.push(chunk);
+    }
     write_atomically(path, |w| {
-        let encoder = image::codecs::png::PngEncoder::new(w);
-        image::ImageEncoder::write_image(
-            encoder,
-            rgb,
-            width,
-            height,
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(|e| e.to_string())
+        let mut info = png::Info::with_size(width, height);
+        info.color_type = png::ColorType::Rgb;
+        info.bit_depth = png::BitDepth::Eight;
+        info.utf8_text = chunks;
+        let encoder = png::Encoder::with_info(w, info).map_err(|e| e.to_string())?;
+        let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+        writer.write_image_data(rgb).map_err(|e| e.to_string())?;
+        writer.finish().map_err(|e| e.to_string())
     })
 }
 
@@ -322,6 +358,16 @@ pub fn colour_tone_map(y_cd_m2: f64, rgb: [f64; 3], range: MagnitudeRange) -> [u
 /// cd/m² scale of the image's luminance), tone-mapped by [`colour_tone_map`] over the image's
 /// [`MagnitudeRange::covering`]; pixels off the sky are dark grey, as in the false-colour PNG.
 pub fn write_colour_png(path: &Path, image: &Image, rgb: &[[f32; 3]]) -> Result<(), OutputError> {
+    write_colour_png_with_text(path, image, rgb, &[])
+}
+
+/// [`write_colour_png`] with `text` chunks ([`write_png_rgb_with_text`]).
+pub fn write_colour_png_with_text(
+    path: &Path,
+    image: &Image,
+    rgb: &[[f32; 3]],
+    text: &[(&str, String)],
+) -> Result<(), OutputError> {
     check_image(path, image)?;
     if rgb.len() != image.luminance_cd_m2.len() {
         return Err(OutputError::BadImage {
@@ -339,7 +385,7 @@ pub fn write_colour_png(path: &Path, image: &Image, rgb: &[[f32; 3]]) -> Result<
         };
         buffer.extend_from_slice(&pixel);
     }
-    write_png_rgb(path, &buffer, image.width as u32, image.height as u32)
+    write_png_rgb_with_text(path, &buffer, image.width as u32, image.height as u32, text)
 }
 
 #[cfg(test)]

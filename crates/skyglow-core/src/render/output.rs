@@ -63,13 +63,38 @@ pub fn check_image(path: &Path, image: &Image) -> Result<(), OutputError> {
     Ok(())
 }
 
-/// Latin-1 text for an EXR attribute (other characters become '?').
+/// `s` as EXR text: its UTF-8 bytes, as OpenEXR's own library reads and writes string
+/// attributes (the exr crate's `Text` is bytes; its `From<&str>` takes Latin-1 alone).
 fn exr_text(s: &str) -> exr::prelude::Text {
-    let safe: String = s
-        .chars()
-        .map(|c| if (c as u32) < 256 { c } else { '?' })
-        .collect();
-    exr::prelude::Text::new_or_none(&safe).unwrap_or_else(|| exr::prelude::Text::from("?"))
+    exr::prelude::Text::from_slice_unchecked(s.as_bytes())
+}
+
+/// The text attributes of the EXR at `path` (its first layer's and the file's), by name, read as
+/// UTF-8 (any byte that is not becomes U+FFFD): what [`write_exr`] wrote, `skyglow.plan` and the
+/// others, names in any script included.
+pub fn read_exr_text_attributes(
+    path: &Path,
+) -> Result<std::collections::BTreeMap<String, String>, OutputError> {
+    use exr::prelude::*;
+    let fail = |message: String| OutputError::Read {
+        path: path.display().to_string(),
+        message,
+    };
+    let meta = MetaData::read_from_file(path, false).map_err(|e| fail(e.to_string()))?;
+    let text = |t: &Text| String::from_utf8_lossy(t.bytes()).into_owned();
+    let mut out = std::collections::BTreeMap::new();
+    for header in &meta.headers {
+        let attributes = header.own_attributes.other.iter();
+        for (name, value) in attributes.chain(header.shared_attributes.other.iter()) {
+            if let AttributeValue::Text(value) = value {
+                out.insert(text(name), text(value));
+            }
+        }
+        if let Some(comments) = &header.own_attributes.comments {
+            out.insert("comments".to_string(), text(comments));
+        }
+    }
+    Ok(out)
 }
 
 /// Write `image` as an OpenEXR file: channel `Y` is the luminance in cd/m² (32-bit float) and
