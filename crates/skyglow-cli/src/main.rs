@@ -7,6 +7,7 @@ mod colour;
 mod dim;
 mod eval;
 mod far_sites;
+mod interrupt;
 mod labels;
 mod ladder;
 mod out;
@@ -24,6 +25,7 @@ use skyglow_cli::args;
 
 fn main() -> std::process::ExitCode {
     let cli = args::Cli::parse();
+    interrupt::install();
     // The kernels many towns share are kept between runs in the user's cache directory.
     skyglow_core::fast::cache::KernelCache::user().install();
     let result = match cli.command {

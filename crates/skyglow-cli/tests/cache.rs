@@ -21,12 +21,16 @@ fn towns_scene(dir: &Path) -> PathBuf {
 
 /// `skyglow render SCENE` at 48x48 on the CPU into `output`, its kernel cache in `cache`.
 fn render(scene: &Path, output: &Path, cache: &Path) -> Command {
+    render_of_size(scene, output, cache, "48x48")
+}
+
+fn render_of_size(scene: &Path, output: &Path, cache: &Path, size: &str) -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_skyglow"));
     command
         .env("SKYGLOW_CACHE_DIR", cache)
         .arg("render")
         .arg(scene)
-        .args(["--size", "48x48", "--backend", "cpu", "-o"])
+        .args(["--size", size, "--backend", "cpu", "-o"])
         .arg(output);
     command
 }
@@ -177,4 +181,56 @@ fn a_cache_that_cannot_be_written_costs_one_warning_and_the_same_image() {
     assert_eq!(warnings, 1, "one warning: {}", stderr(&o));
     assert!(stderr(&o).contains("kept in memory"), "{}", stderr(&o));
     assert_eq!(bits(&out), bits(&alone));
+}
+
+/// Ctrl-C in the middle of a render (once its first kernels are on disk): status 130, no output
+/// file, no writer's temporary file, and a cache whose every record the next render can use to
+/// give the image bit for bit.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_leaves_no_partial_file_and_no_corrupt_cache_entry() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let scene = towns_scene(dir.path());
+    let cache = dir.path().join("cache");
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir(&out_dir).expect("a folder");
+    let stopped = out_dir.join("stopped.exr");
+    let mut child = render_of_size(&scene, &stopped, &cache, "400x400").output_in_background();
+    let kernels = cache.join("kernels");
+    while !files_in(&kernels).iter().any(|f| f.ends_with(".rings")) {
+        if child.try_wait().expect("a status").is_some() {
+            panic!("the render ended before it wrote a kernel");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let interrupt = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(interrupt.success());
+    let o = child.wait_with_output().expect("the render ends");
+    if o.status.success() {
+        // It finished between the kernel and the signal: nothing to show, but nothing wrong.
+        eprintln!("the render finished before Ctrl-C reached it");
+    } else {
+        assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+        assert!(stderr(&o).contains("stopped"), "{}", stderr(&o));
+        assert!(files_in(&out_dir).is_empty(), "{:?}", files_in(&out_dir));
+    }
+    assert!(
+        files_in(&kernels)
+            .iter()
+            .all(|f| !f.starts_with(".partial")),
+        "{:?}",
+        files_in(&kernels)
+    );
+    let alone = dir.path().join("alone.exr");
+    succeeded(
+        &render(&scene, &alone, Path::new("off"))
+            .output()
+            .expect("runs"),
+    );
+    let again = dir.path().join("again.exr");
+    succeeded(&render(&scene, &again, &cache).output().expect("runs"));
+    assert_eq!(bits(&again), bits(&alone));
 }

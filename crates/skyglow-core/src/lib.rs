@@ -31,6 +31,7 @@
 // crate); ARCHITECTURE.md draws them and the `layers` test holds the code to it.
 pub mod error;
 pub mod fast;
+pub mod files;
 pub mod job;
 pub mod load;
 pub mod plan;

@@ -130,6 +130,9 @@ impl ViewerApp {
         if let Some(note) = note {
             state.push_message(MessageKind::Info, note);
         }
+        // City names in any script: the system fonts found as fallbacks (fonts.rs).
+        let fonts_note = crate::fonts::install_fallbacks(ctx, crate::fonts::SYSTEM_FONTS);
+        state.push_message(MessageKind::Info, fonts_note);
         let repaint = ctx.clone();
         let worker = match RenderWorker::spawn(backend, Box::new(move || repaint.request_repaint()))
         {

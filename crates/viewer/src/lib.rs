@@ -8,6 +8,7 @@
 pub mod app;
 pub mod backend;
 pub mod display;
+pub mod fonts;
 pub mod map;
 pub mod panels;
 pub mod report;

@@ -1,6 +1,7 @@
 //! Two sections of the controls: the site picker ([`crate::site`]) and the report panel
 //! ([`crate::report`]). They only draw and collect clicks; the app starts the threads.
 
+use crate::fonts;
 use crate::report::{indicator_rows, share_rows, summary_lines};
 use crate::site::{SiteChoice, SitePicker};
 use crate::state::ViewerState;
@@ -163,7 +164,7 @@ pub fn report_panel(ui: &mut egui::Ui, state: &mut ViewerState, running: Option<
                     }
                     ui.end_row();
                     for (name, zenith, all_sky) in share_rows(report) {
-                        ui.label(name);
+                        fonts::name_label(ui, &name);
                         ui.label(zenith);
                         ui.label(all_sky);
                         ui.end_row();

@@ -1,50 +1,12 @@
-//! Output files, each written whole or not at all (a temporary file beside the destination,
-//! renamed into place): OpenEXR with 32-bit float luminance, the product's output. Pictures (the
+//! Output files, each written whole or not at all ([`write_atomically`]: a temporary file beside
+//! the destination, renamed into place): OpenEXR with 32-bit float luminance, the product's output. Pictures (the
 //! false-colour PNG, its legend and font) are the `skyglow-output` crate's.
 
 use crate::error::OutputError;
+pub use crate::files::write_atomically;
 use crate::render::Image;
 use std::io::Write;
 use std::path::Path;
-
-/// Write through a temporary file in the destination's directory, then rename it into place, so
-/// that the destination holds either the whole new file or what it held before.
-pub fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<&std::fs::File>) -> Result<(), String>,
-) -> Result<(), OutputError> {
-    let shown = path.display().to_string();
-    let fail = |message: String| OutputError::Write {
-        path: shown.clone(),
-        message,
-    };
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".skyglow-").suffix(".partial");
-    // A temporary file is private (0600); the output is an ordinary file, readable by others.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o644));
-    }
-    let temp = builder.tempfile_in(&dir).map_err(|e| {
-        fail(format!(
-            "cannot create a temporary file in {}: {e}",
-            dir.display()
-        ))
-    })?;
-    {
-        let mut writer = std::io::BufWriter::new(temp.as_file());
-        write(&mut writer).map_err(fail)?;
-        writer.flush().map_err(|e| fail(e.to_string()))?;
-    }
-    temp.as_file().sync_all().map_err(|e| fail(e.to_string()))?;
-    temp.persist(path).map_err(|e| fail(e.error.to_string()))?;
-    Ok(())
-}
 
 /// Refuse an image whose size does not match its pixels (or that has none), naming `path`.
 pub fn check_image(path: &Path, image: &Image) -> Result<(), OutputError> {

@@ -1,8 +1,8 @@
 //! The panel on the right: the city table (with the lamps) and the map under it.
 
 use super::ViewerApp;
-use crate::map;
 use crate::state::CityEdit;
+use crate::{fonts, map};
 use eframe::egui::{self, RichText};
 use skyglow_core::Scene;
 use skyglow_core::scene::CityPosition;
@@ -77,19 +77,37 @@ impl ViewerApp {
         edits: &mut Vec<(usize, CityEdit)>,
         remove: &mut Option<usize>,
     ) {
-        let mut name = match &self.name_draft {
-            Some((j, text)) if *j == i => text.clone(),
-            _ => city.name.clone(),
+        let id = ui.scope_id().with(("city name", i));
+        let draft = match &self.name_draft {
+            Some((j, text)) if *j == i => Some(text.clone()),
+            _ => None,
         };
-        let r = ui.add(egui::TextEdit::singleline(&mut name).desired_width(56.0));
-        if r.changed() {
-            self.name_draft = Some((i, name));
-        }
-        if r.lost_focus()
-            && let Some((j, text)) = self.name_draft.take()
-            && j == i
-        {
-            edits.push((i, CityEdit::Name(text)));
+        let shown = fonts::shown_name(ui.ctx(), &egui::FontId::default(), &city.name);
+        if shown != city.name && draft.is_none() && !ui.memory(|m| m.has_focus(id)) {
+            // A name that no font draws all of is shown as fonts.rs shows it (no boxes); a click
+            // edits it as it is.
+            let size = egui::vec2(64.0, ui.spacing().interact_size.y);
+            let hover = format!("{}; click to edit", fonts::hover_name(&city.name, &shown));
+            let b = ui.add_sized(size, egui::Button::new(shown.as_ref()).truncate());
+            if b.on_hover_text(hover).clicked() {
+                ui.memory_mut(|m| m.request_focus(id));
+            }
+        } else {
+            let mut name = draft.unwrap_or_else(|| city.name.clone());
+            let r = ui.add(
+                egui::TextEdit::singleline(&mut name)
+                    .id(id)
+                    .desired_width(56.0),
+            );
+            if r.changed() {
+                self.name_draft = Some((i, name));
+            }
+            if r.lost_focus()
+                && let Some((j, text)) = self.name_draft.take()
+                && j == i
+            {
+                edits.push((i, CityEdit::Name(text)));
+            }
         }
         let number = |ui: &mut egui::Ui, value: f64, speed: f64, edit: fn(f64) -> CityEdit| {
             let mut v = value;

@@ -3,6 +3,7 @@
 
 use super::{ViewerApp, format_duration};
 use crate::display::DisplayMode;
+use crate::fonts;
 use crate::report::ReportRun;
 use crate::site::SiteLoad;
 use crate::state::{Effect, ExportKind};
@@ -291,12 +292,12 @@ impl ViewerApp {
                     CityModel::Disk => "disk",
                     CityModel::Culled => "culled",
                 };
-                ui.label(format!("{}: {model}", c.name))
-                    .on_hover_text(format!(
-                        "{} (est. error {:.2} %)",
-                        c.reason,
-                        100.0 * c.estimated_error
-                    ));
+                let name = fonts::shown_name(ui.ctx(), &egui::FontId::default(), &c.name);
+                ui.label(format!("{name}: {model}")).on_hover_text(format!(
+                    "{} (est. error {:.2} %)",
+                    c.reason,
+                    100.0 * c.estimated_error
+                ));
             }
         }
     }

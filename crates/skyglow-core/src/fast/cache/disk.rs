@@ -103,6 +103,7 @@ fn try_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
     let dir = path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
+    let _writing = crate::files::hold_writes();
     // A unique name of this writer's own (tempfile's random suffix), in the same directory so
     // that the rename is atomic.
     let mut file = tempfile::Builder::new()
