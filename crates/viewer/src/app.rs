@@ -105,6 +105,8 @@ pub struct ViewerApp {
     render_scale: f32,
     /// The sky view's rectangle (points) and the full-resolution frame it shows.
     sky: Option<(Rect, Frame)>,
+    /// The cities named on the sky view's rim in the last frame.
+    rim: crate::rim::RimShown,
     exports: Vec<Receiver<Result<String, String>>>,
     /// The site picker's fields, and the site's cities being read.
     site: SitePicker,
@@ -169,6 +171,7 @@ impl ViewerApp {
             pinned: None,
             render_scale: 1.0,
             sky: None,
+            rim: crate::rim::RimShown::default(),
             exports: Vec::new(),
             site: SitePicker::default(),
             site_load: None,

@@ -1,10 +1,11 @@
 //! The top-down map: the observer at the centre, north up, the cities around; a city is dragged
 //! to move it. The projection is kept apart from the drawing so that it can be tested.
 
+use crate::fonts;
+use crate::labels::{self, MAX_LABELS};
 use crate::state::{CityEdit, ViewerState, city_east_north_km};
 use crate::view::CameraKind;
 use eframe::egui::{self, Align2, Color32, FontId, Pos2, Sense, Stroke, Vec2};
-use skyglow_core::scene::CityOutput;
 
 /// Kilometres ↔ points on the map.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,58 +56,6 @@ pub fn nice_below(x: f64) -> f64 {
         .unwrap_or(p)
 }
 
-/// The most city names drawn on the map at once (the rest are named on hover).
-pub const MAX_LABELS: usize = 24;
-
-/// A city's name, if drawn: where it would go and how much it matters.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LabelCandidate {
-    /// Where the label's left-centre goes.
-    pub anchor: Pos2,
-    /// The label's size, points.
-    pub size: Vec2,
-    /// How much the city lights the observer's sky, for ordering (larger first).
-    pub importance: f64,
-}
-
-/// A city's weight for naming: its light over its squared distance (a point source's
-/// illuminance at the observer), so that the brightest and the nearest are named first.
-pub fn label_importance(light: f64, distance_km: f64) -> f64 {
-    light / (distance_km * distance_km + 1.0)
-}
-
-/// A city's light for naming it: its people, or its upward flux over 1,000 lm (a person's share
-/// in docs/model.md's standard emission, to within a factor that only orders fluxes among people).
-pub fn city_light(city: &skyglow_core::City) -> f64 {
-    match city.output {
-        CityOutput::Population { population } => population,
-        CityOutput::UpwardFlux { upward_flux_lm } => upward_flux_lm / 1000.0,
-    }
-}
-
-/// Which candidates get their label: the most important first, each only where it overlaps no
-/// label already placed and lies inside `bounds`, at most `max`.
-pub fn place_labels(candidates: &[LabelCandidate], bounds: egui::Rect, max: usize) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..candidates.len()).collect();
-    order.sort_by(|&a, &b| {
-        candidates[b]
-            .importance
-            .total_cmp(&candidates[a].importance)
-    });
-    let mut placed: Vec<(usize, egui::Rect)> = Vec::new();
-    for i in order {
-        if placed.len() >= max {
-            break;
-        }
-        let c = candidates[i];
-        let rect = egui::Rect::from_min_size(c.anchor - Vec2::new(0.0, 0.5 * c.size.y), c.size);
-        if bounds.contains_rect(rect) && placed.iter().all(|(_, r)| !r.intersects(rect)) {
-            placed.push((i, rect));
-        }
-    }
-    placed.into_iter().map(|(i, _)| i).collect()
-}
-
 /// The scale bar: a nice length (1, 2 or 5 × 10^k km) at most `max_points` long; (km, points).
 pub fn scale_bar(points_per_km: f32, max_points: f32) -> (f64, f32) {
     let km = nice_below(f64::from(max_points / points_per_km));
@@ -132,6 +81,11 @@ impl MapState {
             dragging: None,
             last: None,
         }
+    }
+
+    /// The city being dragged, if any (the sky view marks it whatever its rank).
+    pub fn dragged(&self) -> Option<usize> {
+        self.dragging.map(|(i, _)| i)
     }
 }
 
@@ -245,13 +199,14 @@ pub fn show(ui: &mut egui::Ui, state: &mut ViewerState, map: &mut MapState) {
         .hover_pos()
         .and_then(|p| hit_city(&screen, p, 14.0));
     let scene = state.scene();
-    let mut candidates = Vec::with_capacity(scene.cities.len());
+    let mut ranked = Vec::with_capacity(scene.cities.len());
+    let mut dots = Vec::with_capacity(scene.cities.len());
     for (i, city) in scene.cities.iter().enumerate() {
         let p = screen[i];
-        let light = city_light(city);
+        let light = labels::city_light(city);
         let dot = (city.radius_km as f32 * projection.points_per_km)
             .max(2.0 + light.max(1.0).log10() as f32);
-        let active = hovered == Some(i) || map.dragging.is_some_and(|(j, _)| j == i);
+        let active = hovered == Some(i) || map.dragged() == Some(i);
         let fill = if active {
             Color32::from_rgb(255, 210, 120)
         } else {
@@ -259,32 +214,20 @@ pub fn show(ui: &mut egui::Ui, state: &mut ViewerState, map: &mut MapState) {
         };
         painter.circle_filled(p, dot, fill);
         let [e, n] = cities[i].0;
-        candidates.push((i, dot, label_importance(light, e.hypot(n))));
+        ranked.push((i, labels::label_importance(light, e.hypot(n))));
+        dots.push(dot);
     }
-    // Names for the brightest and nearest, without overlaps (each laid out only if it may be
-    // drawn: a site's scene has hundreds of cities).
-    candidates.sort_by(|a, b| b.2.total_cmp(&a.2));
-    let mut laid = Vec::new();
-    for &(i, dot, importance) in candidates.iter().take(8 * MAX_LABELS) {
-        let galley = painter.layout_no_wrap(scene.cities[i].name.clone(), font.clone(), text);
-        let anchor = screen[i] + Vec2::new(dot + 3.0, 0.0);
-        laid.push((
-            LabelCandidate {
-                anchor,
-                size: galley.size(),
-                importance,
-            },
+    // Names for the brightest and nearest, without overlaps, the city being dragged first.
+    let chosen = labels::choose_labels(ranked, map.dragged(), rect, MAX_LABELS, |i| {
+        let galley = fonts::name_galley(&painter, &scene.cities[i].name, &font, text);
+        (
+            screen[i] + Vec2::new(dots[i] + 3.0, 0.0),
+            galley.size(),
             galley,
-        ));
-    }
-    let labels: Vec<LabelCandidate> = laid.iter().map(|(c, _)| *c).collect();
-    for k in place_labels(&labels, rect, MAX_LABELS) {
-        let (c, galley) = &laid[k];
-        painter.galley(
-            c.anchor - Vec2::new(0.0, 0.5 * c.size.y),
-            galley.clone(),
-            text,
-        );
+        )
+    });
+    for c in chosen {
+        painter.galley(c.label.rect().min, c.drawn, text);
     }
     // The scale bar, bottom left.
     let (bar_km, bar_points) = scale_bar(projection.points_per_km, 0.3 * rect.width());
@@ -305,14 +248,9 @@ pub fn show(ui: &mut egui::Ui, state: &mut ViewerState, map: &mut MapState) {
     if let Some(i) = hovered
         && map.dragging.is_none()
     {
-        let c = &state.scene().cities[i];
-        let b = state.scene().bearing(c);
-        response.on_hover_text(format!(
-            "{}: {:.2} km at azimuth {:.1}° (drag to move)",
-            c.name,
-            b.distance_km,
-            b.azimuth_rad.to_degrees()
-        ));
+        let scene = state.scene();
+        let text = labels::hover_text(ui.ctx(), scene, &scene.cities[i]);
+        response.on_hover_text(format!("{text} (drag to move)"));
     }
 }
 
@@ -339,29 +277,6 @@ mod tests {
         let extent = fitting_extent_km(&[([3.0, 4.0], 0.0), ([0.0, -10.0], 2.0)]);
         assert!((12.0..20.0).contains(&extent), "{extent}");
         assert_eq!(fitting_extent_km(&[]), 2.0);
-    }
-
-    #[test]
-    fn labels_go_to_the_most_important_cities_first_and_never_overlap() {
-        let bounds = egui::Rect::from_min_size(Pos2::ZERO, Vec2::new(200.0, 200.0));
-        let at = |x, y, importance| LabelCandidate {
-            anchor: Pos2::new(x, y),
-            size: Vec2::new(40.0, 10.0),
-            importance,
-        };
-        let candidates = [
-            at(10.0, 50.0, 1.0),
-            // Overlaps the first and matters more: it wins.
-            at(20.0, 52.0, 5.0),
-            at(10.0, 100.0, 0.5),
-            // Runs off the map.
-            at(190.0, 150.0, 9.0),
-        ];
-        assert_eq!(place_labels(&candidates, bounds, 10), vec![1, 2]);
-        assert_eq!(place_labels(&candidates, bounds, 1), vec![1]);
-        // Nearer and brighter weigh more.
-        assert!(label_importance(1e5, 10.0) > label_importance(1e5, 100.0));
-        assert!(label_importance(1e6, 100.0) > label_importance(1e5, 100.0));
     }
 
     #[test]

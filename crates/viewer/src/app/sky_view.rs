@@ -4,9 +4,9 @@
 
 use super::{SkyTexture, ViewerApp, format_duration};
 use crate::display::{DisplayMode, Scale, colour_legend_grey, colourize, colourize_colour};
-use crate::map;
 use crate::screenshot;
 use crate::worker::ColourFrame;
+use crate::{fonts, labels, rim};
 use eframe::egui::{
     self, Align2, Color32, ColorImage, FontId, Pos2, Rect, Sense, Stroke, TextureOptions, Vec2,
 };
@@ -98,50 +98,52 @@ impl ViewerApp {
                 );
             }
         }
-        // Every city's azimuth is marked; the names only of those that light the sky most and do
-        // not overlap a brighter one's (a site's scene has hundreds).
+        // The cities on the rim (rim.rs): a marker and a name only for those that light the sky
+        // most and whose names do not overlap a brighter one's, so that a site's thousands of
+        // towns leave the horizon glow in sight; the city dragged on the map always; the one
+        // nearest the pointer on hover.
         let scene = self.state.scene();
         let cyan = Color32::from_rgb(120, 220, 255);
         let small = FontId::proportional(11.0);
-        let mut names = Vec::new();
-        for city in &scene.cities {
-            let b = scene.bearing(city);
-            if let Some(uv) =
-                frame.position_of(Direction::from_degrees(80.0, b.azimuth_rad.to_degrees()))
-            {
-                let p = at(uv);
-                painter.circle_stroke(p, 3.0, Stroke::new(1.0, cyan));
-                names.push((
-                    p,
-                    city,
-                    map::label_importance(map::city_light(city), b.distance_km),
-                ));
+        let points = rim::rim_points(scene, &frame, rect);
+        let keep = self.map.dragged();
+        let named = rim::rim_labels(&points, keep, rect, |city| {
+            let galley = fonts::name_galley(&painter, &scene.cities[city].name, &small, cyan);
+            (galley.size(), galley)
+        });
+        let marker = Stroke::new(1.0, cyan);
+        for n in &named {
+            painter.circle_stroke(n.marker, 3.0, marker);
+            painter.galley(n.label.rect().min, n.drawn.clone(), cyan);
+        }
+        // The dragged city's marker even where its name does not fit.
+        if let Some(p) = points.iter().find(|p| Some(p.city) == keep) {
+            painter.circle_stroke(p.at, 3.0, marker);
+        }
+        let on_rim = response.hover_pos().and_then(|p| rim::hovered(&points, p));
+        if let Some(city) = on_rim
+            && let Some(p) = points.iter().find(|p| p.city == city)
+        {
+            let galley =
+                fonts::name_galley(&painter, &scene.cities[city].name, &small, Color32::WHITE);
+            let at =
+                rim::name_anchor(p.at, galley.size(), rect) - Vec2::new(0.0, 0.5 * galley.size().y);
+            let back = Rect::from_min_size(at, galley.size()).expand(2.0);
+            painter.rect_filled(back, 2.0, Color32::from_black_alpha(190));
+            painter.galley(at, galley, Color32::WHITE);
+            painter.circle_filled(p.at, 3.5, Color32::WHITE);
+        }
+        self.rim = rim::RimShown {
+            named: named.iter().map(|n| (n.city, n.label.rect())).collect(),
+            hovered: on_rim,
+        };
+        let response = match on_rim {
+            Some(city) => {
+                let scene = self.state.scene();
+                response.on_hover_text(labels::hover_text(ui.ctx(), scene, &scene.cities[city]))
             }
-        }
-        names.sort_by(|a, b| b.2.total_cmp(&a.2));
-        let laid: Vec<_> = names
-            .iter()
-            .take(8 * map::MAX_LABELS)
-            .map(|&(p, city, importance)| {
-                let galley = painter.layout_no_wrap(city.name.clone(), small.clone(), cyan);
-                let size = galley.size();
-                let candidate = map::LabelCandidate {
-                    anchor: p + Vec2::new(-0.5 * size.x, -5.0 - 0.5 * size.y),
-                    size,
-                    importance,
-                };
-                (candidate, galley)
-            })
-            .collect();
-        let candidates: Vec<map::LabelCandidate> = laid.iter().map(|(c, _)| *c).collect();
-        for k in map::place_labels(&candidates, rect, map::MAX_LABELS) {
-            let (c, galley) = &laid[k];
-            painter.galley(
-                c.anchor - Vec2::new(0.0, 0.5 * c.size.y),
-                galley.clone(),
-                cyan,
-            );
-        }
+            None => response,
+        };
         if let Some(dir) = self.pinned
             && let Some(uv) = frame.position_of(dir)
         {

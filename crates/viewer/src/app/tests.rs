@@ -239,3 +239,49 @@ fn durations_read_naturally() {
     assert_eq!(format_duration(Duration::from_millis(12)), "12 ms");
     assert_eq!(format_duration(Duration::from_millis(1250)), "1.25 s");
 }
+
+#[test]
+fn the_sky_view_names_a_few_of_ten_thousand_towns_and_the_one_under_the_pointer() {
+    let mut h = Harness::new(ViewerState::new(Scene::random_towns(10_000, 1), None));
+    let named = h.app.rim.named.clone();
+    assert!(
+        !named.is_empty() && named.len() <= crate::labels::MAX_LABELS,
+        "{} names",
+        named.len()
+    );
+    for (i, (_, a)) in named.iter().enumerate() {
+        for (_, b) in &named[i + 1..] {
+            assert!(!a.intersects(*b), "{a:?} overlaps {b:?}");
+        }
+    }
+    let (rect, frame) = h.app.sky.expect("the sky view was drawn");
+    let points = crate::rim::rim_points(h.app.state.scene(), &frame, rect);
+    let brightest = points
+        .iter()
+        .max_by(|a, b| a.importance.total_cmp(&b.importance))
+        .expect("cities on the rim");
+    assert!(named.iter().any(|(c, _)| *c == brightest.city));
+    // A town that has no name of its own is named under the pointer.
+    let unnamed = points
+        .iter()
+        .find(|p| named.iter().all(|(c, _)| *c != p.city))
+        .expect("an unnamed town");
+    h.step(vec![egui::Event::PointerMoved(unnamed.at)]);
+    h.step(Vec::new());
+    assert_eq!(h.app.rim.hovered, Some(unnamed.city));
+}
+
+#[test]
+fn the_sky_view_names_every_city_of_a_small_scene() {
+    let h = Harness::new(ViewerState::new(Scene::default(), None));
+    let mut named: Vec<usize> = h.app.rim.named.iter().map(|(c, _)| *c).collect();
+    named.sort_unstable();
+    assert_eq!(named, vec![0, 1, 2]);
+    let fonts = h
+        .app
+        .state
+        .messages()
+        .iter()
+        .any(|m| m.text.starts_with("names: "));
+    assert!(fonts, "the start-up says which fonts draw the names");
+}
