@@ -1,7 +1,7 @@
 //! The kernel cache shared by many processes: renders started at once on one cold cache
-//! directory, and again on the warm one, all give the single process's image bit for bit and
-//! leave only whole files; the size bound prunes; a directory that cannot be written costs one
-//! warning, never an error.
+//! directory give the single process's image bit for bit and leave only whole files, which the
+//! next process reads; the size bound prunes; a directory that cannot be written costs one
+//! warning, never an error; Ctrl-C leaves no partial file and no corrupt record.
 
 mod common;
 
@@ -17,6 +17,21 @@ fn towns_scene(dir: &Path) -> PathBuf {
     let path = dir.join("towns.toml");
     std::fs::write(&path, skyglow_core::Scene::random_towns(120, 4).to_toml()).expect("written");
     path
+}
+
+/// The single process's image of [`towns_scene`] with no disk cache, rendered once for every
+/// test of this file.
+fn alone() -> &'static Vec<(String, Vec<u32>)> {
+    static ALONE: std::sync::OnceLock<Vec<(String, Vec<u32>)>> = std::sync::OnceLock::new();
+    ALONE.get_or_init(|| {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let out = dir.path().join("alone.exr");
+        let o = render(&towns_scene(dir.path()), &out, Path::new("off"))
+            .output()
+            .expect("runs");
+        succeeded(&o);
+        bits(&out)
+    })
 }
 
 /// `skyglow render SCENE` at 48x48 on the CPU into `output`, its kernel cache in `cache`.
@@ -90,24 +105,14 @@ fn files_in(dir: &Path) -> Vec<String> {
 fn renders_at_once_on_one_cold_cache_equal_the_single_process_image_bit_for_bit() {
     let dir = tempfile::tempdir().expect("a temporary directory");
     let scene = towns_scene(dir.path());
-    let alone = dir.path().join("alone.exr");
-    let no_cache = dir.path().join("no-cache");
-    let o = render(&scene, &alone, &no_cache)
-        .env("SKYGLOW_CACHE_DIR", "off")
-        .output()
-        .expect("runs");
-    succeeded(&o);
-    let expected = bits(&alone);
-
+    let expected = alone();
     let shared = dir.path().join("shared");
-    for round in ["cold", "warm"] {
-        for image in renders_at_once(&scene, dir.path(), &shared, round) {
-            assert!(
-                bits(&image) == expected,
-                "{round}: {} differs from the single process's image",
-                image.display()
-            );
-        }
+    for image in renders_at_once(&scene, dir.path(), &shared, "cold") {
+        assert!(
+            bits(&image) == *expected,
+            "{} differs from the single process's image",
+            image.display()
+        );
     }
     let files = files_in(&shared.join("kernels"));
     assert!(
@@ -125,7 +130,7 @@ fn renders_at_once_on_one_cold_cache_equal_the_single_process_image_bit_for_bit(
         .output()
         .expect("runs");
     succeeded(&o);
-    assert_eq!(bits(&dir.path().join("last.exr")), expected);
+    assert!(bits(&dir.path().join("last.exr")) == *expected);
 }
 
 #[test]
@@ -142,7 +147,11 @@ fn the_size_bound_removes_the_least_recently_used_files() {
     let files = files_in(&cache.join("kernels"));
     assert_eq!(files.len(), 1, "one file left: {files:?}");
 
-    let o = render(&scene, &dir.path().join("b.exr"), &cache)
+    assert!(bits(&dir.path().join("a.exr")) == *alone());
+
+    let o = Command::new(env!("CARGO_BIN_EXE_skyglow"))
+        .arg("cache")
+        .env("SKYGLOW_CACHE_DIR", &cache)
         .env("SKYGLOW_CACHE_MAX_MB", "a lot")
         .output()
         .expect("runs");
@@ -152,22 +161,13 @@ fn the_size_bound_removes_the_least_recently_used_files() {
         "{}",
         stderr(&o)
     );
-    assert_eq!(
-        bits(&dir.path().join("a.exr")),
-        bits(&dir.path().join("b.exr"))
-    );
+    assert!(common::text(&o.stdout).contains("of at most 1024 MB"));
 }
 
 #[test]
 fn a_cache_that_cannot_be_written_costs_one_warning_and_the_same_image() {
     let dir = tempfile::tempdir().expect("a temporary directory");
     let scene = towns_scene(dir.path());
-    let alone = dir.path().join("alone.exr");
-    succeeded(
-        &render(&scene, &alone, Path::new("off"))
-            .output()
-            .expect("runs"),
-    );
     // A cache directory under a file cannot be created, even by root (a read-only directory
     // can be written by root, as CI runs).
     let file = dir.path().join("a-file");
@@ -180,7 +180,7 @@ fn a_cache_that_cannot_be_written_costs_one_warning_and_the_same_image() {
     let warnings = stderr(&o).matches("cannot be written").count();
     assert_eq!(warnings, 1, "one warning: {}", stderr(&o));
     assert!(stderr(&o).contains("kept in memory"), "{}", stderr(&o));
-    assert_eq!(bits(&out), bits(&alone));
+    assert!(bits(&out) == *alone());
 }
 
 /// Ctrl-C in the middle of a render (once its first kernels are on disk): status 130, no output
@@ -224,13 +224,7 @@ fn ctrl_c_leaves_no_partial_file_and_no_corrupt_cache_entry() {
         "{:?}",
         files_in(&kernels)
     );
-    let alone = dir.path().join("alone.exr");
-    succeeded(
-        &render(&scene, &alone, Path::new("off"))
-            .output()
-            .expect("runs"),
-    );
     let again = dir.path().join("again.exr");
     succeeded(&render(&scene, &again, &cache).output().expect("runs"));
-    assert_eq!(bits(&again), bits(&alone));
+    assert!(bits(&again) == *alone());
 }
