@@ -5,6 +5,8 @@
 //! legend, PNG writing and the font that legends and plots are drawn with. The luminance itself
 //! (OpenEXR) is written by `skyglow_core::render::output`.
 
+pub mod names;
+
 use skyglow_core::OutputError;
 use skyglow_core::render::Image;
 use skyglow_core::render::output::{check_image, write_atomically};
@@ -70,6 +72,22 @@ impl MagnitudeRange {
             .clamp(bright + 4.0, bright + 10.0);
         MagnitudeRange { bright, faint }
     }
+}
+
+/// Whether the font of plots, legends and labels ([`register_font`]) has a glyph for `c`.
+fn font_has_glyph(c: char) -> bool {
+    use ab_glyph::Font;
+    static FONT: std::sync::OnceLock<Option<ab_glyph::FontRef<'static>>> =
+        std::sync::OnceLock::new();
+    FONT.get_or_init(|| ab_glyph::FontRef::try_from_slice(epaint_default_fonts::UBUNTU_LIGHT).ok())
+        .as_ref()
+        .is_some_and(|font| font.glyph_id(c).0 != 0)
+}
+
+/// `text` as a picture draws it: characters the font lacks shown by their code points
+/// ([`names::display_text`]), not as boxes.
+pub fn drawable_text(text: &str) -> String {
+    names::display_text(text, font_has_glyph).into_owned()
 }
 
 /// Register the font that plots and legends are drawn with (once).
@@ -139,7 +157,8 @@ fn draw_labels(
     let mut boxes: Vec<[i32; 4]> = Vec::new();
     let mut drawn = Vec::new();
     for (i, label) in labels.iter().enumerate() {
-        let Ok(size) = root.estimate_text_size(&label.text, &style) else {
+        let text = drawable_text(&label.text);
+        let Ok(size) = root.estimate_text_size(&text, &style) else {
             continue;
         };
         let place = LABEL_ROWS
@@ -154,7 +173,7 @@ fn draw_labels(
         let (x, y) = (label.x.round() as i32, label.y.round() as i32);
         let end = if b[3] <= y { b[3] + 1 } else { b[1] - 1 };
         let _ = root.draw(&PathElement::new(vec![(x, y), (x, end)], tick));
-        let _ = root.draw(&Text::new(label.text.clone(), (b[0], b[1]), style.clone()));
+        let _ = root.draw(&Text::new(text, (b[0], b[1]), style.clone()));
         boxes.push(b);
         drawn.push(i);
     }
@@ -391,6 +410,19 @@ pub fn write_colour_png_with_text(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The labels' font draws Latin, Greek and Cyrillic; a name in another script is drawn by
+    /// its code points, never as boxes.
+    #[test]
+    fn a_label_in_a_script_the_font_lacks_is_drawn_by_its_code_points() {
+        for name in ["Kēōkea", "Sáric", "Москва", "Αθήνα"] {
+            assert_eq!(drawable_text(name), name);
+        }
+        assert_eq!(drawable_text("東京"), "[U+6771 U+4EAC]");
+        // Ubuntu Light has "à" but not "ộ".
+        assert_eq!(drawable_text("Hà Nội"), "Hà N[U+1ED9]i");
+        assert!(drawable_text("القاهرة").starts_with("[U+0627"));
+    }
 
     /// The columns of the image part where a label's white text was drawn.
     fn ink_columns(rgb: &[u8], total_w: u32, image_w: u32, image_h: u32) -> Vec<u32> {
