@@ -4,9 +4,11 @@
 //! asserting a parse or a clean error. CI runs 10,000 cases of each;
 //! `SKYGLOW_FUZZ_CASES=1000000 cargo test --release -p skyglow-tests --test fuzz` runs a million.
 
+mod fuzzing;
+
+use fuzzing::{fuzz_cases, run_on_every_core, runner_of};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
-use rayon::prelude::*;
+use proptest::test_runner::{TestCaseError, TestRunner};
 use skyglow_core::plan::Views;
 use skyglow_core::scene::builtin_scenes;
 use skyglow_core::{Direction, Method, RenderPlan, Scene, Sky};
@@ -200,23 +202,6 @@ fn check(text: &str, directions: &[(f64, f64)], pick: usize) -> Result<(), TestC
     Ok(())
 }
 
-/// The number of cases of each fuzz test: `SKYGLOW_FUZZ_CASES`, 10,000 by default.
-fn fuzz_cases() -> u32 {
-    std::env::var("SKYGLOW_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(10_000)
-}
-
-/// A runner of `cases` cases, with a random seed of its own (a failure prints its inputs).
-fn runner_of(cases: u32) -> TestRunner {
-    TestRunner::new(Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    })
-}
-
 /// A runner of [`fuzz_cases`] cases, and that number.
 fn fuzz_runner() -> (TestRunner, u32) {
     let cases = fuzz_cases();
@@ -238,28 +223,14 @@ fn random_and_mutated_scenes_give_a_clean_error_or_a_finite_sky() {
         ),
         0usize..4,
     );
-    // A runner is serial and a case plans and evaluates on one core: one runner a core, each with
-    // its share of the cases and its own seed.
-    let cases = fuzz_cases();
-    let threads = rayon::current_num_threads().max(1) as u32;
-    let started = std::time::Instant::now();
-    let failures: Vec<String> = (0..threads)
-        .into_par_iter()
-        .filter_map(|t| {
-            let share = cases / threads + u32::from(t < cases % threads);
-            runner_of(share)
-                .run(&strategy, |(base, edits, directions, pick)| {
-                    let text = edits.iter().fold(texts[base].clone(), |t, e| apply(&t, e));
-                    check(&text, &directions, pick)
-                })
-                .err()
-                .map(|e| e.to_string())
-        })
-        .collect();
-    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
-    eprintln!(
-        "{cases} fuzz cases on {threads} threads in {:.1} s",
-        started.elapsed().as_secs_f64()
+    run_on_every_core(
+        "scene",
+        fuzz_cases(),
+        || &strategy,
+        |(base, edits, directions, pick)| {
+            let text = edits.iter().fold(texts[base].clone(), |t, e| apply(&t, e));
+            check(&text, &directions, pick)
+        },
     );
 }
 
