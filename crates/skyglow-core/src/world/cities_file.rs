@@ -4,6 +4,12 @@
 //!
 //! A city without a `radius_km` gets one from its population by [`RadiusLaw`]: a disk of the
 //! population at a stated urban density.
+//!
+//! Files are UTF-8 text: a UTF-8 byte order mark is skipped, UTF-16 is refused saying so, and a
+//! byte that is not UTF-8 is an error at its line. A CSV line ends in LF, CRLF or CR. A file is
+//! read as it streams (gzip of one member or several): memory is that of the cities kept, 160
+//! bytes a city and its name's allocation, about 190 bytes a city of a short name, so 10,000,000
+//! rows kept peak at 1.9 GB (docs/fuzzing.md, "Big inputs").
 
 use crate::error::{Problem, SceneError};
 use crate::scene::{City, CityOutput, CityPosition};
@@ -53,7 +59,7 @@ impl RadiusLaw {
 
 /// Read the cities of `path` (CSV, gzip-compressed CSV, or GeoJSON by its extension), keeping
 /// those whose position passes `keep`. Every row is checked, kept or not.
-pub(crate) fn read_cities_file(
+pub fn read_cities_file(
     path: &Path,
     law: RadiusLaw,
     keep: &dyn Fn(GeoPoint) -> bool,
@@ -70,15 +76,18 @@ pub(crate) fn read_cities_file(
     if name.ends_with(".csv") {
         read_csv(std::fs::File::open(path).map_err(io)?, &file, law, keep)
     } else if name.ends_with(".csv.gz") {
-        let gz = flate2::read::GzDecoder::new(std::fs::File::open(path).map_err(io)?);
+        // Every member: `cat a.csv.gz b.csv.gz` (and `gzip >>`) make one file of two, and a
+        // reader of the first alone would drop the rest without a word.
+        let gz = flate2::read::MultiGzDecoder::new(std::fs::File::open(path).map_err(io)?);
         read_csv(gz, &file, law, keep)
     } else if name.ends_with(".geojson") || name.ends_with(".json") {
-        read_geojson(
-            &std::fs::read_to_string(path).map_err(io)?,
-            &file,
-            law,
-            keep,
-        )
+        let bytes = std::fs::read(path).map_err(io)?;
+        let text = utf8_text(&bytes).map_err(|(line, why)| {
+            let mut problems = Problems::new(&file);
+            problems.push(Some(line), "", &why);
+            problems.into_error()
+        })?;
+        read_geojson(text, &file, law, keep)
     } else {
         Err(SceneError::Invalid {
             file: file.clone(),
@@ -90,6 +99,69 @@ pub(crate) fn read_cities_file(
             )],
         })
     }
+}
+
+/// At most this many characters of a cell are quoted in a message (a 10 MB cell would make a
+/// 10 MB message, a hundred of them a gigabyte).
+const MAX_QUOTED_CHARS: usize = 40;
+
+/// At most this many characters of a parser's message are kept (it may quote the input).
+const MAX_MESSAGE_CHARS: usize = 300;
+
+/// `text` whole up to `max` characters, else its start and its length.
+fn quote(text: &str, max: usize) -> std::borrow::Cow<'_, str> {
+    match text.char_indices().nth(max) {
+        None => text.into(),
+        Some((cut, _)) => format!("{}… ({} bytes in all)", &text[..cut], text.len()).into(),
+    }
+}
+
+/// The byte order mark of UTF-8, which spreadsheets write at the start of a "CSV UTF-8" file.
+const UTF8_BOM: &[u8] = b"\xef\xbb\xbf";
+
+/// Why a file that starts with `head` is not read: UTF-16 (or UTF-32) by its byte order mark.
+fn utf16_problem(head: &[u8]) -> Option<String> {
+    (head.starts_with(&[0xff, 0xfe]) || head.starts_with(&[0xfe, 0xff])).then(|| {
+        "the file is UTF-16 (it starts with a UTF-16 byte order mark): save it as UTF-8".to_string()
+    })
+}
+
+/// `bytes` as text, without a UTF-8 byte order mark; or the line and why not.
+fn utf8_text(bytes: &[u8]) -> Result<&str, (usize, String)> {
+    if let Some(why) = utf16_problem(bytes) {
+        return Err((1, why));
+    }
+    let bytes = bytes.strip_prefix(UTF8_BOM).unwrap_or(bytes);
+    std::str::from_utf8(bytes).map_err(|e| {
+        let valid = &bytes[..e.valid_up_to()];
+        let line = 1 + valid.iter().filter(|&&b| b == b'\n').count();
+        let column = 1 + valid.iter().rev().take_while(|&&b| b != b'\n').count();
+        let byte = bytes[e.valid_up_to()];
+        (
+            line,
+            format!("not UTF-8 text (byte {byte:#04x} at column {column}): save the file as UTF-8"),
+        )
+    })
+}
+
+/// `input` past a UTF-8 byte order mark; or the problem of its start (UTF-16, or an I/O error).
+fn past_byte_order_mark<R: Read>(mut input: R) -> Result<impl Read, String> {
+    let mut head = [0u8; 3];
+    let mut n = 0;
+    while n < head.len() {
+        match input.read(&mut head[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(format!("cannot read the start of the file: {e}")),
+        }
+    }
+    let head = &head[..n];
+    if let Some(why) = utf16_problem(head) {
+        return Err(why);
+    }
+    let skip = if head == UTF8_BOM { n } else { 0 };
+    Ok(std::io::Cursor::new(head[skip..].to_vec()).chain(input))
 }
 
 /// The columns of a cities CSV, in the names of `[[city]]` keys.
@@ -209,17 +281,17 @@ struct Header {
 }
 
 impl Header {
-    fn read(record: &csv::StringRecord, problems: &mut Problems) -> Header {
+    fn read(record: &csv::StringRecord, line: Option<usize>, problems: &mut Problems) -> Header {
         let mut columns: Vec<(Column, usize)> = Vec::new();
         for (i, name) in record.iter().enumerate() {
-            let label = format!("column {} ({name})", i + 1);
+            let label = format!("column {} ({})", i + 1, quote(name, MAX_QUOTED_CHARS));
             match Column::from_header(name) {
                 Some(c) if columns.iter().any(|(d, _)| *d == c) => {
-                    problems.push(Some(1), &label, &format!("a second `{}` column", c.key()))
+                    problems.push(line, &label, &format!("a second `{}` column", c.key()))
                 }
                 Some(c) => columns.push((c, i)),
                 None => problems.push(
-                    Some(1),
+                    line,
                     &label,
                     &format!("unknown column (expected: {})", Column::ACCEPTED),
                 ),
@@ -227,7 +299,7 @@ impl Header {
         }
         for c in Column::REQUIRED {
             if !columns.iter().any(|(d, _)| *d == c) {
-                problems.push(Some(1), c.key(), "missing required column");
+                problems.push(line, c.key(), "missing required column");
             }
         }
         Header { columns }
@@ -308,9 +380,12 @@ impl Row<'_> {
 fn checked_number(text: &str, column: Column) -> Result<f64, String> {
     let v: f64 = text
         .parse()
-        .map_err(|_| format!("`{text}` is not a number"))?;
+        .map_err(|_| format!("`{}` is not a number", quote(text, MAX_QUOTED_CHARS)))?;
     if !v.is_finite() {
-        return Err(format!("must be finite, found {text}"));
+        return Err(format!(
+            "must be finite, found {}",
+            quote(text, MAX_QUOTED_CHARS)
+        ));
     }
     column.check(v).map_or(Ok(v), Err)
 }
@@ -374,15 +449,31 @@ pub fn read_csv<R: Read>(
     law: RadiusLaw,
     keep: &dyn Fn(GeoPoint) -> bool,
 ) -> Result<Vec<City>, SceneError> {
+    let mut problems = Problems::new(file);
+    let input = match past_byte_order_mark(input) {
+        Ok(input) => input,
+        Err(why) => {
+            problems.push(Some(1), "", &why);
+            return Err(problems.into_error());
+        }
+    };
     let mut reader = csv::ReaderBuilder::new()
         .flexible(true)
         .trim(csv::Trim::All)
-        .from_reader(input);
-    let mut problems = Problems::new(file);
+        .from_reader(LineCounting::new(input));
     let header = match reader.headers() {
-        Ok(h) => Header::read(&h.clone(), &mut problems),
+        Ok(h) => {
+            let h = h.clone();
+            let line = record_line(&mut reader, h.position());
+            Header::read(&h, line, &mut problems)
+        }
         Err(e) => {
-            problems.push(error_line(&e), "", &format!("cannot read the header: {e}"));
+            let line = record_line(&mut reader, e.position());
+            problems.push(
+                line,
+                "",
+                &format!("cannot read the header: {}", csv_error(&e)),
+            );
             return Err(problems.into_error());
         }
     };
@@ -395,7 +486,7 @@ pub fn read_csv<R: Read>(
         match reader.read_record(&mut record) {
             Ok(false) => break,
             Ok(true) => {
-                let line = record.position().map(|p| p.line() as usize);
+                let line = record_line(&mut reader, record.position());
                 let row = Row {
                     record: &record,
                     header: &header,
@@ -408,7 +499,8 @@ pub fn read_csv<R: Read>(
                 }
             }
             Err(e) => {
-                problems.push(error_line(&e), "", &e.to_string());
+                let line = record_line(&mut reader, e.position());
+                problems.push(line, "", &csv_error(&e));
                 // An I/O error does not move the reader on: reading again would repeat it.
                 if matches!(e.kind(), csv::ErrorKind::Io(_)) {
                     break;
@@ -423,8 +515,94 @@ pub fn read_csv<R: Read>(
     }
 }
 
-fn error_line(e: &csv::Error) -> Option<usize> {
-    e.position().map(|p| p.line() as usize)
+/// What is wrong, without the csv crate's line (see [`LineBreaks`]).
+fn csv_error(e: &csv::Error) -> String {
+    match e.kind() {
+        csv::ErrorKind::Utf8 { err, .. } => format!(
+            "not UTF-8 text (in field {}): save the file as UTF-8",
+            err.field() + 1
+        ),
+        _ => e.to_string(),
+    }
+}
+
+/// The line of the record (or the error) the csv crate places at `position`.
+fn record_line<R: Read>(
+    reader: &mut csv::Reader<LineCounting<R>>,
+    position: Option<&csv::Position>,
+) -> Option<usize> {
+    position.map(|p| reader.get_mut().breaks.record_line(p.byte()))
+}
+
+/// The line breaks of a CSV, for the line each record starts on. The csv crate's own count starts
+/// a record where the last one ended: before the LF of a CRLF (every line of a file from Windows
+/// one too low), before blank lines, and it counts no lone CR (a file of CR line ends is all on
+/// line 1).
+struct LineBreaks {
+    /// The offset and the byte of each CR and LF read and not yet passed, in order.
+    ahead: std::collections::VecDeque<(u64, u8)>,
+    /// The line of the first byte not yet passed.
+    line: usize,
+}
+
+impl LineBreaks {
+    /// The line of the record the csv crate says starts at byte `offset`: of its first byte that
+    /// ends no line. Offsets come in order.
+    fn record_line(&mut self, offset: u64) -> usize {
+        let mut start = offset;
+        while let Some(&(at, byte)) = self.ahead.front() {
+            if at > start {
+                break;
+            }
+            self.ahead.pop_front();
+            // A CR and the LF after it end one line.
+            let cr_of_crlf = byte == b'\r'
+                && self
+                    .ahead
+                    .front()
+                    .is_some_and(|&(next, b)| next == at + 1 && b == b'\n');
+            if !cr_of_crlf {
+                self.line += 1;
+            }
+            if at == start {
+                start += 1;
+            }
+        }
+        self.line
+    }
+}
+
+/// A reader that notes where the line breaks are, for [`LineBreaks`].
+struct LineCounting<R> {
+    inner: R,
+    offset: u64,
+    breaks: LineBreaks,
+}
+
+impl<R> LineCounting<R> {
+    fn new(inner: R) -> Self {
+        LineCounting {
+            inner,
+            offset: 0,
+            breaks: LineBreaks {
+                ahead: std::collections::VecDeque::new(),
+                line: 1,
+            },
+        }
+    }
+}
+
+impl<R: Read> Read for LineCounting<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        for (i, &b) in buf[..n].iter().enumerate() {
+            if b == b'\n' || b == b'\r' {
+                self.breaks.ahead.push_back((self.offset + i as u64, b));
+            }
+        }
+        self.offset += n as u64;
+        Ok(n)
+    }
 }
 
 /// Read GeoJSON (a FeatureCollection of Point features, or one Feature) from `text` (named `file`
@@ -439,6 +617,9 @@ pub fn read_geojson(
     keep: &dyn Fn(GeoPoint) -> bool,
 ) -> Result<Vec<City>, SceneError> {
     let mut problems = Problems::new(file);
+    // A byte order mark is not JSON, and editors on Windows write one (RFC 8259 8.1 lets a
+    // reader ignore it).
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let features = match text.parse::<geojson::GeoJson>() {
         Ok(geojson::GeoJson::FeatureCollection(fc)) => fc.features,
         Ok(geojson::GeoJson::Feature(f)) => vec![f],
@@ -455,7 +636,12 @@ pub fn read_geojson(
                 geojson::Error::MalformedGeoJson(j) => Some(j.line()),
                 _ => None,
             };
-            problems.push(line, "", &format!("not GeoJSON: {e}"));
+            let why = e.to_string();
+            problems.push(
+                line,
+                "",
+                &format!("not GeoJSON: {}", quote(&why, MAX_MESSAGE_CHARS)),
+            );
             return Err(problems.into_error());
         }
     };
@@ -504,7 +690,9 @@ fn geojson_feature(
                 })
             }
             Some(other) => {
-                problems.push(None, &key, &format!("must be a number, found {other}"));
+                let found = other.to_string();
+                let found = quote(&found, MAX_QUOTED_CHARS);
+                problems.push(None, &key, &format!("must be a number, found {found}"));
                 Err(())
             }
         }
