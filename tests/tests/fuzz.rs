@@ -3,6 +3,8 @@
 //! luminance; and random argument vectors of the CLI's words through its clap parser, in-process,
 //! asserting a parse or a clean error. CI runs 10,000 cases of each;
 //! `SKYGLOW_FUZZ_CASES=1000000 cargo test --release -p skyglow-tests --test fuzz` runs a million.
+//! docs/fuzzing.md has what is fuzzed (the city files too, in fuzz_cities.rs), the commands, and
+//! the measured runs with the defects they found.
 
 mod fuzzing;
 
