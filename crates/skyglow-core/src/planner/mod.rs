@@ -15,12 +15,14 @@
 use crate::plan::{
     CityDecision, CityModel, EffectDecision, PLAN_SHARE, PlanEffects, RenderPlan, Views,
 };
+use crate::render::{Progress, no_progress};
 use crate::scene::{EffectSetting, Scene};
 use crate::sky::prepared::{Effects, PreparedCity};
 use rayon::prelude::*;
 use skyglow_model::Direction;
 use skyglow_model::methods::{FastParams, Method};
 use std::f64::consts::FRAC_PI_2;
+use std::sync::Mutex;
 
 impl Views {
     /// The directions of a camera image, sampled on a grid of at most 48 × 48 with the image's
@@ -158,15 +160,147 @@ fn probe_method(tolerance: f64) -> Method {
     })
 }
 
-/// Each city's line (or disk) integral at each probe, in cd km⁻²: `[probe][city]` (many point
-/// towns of a kind from one shared kernel: [`crate::fast::field::probe_values`]).
-fn probe(cities: &[PreparedCity], probes: &[Direction], method: &Method) -> Vec<Vec<f64>> {
-    crate::fast::field::probe_values(cities, probes, method)
+/// How a plan probes its cities: in [`parts`] of at most `part_city_probes` city probes each, and
+/// how far it has come, for a [`Progress`] callback: cities probed of the cities it will probe, a
+/// city counted once for each pass over the cities (everything on, each effect's variant, its
+/// sample of the probes first where it has one, the disks as points). A pass that is not needed
+/// after all counts as done at once. The total is reported once, at the end of the plan
+/// ([`Probing::finish`]); before it, the count only grows.
+struct Probing<'a> {
+    progress: Progress<'a>,
+    done: usize,
+    total: usize,
+    part_city_probes: usize,
 }
 
-/// The sum over the cities at each probe of [`probe`], without a value per city and probe.
-fn probe_sums(cities: &[PreparedCity], probes: &[Direction], method: &Method) -> Vec<f64> {
-    crate::fast::field::probe_sums(cities, probes, method)
+impl Probing<'_> {
+    /// `cities` more probed.
+    fn advance(&mut self, cities: usize) {
+        self.done = (self.done + cities).min(self.total);
+        if self.done < self.total {
+            (self.progress)(self.done, self.total);
+        }
+    }
+
+    fn finish(self) {
+        (self.progress)(self.total, self.total);
+    }
+}
+
+/// The city probes a part of the cities that the plan probes at once holds at most (outside the
+/// groups of towns that share a kernel): about a second of the direct rule on one core, so that a
+/// plan of many cities says how far it is every few seconds.
+const PART_CITY_PROBES: usize = 16_384;
+
+/// The cities (indices into `cities`) in the parts the plan probes one at a time and in parallel:
+/// each group of towns that share a probe kernel ([`crate::fast::field::kernel_groups`]) on its
+/// own, and the other cities in runs of at most `city_probes` city probes at `probes` probes. A
+/// city's values do not depend on the others of its part: a group's kernel is made from its own
+/// towns, and cities that share no kernel among all of them share none among some.
+fn parts(cities: &[PreparedCity], probes: usize, city_probes: usize) -> Vec<Vec<usize>> {
+    let mut parts = crate::fast::field::kernel_groups(cities, |_| true);
+    let mut grouped = vec![false; cities.len()];
+    parts.iter().flatten().for_each(|&i| grouped[i] = true);
+    let others: Vec<usize> = (0..cities.len()).filter(|&i| !grouped[i]).collect();
+    let run = (city_probes / probes.max(1)).max(1);
+    parts.extend(others.chunks(run).map(<[usize]>::to_vec));
+    parts
+}
+
+/// `probe` of each of the [`parts`] of `cities`, in parallel, with the part (indices into
+/// `cities`), in the parts' order; `probing` advanced as each part is done. One part of every
+/// city is `cities` itself.
+fn in_parts<T: Send>(
+    cities: &[PreparedCity],
+    probes: usize,
+    probing: &Mutex<Probing>,
+    probe: impl Fn(&[PreparedCity]) -> T + Sync,
+) -> Vec<(Vec<usize>, T)> {
+    let city_probes = probing
+        .lock()
+        .map_or(PART_CITY_PROBES, |p| p.part_city_probes);
+    let parts = parts(cities, probes, city_probes);
+    (parts.into_par_iter())
+        .map(|part| {
+            let value = if part.len() == cities.len() {
+                probe(cities)
+            } else {
+                probe(&part.iter().map(|&i| cities[i].clone()).collect::<Vec<_>>())
+            };
+            if let Ok(mut probing) = probing.lock() {
+                probing.advance(part.len());
+            }
+            (part, value)
+        })
+        .collect()
+}
+
+/// Each city's line (or disk) integral at each probe, in cd km⁻²: `[probe][city]` (many point
+/// towns of a kind from one shared kernel: [`crate::fast::field::probe_values`]), and the sum over
+/// the cities at each probe as [`probe_sums`] sums them.
+fn probe_values_and_sums(
+    cities: &[PreparedCity],
+    probes: &[Direction],
+    method: &Method,
+    probing: &Mutex<Probing>,
+) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let parts = in_parts(cities, probes.len(), probing, |part| {
+        crate::fast::field::probe_values_and_sums(part, probes, method)
+    });
+    let mut sums = vec![0.0; probes.len()];
+    let parts = (parts.into_iter())
+        .map(|(part, (values, part_sums))| {
+            sums.iter_mut().zip(part_sums).for_each(|(s, v)| *s += v);
+            (part, values)
+        })
+        .collect();
+    (merged(cities.len(), probes.len(), parts), sums)
+}
+
+/// The values of [`probe_values_and_sums`] alone.
+fn probe(
+    cities: &[PreparedCity],
+    probes: &[Direction],
+    method: &Method,
+    probing: &Mutex<Probing>,
+) -> Vec<Vec<f64>> {
+    let parts = in_parts(cities, probes.len(), probing, |part| {
+        crate::fast::field::probe_values(part, probes, method)
+    });
+    merged(cities.len(), probes.len(), parts)
+}
+
+/// The `[probe][city]` values of `n` cities at `probes` probes from each part's `[probe][city of
+/// the part]` (one part of every city is already them).
+fn merged(n: usize, probes: usize, mut parts: Vec<(Vec<usize>, Vec<Vec<f64>>)>) -> Vec<Vec<f64>> {
+    if parts.len() == 1 && parts[0].0.len() == n {
+        return parts.pop().map(|(_, values)| values).unwrap_or_default();
+    }
+    let mut values = vec![vec![0.0; n]; probes];
+    for (part, part_values) in parts {
+        for (row, part_row) in values.iter_mut().zip(part_values) {
+            part.iter().zip(part_row).for_each(|(&i, v)| row[i] = v);
+        }
+    }
+    values
+}
+
+/// The sum over the cities at each probe of [`probe`], without a value per city and probe: a
+/// part's sums by [`crate::fast::field::probe_sums`] (a large group's towns by convolution).
+fn probe_sums(
+    cities: &[PreparedCity],
+    probes: &[Direction],
+    method: &Method,
+    probing: &Mutex<Probing>,
+) -> Vec<f64> {
+    let mut sums = vec![0.0; probes.len()];
+    let parts = in_parts(cities, probes.len(), probing, |part| {
+        crate::fast::field::probe_sums(part, probes, method)
+    });
+    for (_, part_sums) in parts {
+        sums.iter_mut().zip(part_sums).for_each(|(s, v)| *s += v);
+    }
+    sums
 }
 
 /// The largest, over the probes, of |variant − full| / full, of sums over every city.
@@ -343,6 +477,13 @@ impl RenderPlan {
 
     /// The plan for `scene` over `views`, at the scene's tolerance.
     pub fn new(scene: &Scene, views: &Views) -> Self {
+        RenderPlan::probed(scene, views, &no_progress)
+    }
+
+    /// [`RenderPlan::new`], `progress` called with (cities probed, cities to probe) as the plan
+    /// probes, a city counted once a pass over the cities (see [`Probing`]): the count only
+    /// grows, and reaches the total once, when the plan is made.
+    fn probed(scene: &Scene, views: &Views, progress: Progress) -> Self {
         let tolerance = scene.render.tolerance;
         let share = 0.25 * PLAN_SHARE * tolerance;
         let fx = scene.effects;
@@ -365,6 +506,7 @@ impl RenderPlan {
             }
         });
         if n == 0 {
+            progress(0, 0);
             let none = |what: &str| EffectDecision {
                 enabled: false,
                 forced: false,
@@ -398,11 +540,34 @@ impl RenderPlan {
                 })
                 .collect()
         };
+        // An effect left to the plan is tried at a sample of the probes first (see `change`).
+        let stride = probes.len().div_ceil(EFFECT_SAMPLE_PROBES);
+        let passes = |setting: EffectSetting| match setting {
+            EffectSetting::On => 0,
+            EffectSetting::Auto if stride > 1 => 2,
+            _ => 1,
+        };
+        let disk_count = (scene.cities.iter()).filter(|c| c.radius_km > 0.0).count();
+        let probing = Mutex::new(Probing {
+            progress,
+            done: 0,
+            total: n * (1 + passes(fx.double_scattering) + passes(fx.earth_curvature))
+                + if fx.extended_cities == EffectSetting::On {
+                    0
+                } else {
+                    disk_count
+                },
+            part_city_probes: PART_CITY_PROBES,
+        });
+        let skip = |cities: usize| {
+            if let Ok(mut probing) = probing.lock() {
+                probing.advance(cities);
+            }
+        };
         let full_cities = variant(true, true, true);
         // Summed as the variants are (a group's towns by convolution), so that the change of a
         // variant is not that of the summation.
-        let (full, full_sums) =
-            crate::fast::field::probe_values_and_sums(&full_cities, &probes, &method);
+        let (full, full_sums) = probe_values_and_sums(&full_cities, &probes, &method, &probing);
         // A simplification the scene forces on is not probed (its estimate would go unused).
         let change = |setting: EffectSetting, ds: bool, curved: bool| {
             if setting == EffectSetting::On {
@@ -416,14 +581,14 @@ impl RenderPlan {
             // change there is at most the largest over them all, so where it exceeds the share
             // the effect is on whatever the other probes say (each variant integrates every city
             // again: with 3 probes a city, most of a real site's plan).
-            let stride = probes.len().div_ceil(EFFECT_SAMPLE_PROBES);
             if setting == EffectSetting::Auto && stride > 1 {
                 let sample: Vec<usize> = (0..probes.len()).step_by(stride).collect();
                 let directions: Vec<Direction> = sample.iter().map(|&p| probes[p]).collect();
                 let full_at: Vec<f64> = sample.iter().map(|&p| full_sums[p]).collect();
-                let relative =
-                    relative_change_of_sums(&full_at, &probe_sums(&cities, &directions, &method));
+                let sums = probe_sums(&cities, &directions, &method, &probing);
+                let relative = relative_change_of_sums(&full_at, &sums);
                 if relative > share {
+                    skip(n);
                     return Change {
                         relative,
                         sampled: true,
@@ -433,7 +598,7 @@ impl RenderPlan {
             Change {
                 relative: relative_change_of_sums(
                     &full_sums,
-                    &probe_sums(&cities, &probes, &method),
+                    &probe_sums(&cities, &probes, &method, &probing),
                 ),
                 sampled: false,
             }
@@ -461,7 +626,8 @@ impl RenderPlan {
                 .map(|&i| PreparedCity::new(scene, &scene.cities[i], effects(true, true), false))
                 .collect();
             let mut spliced = full.clone();
-            for (row, values) in spliced.iter_mut().zip(probe(&as_points, &probes, &method)) {
+            let values = probe(&as_points, &probes, &method, &probing);
+            for (row, values) in spliced.iter_mut().zip(values) {
                 for (&i, value) in disks.iter().zip(values) {
                     row[i] = value;
                 }
@@ -585,6 +751,9 @@ impl RenderPlan {
         for reason in reasons.iter_mut().filter(|r| r.is_empty()) {
             *reason = "integrated as a disk".into();
         }
+        if let Ok(probing) = probing.into_inner() {
+            probing.finish();
+        }
         let cities = scene
             .cities
             .iter()
@@ -613,9 +782,22 @@ impl RenderPlan {
     /// effect and city the scene does not force off ([`RenderPlan::fixed`]); every other method
     /// runs under the plan for `views` at the scene's tolerance.
     pub fn for_method(scene: &Scene, views: &Views, method: &Method) -> Self {
+        RenderPlan::for_method_with_progress(scene, views, method, &no_progress)
+    }
+
+    /// [`RenderPlan::for_method`], `progress` called with (cities probed, cities to probe) as the
+    /// plan probes them (a city counts once for each pass of the plan over the cities): the count
+    /// only grows, and reaches the total once, when the plan is made. The reference's plan probes
+    /// nothing and never calls it.
+    pub fn for_method_with_progress(
+        scene: &Scene,
+        views: &Views,
+        method: &Method,
+        progress: Progress,
+    ) -> Self {
         match method {
             Method::Reference(_) => RenderPlan::fixed(scene),
-            _ => RenderPlan::new(scene, views),
+            _ => RenderPlan::probed(scene, views, progress),
         }
     }
 }
@@ -624,6 +806,7 @@ impl RenderPlan {
 mod tests {
     use super::*;
     use crate::render::camera::Camera;
+    use crate::scene::City;
     use std::f64::consts::PI;
 
     /// A perspective view's probes lie on at most [`CAMERA_PROBE_ROWS`] zenith angles, the view's
@@ -665,5 +848,96 @@ mod tests {
             assert!(moved <= 0.5 * row + 1e-9, "moved {moved} > half of {row}");
             assert!((highest_pixel..=lowest_pixel).contains(&probe.zenith_rad));
         }
+    }
+
+    /// Towns of one kind (a group that shares a probe kernel) and `own` cities each at its own
+    /// altitude (no two of a kind).
+    fn mixed_scene(own: usize) -> Scene {
+        let mut scene = Scene::towns(30);
+        scene.cities.extend((0..own).map(|i| {
+            let (sin, cos) = (0.7 * i as f64).sin_cos();
+            let distance = 20.0 + 3.0 * i as f64;
+            City::point(
+                &format!("own {i}"),
+                distance * sin,
+                distance * cos,
+                20_000.0,
+            )
+            .with_altitude(0.01 * (i + 1) as f64)
+        }));
+        scene
+    }
+
+    /// Probed in parts (each group of towns, and runs of the other cities), every city's value at
+    /// every probe is the one probed with all the cities at once, and each probe's sum is theirs
+    /// up to the order of the additions; the progress counts each city once.
+    #[test]
+    fn probing_in_parts_gives_the_values_of_probing_all_at_once() {
+        let scene = mixed_scene(40);
+        let full = Effects {
+            aerosol_scattering: true,
+            double_scattering: true,
+            earth_curvature: true,
+        };
+        let cities: Vec<PreparedCity> = (scene.cities.iter())
+            .map(|c| PreparedCity::new(&scene, c, full, c.radius_km > 0.0))
+            .collect();
+        let probes: Vec<Direction> = (0..48)
+            .map(|k| Direction::from_degrees(89.0 * (k % 30) as f64 / 29.0, 7.0 * k as f64))
+            .collect();
+        let part_city_probes = 10 * probes.len();
+        let part_count = parts(&cities, probes.len(), part_city_probes).len();
+        assert_eq!(part_count, 5);
+        let method = probe_method(0.01);
+        let calls = Mutex::new(Vec::new());
+        let record =
+            |done: usize, total: usize| calls.lock().expect("not poisoned").push((done, total));
+        let probing = Mutex::new(Probing {
+            progress: &record,
+            done: 0,
+            total: 2 * cities.len(),
+            part_city_probes,
+        });
+        let (values, sums) = probe_values_and_sums(&cities, &probes, &method, &probing);
+        let (all_values, all_sums) =
+            crate::fast::field::probe_values_and_sums(&cities, &probes, &method);
+        assert_eq!(values, all_values);
+        for (sum, all) in sums.iter().zip(&all_sums) {
+            assert!(
+                (sum - all).abs() <= 1e-12 * all.abs(),
+                "{sum} against {all}"
+            );
+        }
+        let calls = calls.into_inner().expect("not poisoned");
+        assert_eq!(calls.len(), part_count);
+        assert_eq!(calls.last(), Some(&(cities.len(), 2 * cities.len())));
+    }
+
+    /// The plan's progress only grows, and reaches its total exactly once, at its last call; the
+    /// total counts every city once for each pass over them.
+    #[test]
+    fn the_plans_progress_grows_and_reaches_its_total_once_at_the_end() {
+        let mut scene = mixed_scene(10);
+        (scene.cities).push(City::point("disk", 30.0, -20.0, 200_000.0).with_radius(4.0));
+        let views = Views::Directions(
+            (0..120)
+                .map(|k| Direction::from_degrees(88.0 * (k % 4) as f64 / 3.0, 11.0 * k as f64))
+                .collect(),
+        );
+        let calls = Mutex::new(Vec::new());
+        let record =
+            |done: usize, total: usize| calls.lock().expect("not poisoned").push((done, total));
+        let fast = probe_method(0.01);
+        RenderPlan::for_method_with_progress(&scene, &views, &fast, &record);
+        let calls = calls.into_inner().expect("not poisoned");
+        let total = calls[0].1;
+        // Everything on; each effect sampled, then (unless the sample decides) every probe; the
+        // one disk as a point.
+        assert_eq!(total, 5 * scene.cities.len() + 1);
+        assert!(calls.len() > 5, "{calls:?}");
+        assert!(calls.iter().all(|&(_, t)| t == total));
+        assert!(calls.windows(2).all(|w| w[0].0 <= w[1].0), "{calls:?}");
+        assert_eq!(calls.iter().filter(|c| c.0 == total).count(), 1);
+        assert_eq!(calls.last(), Some(&(total, total)));
     }
 }
