@@ -14,6 +14,7 @@ use crate::scene::Scene;
 use crate::sky::Sky;
 use skyglow_model::methods::Method;
 use std::sync::Arc;
+use std::time::Instant;
 
 /// Where a render runs.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -150,6 +151,24 @@ pub struct JobRender {
     pub sky: Arc<Sky>,
     /// Where it ran, and why.
     pub placement: Placement,
+    /// Where the time went.
+    pub times: PhaseTimes,
+}
+
+/// Where a render's time went, seconds, phase by phase (wall time; a phase that did not run
+/// took 0).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Planning: the planner's probes of the cities, the probe kernels of its groups of towns
+    /// included.
+    pub plan_s: f64,
+    /// Preparing the sky under the plan: each city's geometry, emission and optics.
+    pub prepare_s: f64,
+    /// Preparing the renderer: the fast method's tables and town fields (their kernels
+    /// included), and on a GPU its pipelines and buffers.
+    pub tables_s: f64,
+    /// Rendering the pixels.
+    pub pixels_s: f64,
 }
 
 impl RenderJob {
@@ -182,13 +201,40 @@ impl RenderJob {
         progress: Progress,
         cancel: Cancel,
     ) -> Result<JobRender, RenderError> {
-        let sky = self.sky();
-        let (rendered, placement) =
-            render_sky(backend, &sky, &self.method, &self.frame, progress, cancel)?;
+        self.render_with_plan_progress(backend, &no_progress, progress, cancel)
+    }
+
+    /// [`RenderJob::render`], `plan_progress` called as the plan probes the cities (see
+    /// [`RenderPlan::for_method_with_progress`]).
+    pub fn render_with_plan_progress(
+        &self,
+        backend: &dyn RenderBackend,
+        plan_progress: Progress,
+        progress: Progress,
+        cancel: Cancel,
+    ) -> Result<JobRender, RenderError> {
+        let start = Instant::now();
+        let plan = RenderPlan::for_method_with_progress(
+            &self.scene,
+            &self.views,
+            &self.method,
+            plan_progress,
+        );
+        let planned = Instant::now();
+        let sky = Arc::new(Sky::prepare(&self.scene, &plan));
+        let plan_s = (planned - start).as_secs_f64();
+        let prepare_s = planned.elapsed().as_secs_f64();
+        let (rendered, placement, times) =
+            render_sky_timed(backend, &sky, &self.method, &self.frame, progress, cancel)?;
         Ok(JobRender {
             rendered,
             sky,
             placement,
+            times: PhaseTimes {
+                plan_s,
+                prepare_s,
+                ..times
+            },
         })
     }
 
@@ -217,15 +263,50 @@ pub fn render_sky(
     progress: Progress,
     cancel: Cancel,
 ) -> Result<(Rendered, Placement), RenderError> {
+    let (rendered, placement, _) = render_sky_timed(backend, sky, method, frame, progress, cancel)?;
+    Ok((rendered, placement))
+}
+
+/// [`render_sky`] and the seconds it spent preparing the renderer (the fast method's tables) and
+/// rendering the pixels (a fallback's in each, with the failed render's pixels), as the times'
+/// `tables_s` and `pixels_s`.
+fn render_sky_timed(
+    backend: &dyn RenderBackend,
+    sky: &Arc<Sky>,
+    method: &Method,
+    frame: &Frame,
+    progress: Progress,
+    cancel: Cancel,
+) -> Result<(Rendered, Placement, PhaseTimes), RenderError> {
+    let start = Instant::now();
     let prepared = backend.prepare(sky, method, frame)?;
+    let mut tables_s = start.elapsed().as_secs_f64();
+    let start = Instant::now();
     match render_prepared(&prepared, frame, progress, cancel) {
-        Ok(rendered) => Ok((rendered, prepared.placement)),
+        Ok(rendered) => {
+            let pixels_s = start.elapsed().as_secs_f64();
+            let times = PhaseTimes {
+                tables_s,
+                pixels_s,
+                ..PhaseTimes::default()
+            };
+            Ok((rendered, prepared.placement, times))
+        }
         Err(e @ RenderError::Failed(_)) => {
+            let failed_s = start.elapsed().as_secs_f64();
+            let start = Instant::now();
             let Some(fallback) = backend.recover(&e, sky, method, frame) else {
                 return Err(e);
             };
+            tables_s += start.elapsed().as_secs_f64();
+            let start = Instant::now();
             let rendered = render_prepared(&fallback, frame, progress, cancel)?;
-            Ok((rendered, fallback.placement))
+            let times = PhaseTimes {
+                tables_s,
+                pixels_s: failed_s + start.elapsed().as_secs_f64(),
+                ..PhaseTimes::default()
+            };
+            Ok((rendered, fallback.placement, times))
         }
         Err(e) => Err(e),
     }
