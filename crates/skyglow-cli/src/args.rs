@@ -63,6 +63,12 @@ pub struct ReportArgs {
     /// through the spectral atmosphere).
     #[arg(long)]
     pub colour: bool,
+    /// Print on stderr where the time went, each phase in seconds with the counts that explain
+    /// it: resolving the scene, the plan's probes (cities kept as points or disks, culled),
+    /// preparing the sky, the tables, the grids' directions and the output (`--json` always has
+    /// them, as `timings`).
+    #[arg(long)]
+    pub timings: bool,
 }
 
 /// `skyglow dim`.
@@ -217,6 +223,12 @@ pub struct EvalArgs {
     /// ratio and linear sRGB (each city's lamp spectrum through the spectral atmosphere).
     #[arg(long)]
     pub colour: bool,
+    /// Print on stderr where the time went, each phase in seconds with the counts that explain
+    /// it: resolving the scene, the plan's probes (cities kept as points or disks, culled),
+    /// preparing the sky, the evaluation and the output (`--json` always has them, as
+    /// `timings`).
+    #[arg(long)]
+    pub timings: bool,
     /// The site.
     #[command(flatten)]
     pub site: SiteArgs,
@@ -280,6 +292,12 @@ pub struct RenderArgs {
     /// `cpu` on all cores. One line on stderr says which, and why.
     #[arg(long, default_value = "auto", value_parser = parse_backend)]
     pub backend: skyglow_gpu::Backend,
+    /// Print on stderr where the time went, each phase in seconds with the counts that explain
+    /// it: resolving the scene, the plan's probes (cities kept as points or disks, culled),
+    /// preparing the sky, the tables (town fields and their kernels included), the pixels and
+    /// writing the files.
+    #[arg(long)]
+    pub timings: bool,
     /// The site.
     #[command(flatten)]
     pub site: SiteArgs,

@@ -1,16 +1,19 @@
 //! `skyglow eval`: the luminance in one direction.
 
 use crate::args::EvalArgs;
+use crate::plan::Timings;
 use crate::scene_arg;
 use anyhow::{Result, bail};
 use serde_json::json;
 use skyglow_core::plan::Views;
 use skyglow_core::products::natural::NaturalSky;
-use skyglow_core::{Direction, RenderPlan, Sky};
+use skyglow_core::{Direction, Sky};
 use skyglow_model::units::{cd_m2_to_mag_arcsec2, cd_m2_to_nanolamberts};
 use std::fmt::Write as _;
+use std::time::Instant;
 
 pub fn run(args: EvalArgs) -> Result<()> {
+    let mut timings = Timings::start();
     if !(args.zenith.is_finite() && (0.0..=90.0).contains(&args.zenith)) {
         bail!(
             "--zenith must be between 0 and 90 degrees (the sky), got {}",
@@ -25,17 +28,24 @@ pub fn run(args: EvalArgs) -> Result<()> {
     }
     let mut named = scene_arg::resolve_with_site(args.scene.as_deref(), &args.site)?;
     let method = scene_arg::method(&args.method, &mut named.scene)?;
+    let cities = format!("{} cities", named.scene.cities.len());
+    timings.phase("scene", timings.elapsed(), cities);
     let dir = Direction::from_degrees(args.zenith, args.azimuth);
     // The plan for this one direction (the reference simulates everything not forced off).
     let views = Views::Directions(vec![dir]);
-    let sky = Sky::prepare(
-        &named.scene,
-        &RenderPlan::for_method(&named.scene, &views, &method),
-    );
+    let (plan, plan_s) = crate::plan::planned(&named.scene, &views, &method);
+    timings.plan(&plan, plan_s);
+    let sky = timings.time("prepare", "", || Sky::prepare(&named.scene, &plan));
+    let start = Instant::now();
     let e = sky.eval(dir, &method);
-    let colour = args
-        .colour
-        .then(|| crate::colour::eval(&named.scene, dir, &method));
+    let evaluations = format!("{} evaluations", e.evaluations);
+    timings.phase("evaluation", start.elapsed().as_secs_f64(), evaluations);
+    timings.count("evaluations", e.evaluations);
+    let colour = args.colour.then(|| {
+        timings.time("colour", "each lamp's spectrum at its nodes", || {
+            crate::colour::eval(&named.scene, dir, &method)
+        })
+    });
     // The natural sky is added only where the scene asks (`[natural] enabled`), beside the
     // artificial `luminance_cd_m2`, which stays the artificial light (docs/scene-format.md, [natural]).
     let natural = named
@@ -86,6 +96,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
             j["node_error_bound"] = json!(skyglow_core::products::colour::NODE_ERROR_BOUND);
             out["colour"] = j;
         }
+        out["timings"] = timings.json();
         writeln!(text, "{}", serde_json::to_string_pretty(&out)?)?;
     } else {
         writeln!(text, "scene      {}", named.name)?;
@@ -124,6 +135,9 @@ pub fn run(args: EvalArgs) -> Result<()> {
             writeln!(text, "  {:20} {:.6e} cd/m2", c.name, l)?;
         }
     }
-    crate::out::stdout(&text)?;
+    timings.time("output", "", || crate::out::stdout(&text))?;
+    if args.timings {
+        timings.print();
+    }
     Ok(())
 }

@@ -2,6 +2,7 @@
 
 use crate::args::{CameraName, RenderArgs};
 use crate::out::say;
+use crate::plan::{PlanBar, Timings};
 use crate::scene_arg;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -19,6 +20,20 @@ const MAX_SIDE: usize = 16384;
 enum Outcome {
     Luminance(Box<JobRender>, String),
     Colour(crate::colour::ColourRender),
+}
+
+/// A bar on stderr for `len` steps of `what` (hidden where stderr is not a terminal): a render's
+/// rows, the planner's city probes.
+pub fn progress_bar(what: &str, len: u64, unit: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{spinner}} {what} [{{bar:30}}] {{pos}}/{{len}} {unit}, {{elapsed}} ({{eta}} left)"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
 }
 
 /// Parse "WIDTHxHEIGHT".
@@ -42,6 +57,7 @@ pub fn parse_size(text: &str) -> Result<(usize, usize)> {
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
+    let mut timings = Timings::start();
     let (width, height) = parse_size(&args.size)?;
     let camera = match args.camera {
         CameraName::Allsky => Camera::AllSky,
@@ -67,14 +83,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let mut named = scene_arg::resolve_with_site(args.scene.as_deref(), &args.site)?;
     let method = scene_arg::method(&args.method, &mut named.scene)?;
-    let bar = ProgressBar::new(height as u64);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} rendering [{bar:40}] {pos}/{len} rows, {elapsed} ({eta} left)",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
+    let cities = format!("{} cities", named.scene.cities.len());
+    timings.phase("scene", timings.elapsed(), cities);
+    let bar = progress_bar("rendering", height as u64, "rows");
     let start = Instant::now();
     let frame = Frame::whole(camera, width, height);
     let colour = args.colour || args.colour_png.is_some();
@@ -85,16 +96,42 @@ pub fn run(args: RenderArgs) -> Result<()> {
         };
         let c = crate::colour::render(&named.scene, &frame, &method, args.backend, &progress);
         bar.finish_and_clear();
-        Outcome::Colour(c.context("rendering on the GPU (try --backend cpu)")?)
+        let c = c.context("rendering on the GPU (try --backend cpu)")?;
+        let skies = format!("plan, tables and pixels of {} node skies", c.colour.skies);
+        timings.phase("colour", start.elapsed().as_secs_f64(), skies);
+        Outcome::Colour(c)
     } else {
         let job = RenderJob::new(named.scene.clone(), method.clone(), camera, width, height);
+        let planning = PlanBar::start();
+        let plan_progress = |done: usize, total: usize| {
+            planning.progress(done, total);
+            if done == total {
+                // The rows' bar times the rows from here.
+                bar.reset();
+            }
+        };
         let progress = |done: usize, _total: usize| bar.set_position(done as u64);
-        let result = job.render(&args.backend, &progress, &never_cancelled);
+        let result = job.render_with_plan_progress(
+            &args.backend,
+            &plan_progress,
+            &progress,
+            &never_cancelled,
+        );
         bar.finish_and_clear();
         let result = result.context("rendering on the GPU (try --backend cpu)")?;
+        let t = result.times;
+        timings.plan(&result.sky.plan, t.plan_s);
+        timings.phase("prepare", t.prepare_s, "");
+        let on = format!("the renderer, on {}", result.placement.device_label());
+        timings.phase("tables", t.tables_s, on);
+        let evaluations = result.rendered.evaluations;
+        let note = format!("{evaluations} evaluations, the tables' included");
+        timings.phase("pixels", t.pixels_s, note);
+        timings.count("evaluations", evaluations);
         let plan = serde_json::to_string(&result.sky.plan)?;
         Outcome::Luminance(Box::new(result), plan)
     };
+    let output = Instant::now();
     let (image, evaluations, placement) = match &rendered {
         Outcome::Colour(c) => (&c.colour.image, c.colour.evaluations, &c.placement),
         Outcome::Luminance(r, _) => (&r.rendered.image, r.rendered.evaluations, &r.placement),
@@ -179,6 +216,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
         write_colour_png_with_text(png, image, &rgb, &attributes)
             .context("writing the colour PNG")?;
     }
+    let pngs = [&args.png, &args.colour_png]
+        .iter()
+        .filter(|p| p.is_some())
+        .count();
+    let files = ["the EXR", "the EXR and a PNG", "the EXR and two PNGs"][pngs];
+    timings.phase("output", output.elapsed().as_secs_f64(), files);
     let sky_pixels = image.in_sky.iter().filter(|&&s| s).count().max(1);
     say!(
         "rendered {width}x{height} ({}) with {} in {seconds:.3} s on {used}: {:.1} evaluations per sky pixel; wrote {}{}",
@@ -192,5 +235,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
             .map(|p| format!(" and {}", p.display()))
             .collect::<String>()
     );
+    if args.timings {
+        timings.print();
+    }
     Ok(())
 }

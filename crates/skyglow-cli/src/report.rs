@@ -3,14 +3,16 @@
 //! and the natural sky's EXR channels for `render`.
 
 use crate::args::ReportArgs;
+use crate::plan::Timings;
 use crate::scene_arg;
 use anyhow::Result;
 use serde_json::{Value, json};
-use skyglow_core::products::indicators::GridSpec;
+use skyglow_core::plan::Views;
+use skyglow_core::products::indicators::{Grid, GridSpec, PerCity};
 use skyglow_core::products::natural::NaturalSky;
 use skyglow_core::products::report::{LUMINANCE_LABELS, NATURAL_SKY_MODEL, Report, SQM_MODEL};
 use skyglow_core::render::Image;
-use skyglow_core::{Camera, Scene};
+use skyglow_core::{Camera, Scene, Sky};
 use skyglow_model::methods::Method;
 use skyglow_model::units::cd_m2_to_mag_arcsec2;
 use std::fmt::Write as _;
@@ -55,19 +57,69 @@ pub fn measure(scene: &Scene, method: &Method, spec: GridSpec) -> Result<Measure
     skyglow_core::products::report::measure(scene, method, spec).map_err(anyhow::Error::msg)
 }
 
+/// [`measure`] phase by phase into `timings`, with the planner's bar on stderr: the plan, the
+/// sky prepared under it, the cities' own tables and the two grids' directions.
+fn measure_timed(
+    scene: &Scene,
+    method: &Method,
+    spec: GridSpec,
+    timings: &mut Timings,
+) -> Result<Measurement> {
+    if matches!(method, Method::Reference(_)) {
+        // Refused, and the core says why.
+        return measure(scene, method, spec);
+    }
+    let (plan, plan_s) = crate::plan::planned(scene, &Views::hemisphere(), method);
+    timings.plan(&plan, plan_s);
+    let sky = timings.time("prepare", "", || Sky::prepare(scene, &plan));
+    let natural = NaturalSky::for_scene(scene);
+    let directions = spec.directions() + spec.halved().directions();
+    let (fine, coarse) = {
+        let tables = match method {
+            Method::Fast(_) => {
+                let simulated = sky.simulated.iter().filter(|&&on| on).count();
+                format!("one for each of the {simulated} cities simulated")
+            }
+            _ => "none: each direction integrated".to_string(),
+        };
+        let cities = timings.time("tables", &tables, || PerCity::new(&sky, method));
+        let grids = format!("{directions} directions");
+        timings.time("evaluation", &grids, || {
+            (
+                cities.measure(&Grid::new(spec), &natural),
+                cities.measure(&Grid::new(spec.halved()), &natural),
+            )
+        })
+    };
+    timings.count("directions", directions as u64);
+    Ok(Measurement {
+        directions,
+        sky,
+        natural,
+        fine,
+        coarse,
+    })
+}
+
 pub fn run(args: ReportArgs) -> Result<()> {
+    let mut timings = Timings::start();
     let mut named = scene_arg::resolve_with_site(args.scene.as_deref(), &args.site)?;
     let method = scene_arg::method(&args.method, &mut named.scene)?;
+    let cities = format!("{} cities", named.scene.cities.len());
+    timings.phase("scene", timings.elapsed(), cities);
     let start = Instant::now();
-    let m = measure(&named.scene, &method, GridSpec::REPORT)?;
+    let m = measure_timed(&named.scene, &method, GridSpec::REPORT, &mut timings)?;
     let seconds = start.elapsed().as_secs_f64();
     let mut report = to_json(&m, None);
     report["scene"] = json!(named.name);
     report["method"] = json!(method.describe());
     report["seconds"] = json!(seconds);
     if args.colour {
-        report["colour"] = crate::colour::report(&named.scene, &method);
+        report["colour"] = timings.time("colour", "the zenith and the brightest horizon", || {
+            crate::colour::report(&named.scene, &method)
+        });
     }
+    report["timings"] = timings.json();
     let text = if args.json {
         serde_json::to_string_pretty(&report)? + "\n"
     } else if args.colour {
@@ -75,7 +127,10 @@ pub fn run(args: ReportArgs) -> Result<()> {
     } else {
         table(&report)
     };
-    crate::out::stdout(&text)?;
+    timings.time("output", "", || crate::out::stdout(&text))?;
+    if args.timings {
+        timings.print();
+    }
     Ok(())
 }
 
