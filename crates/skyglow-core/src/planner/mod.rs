@@ -481,8 +481,8 @@ impl RenderPlan {
     }
 
     /// [`RenderPlan::new`], `progress` called with (cities probed, cities to probe) as the plan
-    /// probes, a city counted once a pass over the cities (see [`Probing`]): the count only
-    /// grows, and reaches the total once, when the plan is made.
+    /// probes, a city counted once a pass over the cities (see [`Probing`]): from 0, the count
+    /// only grows, and reaches the total once, when the plan is made.
     fn probed(scene: &Scene, views: &Views, progress: Progress) -> Self {
         let tolerance = scene.render.tolerance;
         let share = 0.25 * PLAN_SHARE * tolerance;
@@ -548,15 +548,18 @@ impl RenderPlan {
             _ => 1,
         };
         let disk_count = (scene.cities.iter()).filter(|c| c.radius_km > 0.0).count();
+        let total = n * (1 + passes(fx.double_scattering) + passes(fx.earth_curvature))
+            + if fx.extended_cities == EffectSetting::On {
+                0
+            } else {
+                disk_count
+            };
+        // The total from the start (a bar shows it while the first part is probed).
+        progress(0, total);
         let probing = Mutex::new(Probing {
             progress,
             done: 0,
-            total: n * (1 + passes(fx.double_scattering) + passes(fx.earth_curvature))
-                + if fx.extended_cities == EffectSetting::On {
-                    0
-                } else {
-                    disk_count
-                },
+            total,
             part_city_probes: PART_CITY_PROBES,
         });
         let skip = |cities: usize| {
@@ -786,9 +789,9 @@ impl RenderPlan {
     }
 
     /// [`RenderPlan::for_method`], `progress` called with (cities probed, cities to probe) as the
-    /// plan probes them (a city counts once for each pass of the plan over the cities): the count
-    /// only grows, and reaches the total once, when the plan is made. The reference's plan probes
-    /// nothing and never calls it.
+    /// plan probes them (a city counts once for each pass of the plan over the cities): from 0,
+    /// the count only grows, and reaches the total once, when the plan is made. The reference's
+    /// plan probes nothing and never calls it.
     pub fn for_method_with_progress(
         scene: &Scene,
         views: &Views,
@@ -931,6 +934,7 @@ mod tests {
         RenderPlan::for_method_with_progress(&scene, &views, &fast, &record);
         let calls = calls.into_inner().expect("not poisoned");
         let total = calls[0].1;
+        assert_eq!(calls[0].0, 0);
         // Everything on; each effect sampled, then (unless the sample decides) every probe; the
         // one disk as a point.
         assert_eq!(total, 5 * scene.cities.len() + 1);
