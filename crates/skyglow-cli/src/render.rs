@@ -106,11 +106,16 @@ pub fn run(args: RenderArgs) -> Result<()> {
         let plan_progress = |done: usize, total: usize| {
             planning.progress(done, total);
             if done == total {
-                // The rows' bar times the rows from here.
+                // The rows' bar from here: the tables, then the rows.
                 bar.reset();
             }
         };
-        let progress = |done: usize, _total: usize| bar.set_position(done as u64);
+        let first_row = std::sync::Once::new();
+        let progress = |done: usize, _total: usize| {
+            // The time left from the rows' own rate, not the tables'.
+            first_row.call_once(|| bar.reset_eta());
+            bar.set_position(done as u64);
+        };
         let result = job.render_with_plan_progress(
             &args.backend,
             &plan_progress,
