@@ -2,6 +2,7 @@
 //! ends the command quietly with status 0, and a closed stderr loses the messages rather than
 //! panicking (`println!` and `eprintln!` panic on a closed pipe).
 
+use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write as _;
 
 /// Write `text` to stdout. A closed stdout is an [`std::io::ErrorKind::BrokenPipe`] error, which
@@ -33,3 +34,17 @@ macro_rules! say {
     };
 }
 pub(crate) use say;
+
+/// A bar on stderr for `len` steps of `what` (hidden where stderr is not a terminal): a render's
+/// rows, the planner's city probes.
+pub fn progress_bar(what: &str, len: u64, unit: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{spinner}} {what} [{{bar:30}}] {{pos}}/{{len}} {unit}, {{elapsed}} ({{eta}} left)"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
+}

@@ -37,7 +37,7 @@ pub struct PlanBar(ProgressBar);
 impl PlanBar {
     /// The bar, shown from its first step.
     pub fn start() -> PlanBar {
-        PlanBar(crate::render::progress_bar("planning", 0, "city probes"))
+        PlanBar(crate::out::progress_bar("planning", 0, "city probes"))
     }
 
     /// `done` of `total` city probes (each pass of the plan over the cities counts them again).

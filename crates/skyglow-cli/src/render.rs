@@ -1,11 +1,10 @@
 //! `skyglow render`: an image of the sky to OpenEXR and, optionally, a false-colour PNG.
 
 use crate::args::{CameraName, RenderArgs};
-use crate::out::say;
+use crate::out::{progress_bar, say};
 use crate::plan::{PlanBar, Timings};
 use crate::scene_arg;
 use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
 use skyglow_core::job::JobRender;
 use skyglow_core::render::never_cancelled;
 use skyglow_core::render::output::write_exr_with_channels;
@@ -20,20 +19,6 @@ const MAX_SIDE: usize = 16384;
 enum Outcome {
     Luminance(Box<JobRender>, String),
     Colour(crate::colour::ColourRender),
-}
-
-/// A bar on stderr for `len` steps of `what` (hidden where stderr is not a terminal): a render's
-/// rows, the planner's city probes.
-pub fn progress_bar(what: &str, len: u64, unit: &str) -> ProgressBar {
-    let bar = ProgressBar::new(len);
-    bar.set_style(
-        ProgressStyle::with_template(&format!(
-            "{{spinner}} {what} [{{bar:30}}] {{pos}}/{{len}} {unit}, {{elapsed}} ({{eta}} left)"
-        ))
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar
 }
 
 /// Parse "WIDTHxHEIGHT".
